@@ -1,0 +1,83 @@
+//! Passes 4 and 5, the separable bilateral blur (DESIGN.md §3.4; the reference's
+//! `SAO_blur.pix`, the slides' "Horizontal/Vertical bilateral blur").
+//!
+//! Each tap at offset `r·stride` along the axis weighs `(0.3 + g[|r|])·max(0, 1 −
+//! 2000·sharpness·|key_r − key|)`; the result is `Σ w·A / (Σ w + 0.0001)`. Background and
+//! guard-band pixels (key 1) pass through; taps outside the image clamp to its edge; the key
+//! travels with the value. A blur radius of 0 copies its input: DESIGN's sum at radius 0
+//! would darken every pixel by the factor w/(w + 0.0001), which "no blur" should not do.
+
+use rayon::prelude::*;
+
+use crate::constants::{BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
+use crate::key::{is_background_key, pack_visibility, unpack_key, unpack_visibility};
+use crate::uniforms::SaoUniforms;
+
+/// The direction a blur pass runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Axis {
+    /// Along rows (pass 4).
+    Horizontal,
+    /// Along columns (pass 5).
+    Vertical,
+}
+
+/// The blurred visibility of pixel (x, y): f32 in [0, 1], before 8-bit rounding.
+#[inline]
+pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, x: usize, y: usize) -> f32 {
+    let (w, h) = (u.width(), u.height());
+    let i = y * w + x;
+    let key = keys[i];
+    let centre = unpack_visibility(visibility[i]);
+    if is_background_key(key) || u.blur_radius == 0 {
+        return centre;
+    }
+    let key_c = unpack_key(key);
+    let edge = BLUR_EDGE_SCALE * u.sharpness;
+    let radius = u.blur_radius as i64;
+    let stride = u.blur_stride as i64;
+    let (pos, len) = match axis {
+        Axis::Horizontal => (x as i64, w as i64),
+        Axis::Vertical => (y as i64, h as i64),
+    };
+    let mut sum = 0.0f32;
+    let mut total = 0.0f32;
+    for r in -radius..=radius {
+        let t = (pos + r * stride).clamp(0, len - 1) as usize;
+        let j = match axis {
+            Axis::Horizontal => y * w + t,
+            Axis::Vertical => t * w + x,
+        };
+        let weight = (BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[r.unsigned_abs() as usize])
+            * (1.0 - edge * (unpack_key(keys[j]) - key_c).abs()).max(0.0);
+        sum += weight * unpack_visibility(visibility[j]);
+        total += weight;
+    }
+    sum / (total + BLUR_WEIGHT_EPSILON)
+}
+
+/// One blur pass to 8-bit visibility (the RGBA8 intermediate of pass 4).
+pub fn blur_u8(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [u8]) {
+    let w = u.width();
+    assert_eq!(visibility.len(), w * u.height());
+    assert_eq!(keys.len(), visibility.len());
+    assert_eq!(out.len(), visibility.len());
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            *o = pack_visibility(blur_pixel(u, visibility, keys, axis, x, y));
+        }
+    });
+}
+
+/// One blur pass to f32 visibility (the final pass 5, which the 8-bit form rounds).
+pub fn blur_f32(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [f32]) {
+    let w = u.width();
+    assert_eq!(visibility.len(), w * u.height());
+    assert_eq!(keys.len(), visibility.len());
+    assert_eq!(out.len(), visibility.len());
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            *o = blur_pixel(u, visibility, keys, axis, x, y);
+        }
+    });
+}

@@ -1,0 +1,113 @@
+//! The algorithm's fixed constants (DESIGN.md §3), declared once.
+//!
+//! The CPU passes read these directly; the wgpu backend writes them into a generated WGSL
+//! prelude, so no shader re-declares a value.
+
+/// Highest level of the camera-space z pyramid (DESIGN §3.2). Level 0 is full resolution.
+pub const MAX_MIP_LEVEL: u32 = 5;
+
+/// Number of z levels including level 0.
+pub const Z_LEVELS: usize = MAX_MIP_LEVEL as usize + 1;
+
+/// A tap whose screen radius is below `2^LOG_MAX_OFFSET` pixels reads level 0 (DESIGN §3.3).
+pub const LOG_MAX_OFFSET: i32 = 3;
+
+/// Camera-space z (metres) stored for background pixels: finite, so squares stay finite in
+/// f32, and so far away that every falloff is 0 (DESIGN §3.1).
+pub const BACKGROUND_Z: f32 = -1.0e6;
+
+/// ε of the falloff kernels A and B, in square metres (the paper's 1 cm, DESIGN §3.3).
+pub const EPSILON: f32 = 0.01;
+
+/// The `5 ≈ 2σ` (σ = 2.25) numerator of the visibility estimate `1 − S·intensity·5/s`.
+pub const TWO_SIGMA: f32 = 5.0;
+
+/// Quad-filter threshold: a 2×2 pair is averaged where |dz| across it is below this (metres).
+pub const QUAD_FILTER_MAX_DZ: f32 = 0.02;
+
+/// Multiplier of the HPG12 rotation hash: `round(frac(10 / 2π) · 2³²)`, so that
+/// `2π · (h · HASH_MULTIPLIER mod 2³²) / 2³²` equals `10·h mod 2π` (DESIGN §3.3).
+pub const HASH_MULTIPLIER: u32 = 0x976F_C894;
+
+/// Largest supported sample count (the length of [`SPIRAL_TURNS`]).
+pub const MAX_SAMPLES: u32 = 99;
+
+/// Minimum-discrepancy spiral turns τ for s = 1..=99 samples (the authors' table):
+/// `SPIRAL_TURNS[s - 1]`.
+pub const SPIRAL_TURNS: [u32; MAX_SAMPLES as usize] = [
+    1, 1, 2, 3, 2, 5, 2, 3, 2, 3, //
+    3, 5, 5, 3, 4, 7, 5, 5, 7, 9, //
+    8, 5, 5, 7, 7, 7, 8, 5, 8, 11, //
+    12, 7, 10, 13, 8, 11, 8, 7, 14, 11, //
+    11, 13, 12, 13, 19, 17, 13, 11, 18, 19, //
+    11, 11, 14, 17, 21, 15, 16, 17, 18, 13, //
+    17, 11, 17, 19, 18, 25, 18, 19, 19, 29, //
+    21, 19, 27, 31, 29, 21, 18, 17, 29, 31, //
+    31, 23, 18, 25, 26, 25, 23, 19, 34, 19, //
+    27, 21, 25, 39, 29, 17, 21, 27, 29,
+];
+
+/// Largest bilateral blur radius, in taps on each side (DESIGN §4).
+pub const MAX_BLUR_RADIUS: u32 = 6;
+
+/// Gaussian weights of the bilateral blur, `BLUR_GAUSSIAN[|r|]` for tap r (DESIGN §3.4).
+///
+/// Entries 0..=4 are DESIGN's table verbatim. That table is `exp(−r²/18)` normalised over
+/// nine taps (a standard deviation of 3 taps, although DESIGN calls it σ = 2); entries 5 and 6
+/// continue the same curve so that radii 5 and 6 widen the kernel without reshaping it.
+pub const BLUR_GAUSSIAN: [f32; MAX_BLUR_RADIUS as usize + 1] = [
+    0.153170, 0.144893, 0.122649, 0.092902, 0.062970, 0.038193, 0.020729,
+];
+
+/// Constant added to each Gaussian weight of the blur, so that distant taps still count.
+pub const BLUR_WEIGHT_FLOOR: f32 = 0.3;
+
+/// Scale of the key difference in the blur's edge test: `max(0, 1 − EDGE_SCALE·sharpness·|Δkey|)`.
+pub const BLUR_EDGE_SCALE: f32 = 2000.0;
+
+/// Added to the blur's weight sum so that an all-rejected neighbourhood does not divide by 0.
+pub const BLUR_WEIGHT_EPSILON: f32 = 0.0001;
+
+/// Largest packed key: background and the guard band carry it.
+pub const KEY_MAX: u16 = u16::MAX;
+
+/// Workgroup edge of the wgpu backend's per-pixel passes (a `WORKGROUP_SIZE²` tile).
+pub const WORKGROUP_SIZE: u32 = 8;
+
+/// Spiral turns τ for `samples` taps, from [`SPIRAL_TURNS`]; `None` outside 1..=99.
+pub fn spiral_turns(samples: u32) -> Option<u32> {
+    samples
+        .checked_sub(1)
+        .and_then(|i| SPIRAL_TURNS.get(i as usize).copied())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spiral_turns_match_design_examples() {
+        assert_eq!(spiral_turns(11), Some(3));
+        assert_eq!(spiral_turns(16), Some(7));
+        assert_eq!(spiral_turns(19), Some(7));
+        assert_eq!(spiral_turns(1), Some(1));
+        assert_eq!(spiral_turns(99), Some(29));
+        assert_eq!(spiral_turns(0), None);
+        assert_eq!(spiral_turns(100), None);
+    }
+
+    #[test]
+    fn hash_multiplier_is_frac_ten_over_two_pi() {
+        let exact = (10.0 / std::f64::consts::TAU).fract() * 4294967296.0;
+        assert_eq!(exact.round() as u32, HASH_MULTIPLIER);
+    }
+
+    #[test]
+    fn blur_gaussian_is_one_curve() {
+        let norm: f64 = (-4..=4).map(|r: i32| (-(r * r) as f64 / 18.0).exp()).sum();
+        for (r, &g) in BLUR_GAUSSIAN.iter().enumerate() {
+            let want = (-((r * r) as f64) / 18.0).exp() / norm;
+            assert!((g as f64 - want).abs() < 2e-6, "r = {r}: {g} vs {want}");
+        }
+    }
+}

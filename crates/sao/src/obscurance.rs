@@ -1,0 +1,344 @@
+//! Pass 3, raw obscurance (DESIGN.md §3.3; the reference's `SAO_AO.pix`, the slides'
+//! "Alchemy AO" estimator with the SAO sampling, falloff kernels A–D and the free 2×2 blur).
+//!
+//! Work is done a 2×2 quad at a time, as a GPU fragment shader's quad does: the normal comes
+//! from the quad's fine derivatives of the reconstructed position, and the quad filter
+//! averages the quad's pairs. Outside the image, z reads clamp to the edge while positions
+//! use the unclamped pixel centre, for the derivative partner as for the taps. A pair whose
+//! partner lies outside the image is not quad-filtered.
+//!
+//! This module is the plain scalar reference path: every other path must equal it.
+
+use rayon::prelude::*;
+
+use crate::constants::{
+    BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
+};
+use crate::key::{pack_key, pack_visibility};
+use crate::pyramid::ZPyramid;
+use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
+
+/// One tap of the spiral, before the per-pixel rotation.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SpiralTap {
+    /// cos(α·τ·2π).
+    pub cos: f32,
+    /// sin(α·τ·2π).
+    pub sin: f32,
+    /// α = (i + ½)/s: the tap's radius as a fraction of the disk.
+    pub alpha: f32,
+    /// Padding to 16 bytes.
+    pub _pad: f32,
+}
+
+/// The `samples` taps of the minimum-discrepancy spiral with `turns` turns (computed in
+/// f64, rounded once).
+pub fn spiral_taps(samples: u32, turns: u32) -> Vec<SpiralTap> {
+    (0..samples)
+        .map(|i| {
+            let alpha = (i as f64 + 0.5) / samples as f64;
+            let angle = alpha * turns as f64 * std::f64::consts::TAU;
+            SpiralTap {
+                cos: angle.cos() as f32,
+                sin: angle.sin() as f32,
+                alpha: alpha as f32,
+                _pad: 0.0,
+            }
+        })
+        .collect()
+}
+
+/// The HPG12 rotation hash `(3x) XOR (y + x·y)`, wrapping.
+#[inline(always)]
+pub fn rotation_hash(x: u32, y: u32) -> u32 {
+    (3u32.wrapping_mul(x)) ^ y.wrapping_add(x.wrapping_mul(y))
+}
+
+/// The per-pixel rotation φ = 10·h mod 2π, computed exactly in 32-bit fixed point.
+#[inline(always)]
+pub fn rotation_angle(x: u32, y: u32) -> f32 {
+    let turns = rotation_hash(x, y).wrapping_mul(HASH_MULTIPLIER);
+    turns as f32 * (std::f32::consts::TAU / 4_294_967_296.0)
+}
+
+/// Pyramid level of a tap at screen radius `ss_r` pixels:
+/// `clamp(⌊log2(ssR)⌋ − LOG_MAX_OFFSET, 0, MAX_MIP_LEVEL)`, 0 below one pixel.
+#[inline(always)]
+pub fn mip_level(ss_r: f32) -> usize {
+    let r = ss_r as u32; // ⌊ssR⌋ has the same ⌊log2⌋ for ssR ≥ 1; saturates on huge radii
+    if r == 0 {
+        return 0;
+    }
+    let msb = 31 - r.leading_zeros() as i32;
+    (msb - LOG_MAX_OFFSET).clamp(0, MAX_MIP_LEVEL as i32) as usize
+}
+
+/// The falloff kernel `falloff` (0 = A … 3 = D) of one tap, before normalisation.
+#[inline(always)]
+pub fn falloff(u: &SaoUniforms, vv: f32, vn: f32) -> f32 {
+    match u.falloff {
+        0 => {
+            let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
+            inside * ((vn - u.bias) / (EPSILON + vv)).max(0.0) * u.radius_sq * 0.6
+        }
+        1 => {
+            let f = (u.radius_sq - vv).max(0.0);
+            f * f * f * ((vn - u.bias) / (EPSILON + vv)).max(0.0)
+        }
+        2 => 4.0 * (1.0 - vv * u.inv_radius_sq).max(0.0) * (vn - u.bias).max(0.0),
+        _ => {
+            let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
+            2.0 * inside * (vn - u.bias).max(0.0)
+        }
+    }
+}
+
+#[inline(always)]
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline(always)]
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `normalize(cross(dy, dx))`, the face normal of DESIGN §3.3 (facing the camera).
+#[inline(always)]
+pub fn normal_from_derivatives(dy: [f32; 3], dx: [f32; 3]) -> [f32; 3] {
+    let c = [
+        dy[1] * dx[2] - dy[2] * dx[1],
+        dy[2] * dx[0] - dy[0] * dx[2],
+        dy[0] * dx[1] - dy[1] * dx[0],
+    ];
+    let len = dot(c, c).sqrt();
+    if len > 0.0 {
+        [c[0] / len, c[1] / len, c[2] / len]
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
+
+/// Position of pixel (x, y)'s centre with its z read (clamped) from level 0.
+#[inline(always)]
+fn pixel_position(u: &SaoUniforms, zs: &ZPyramid, x: i32, y: i32) -> [f32; 3] {
+    let z = zs.fetch(0, x, y);
+    u.position(x as f32 + 0.5, y as f32 + 0.5, z)
+}
+
+/// Unfiltered visibility of the pixel at (x, y) with position `c` and normal `n`.
+#[inline]
+pub fn pixel_visibility(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    x: i32,
+    y: i32,
+    c: [f32; 3],
+    n: [f32; 3],
+) -> f32 {
+    let disk = u.disk_radius(c[2]);
+    let phi = rotation_angle(x as u32, y as u32);
+    let (sin_phi, cos_phi) = (phi.sin(), phi.cos());
+    let use_mip = u.flags & FLAG_USE_MIP != 0;
+    let mut sum = 0.0f32;
+    for t in taps {
+        let dir_x = t.cos * cos_phi - t.sin * sin_phi;
+        let dir_y = t.sin * cos_phi + t.cos * sin_phi;
+        let ss_r = t.alpha * disk;
+        let px = x.saturating_add((ss_r * dir_x) as i32);
+        let py = y.saturating_add((ss_r * dir_y) as i32);
+        let m = if use_mip { mip_level(ss_r) } else { 0 };
+        let z = zs.fetch(m, px >> m, py >> m);
+        let q = u.position(px as f32 + 0.5, py as f32 + 0.5, z);
+        let v = sub(q, c);
+        sum += falloff(u, dot(v, v), dot(v, n));
+    }
+    (1.0 - sum * u.obscurance_scale).max(0.0)
+}
+
+/// Computes one quad's four visibilities (row-major: (x0,y0), (x0+1,y0), (x0,y0+1),
+/// (x0+1,y0+1)) after the quad filter. Background pixels come out as 1.
+pub fn quad_visibility(u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, x0: i32, y0: i32) -> [f32; 4] {
+    let (w, h) = (u.width() as i32, u.height() as i32);
+    let p = [
+        pixel_position(u, zs, x0, y0),
+        pixel_position(u, zs, x0 + 1, y0),
+        pixel_position(u, zs, x0, y0 + 1),
+        pixel_position(u, zs, x0 + 1, y0 + 1),
+    ];
+    let dx = [sub(p[1], p[0]), sub(p[3], p[2])]; // per quad row
+    let dy = [sub(p[2], p[0]), sub(p[3], p[1])]; // per quad column
+    let mut a = [1.0f32; 4];
+    for (i, ai) in a.iter_mut().enumerate() {
+        let (qx, qy) = (i & 1, i >> 1);
+        let (x, y) = (x0 + qx as i32, y0 + qy as i32);
+        if x >= w || y >= h || p[i][2] <= BACKGROUND_Z {
+            continue;
+        }
+        let n = normal_from_derivatives(dy[qx], dx[qy]);
+        *ai = pixel_visibility(u, taps, zs, x, y, p[i], n);
+    }
+    if u.flags & FLAG_QUAD_FILTER != 0 {
+        let pair_x = x0 + 1 < w;
+        let pair_y = y0 + 1 < h;
+        if pair_x {
+            for row in 0..2 {
+                if dx[row][2].abs() < QUAD_FILTER_MAX_DZ {
+                    let (i0, i1) = (2 * row, 2 * row + 1);
+                    let da = a[i1] - a[i0];
+                    a[i0] -= da * -0.5;
+                    a[i1] -= da * 0.5;
+                }
+            }
+        }
+        if pair_y {
+            for col in 0..2 {
+                if dy[col][2].abs() < QUAD_FILTER_MAX_DZ {
+                    let (i0, i1) = (col, col + 2);
+                    let da = a[i1] - a[i0];
+                    a[i0] -= da * -0.5;
+                    a[i1] -= da * 0.5;
+                }
+            }
+        }
+    }
+    for (i, ai) in a.iter_mut().enumerate() {
+        if p[i][2] <= BACKGROUND_Z {
+            *ai = 1.0;
+        }
+    }
+    a
+}
+
+/// Raw obscurance of the whole image: 8-bit visibility and 16-bit key per pixel
+/// (`width·height` each). Background and the guard band get visibility 255 and key 65535.
+pub fn raw_obscurance(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    visibility: &mut [u8],
+    keys: &mut [u16],
+) {
+    let (w, h) = (u.width(), u.height());
+    assert_eq!(zs.size(0), (w, h), "pyramid made for another size");
+    assert_eq!(visibility.len(), w * h);
+    assert_eq!(keys.len(), w * h);
+    assert_eq!(taps.len(), u.samples as usize);
+    let g = u.guard_band as usize;
+    let (x_lo, x_hi) = (g, w.saturating_sub(g));
+    let (y_lo, y_hi) = (g, h.saturating_sub(g));
+    let z0 = zs.level(0);
+    visibility
+        .par_chunks_mut(2 * w)
+        .zip(keys.par_chunks_mut(2 * w))
+        .enumerate()
+        .for_each(|(qy, (vis, key))| {
+            vis.fill(255);
+            key.fill(KEY_MAX);
+            let y0 = 2 * qy;
+            let rows = vis.len() / w;
+            if y0 + rows <= y_lo || y0 >= y_hi || x_lo >= x_hi {
+                return;
+            }
+            // Quads that meet the interior [x_lo, x_hi).
+            let mut x0 = x_lo & !1;
+            while x0 < x_hi {
+                let a = quad_visibility(u, taps, zs, x0 as i32, y0 as i32);
+                for (i, &ai) in a.iter().enumerate() {
+                    let (x, dy) = (x0 + (i & 1), i >> 1);
+                    let y = y0 + dy;
+                    if dy >= rows || x < x_lo || x >= x_hi || y < y_lo || y >= y_hi {
+                        continue;
+                    }
+                    let z = z0[y * w + x];
+                    if z <= BACKGROUND_Z {
+                        continue;
+                    }
+                    vis[dy * w + x] = pack_visibility(ai);
+                    key[dy * w + x] = pack_key(z, u.key_far_z);
+                }
+                x0 += 2;
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hash_and_angle_at_fixed_pixels() {
+        assert_eq!(rotation_hash(0, 0), 0);
+        assert_eq!(rotation_hash(1, 0), 3);
+        assert_eq!(rotation_hash(0, 5), 5);
+        // (3·7) ^ (3 + 21) = 21 ^ 24 = 13
+        assert_eq!(rotation_hash(7, 3), 13);
+        // wrapping: x·y overflows
+        assert_eq!(
+            rotation_hash(70000, 70000),
+            210000 ^ 70000u32.wrapping_add(70000u32.wrapping_mul(70000))
+        );
+        // φ equals 10·h mod 2π within 0.006 rad for h < 2^24.
+        for (x, y) in [(1, 0), (7, 3), (640, 360), (1919, 1079), (3000, 4000)] {
+            let h = rotation_hash(x, y) as f64;
+            let want = (10.0 * h).rem_euclid(std::f64::consts::TAU);
+            let got = rotation_angle(x, y) as f64;
+            let diff = (got - want).abs().min(std::f64::consts::TAU - (got - want).abs());
+            assert!(diff < 0.006, "({x},{y}): {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn spiral_taps_for_eleven_samples() {
+        let taps = spiral_taps(11, 3);
+        assert_eq!(taps.len(), 11);
+        assert!((taps[0].alpha - 0.5 / 11.0).abs() < 1e-7);
+        let angle = (5.5f64 / 11.0) * 3.0 * std::f64::consts::TAU; // 3π
+        assert!((taps[5].cos as f64 - angle.cos()).abs() < 1e-6);
+        assert!((taps[5].sin as f64 - angle.sin()).abs() < 1e-6);
+        for t in &taps {
+            assert!(((t.cos * t.cos + t.sin * t.sin) - 1.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn mip_level_follows_log2() {
+        assert_eq!(mip_level(0.0), 0);
+        assert_eq!(mip_level(0.99), 0);
+        assert_eq!(mip_level(15.9), 0);
+        assert_eq!(mip_level(16.0), 1);
+        assert_eq!(mip_level(31.9), 1);
+        assert_eq!(mip_level(32.0), 2);
+        assert_eq!(mip_level(300.0), 5);
+        assert_eq!(mip_level(1e9), 5);
+        assert_eq!(mip_level(f32::INFINITY), 5);
+    }
+
+    #[test]
+    fn normal_of_a_head_on_plane_faces_the_camera() {
+        // dC/dx points +x, dC/dy points −y (rows run downward).
+        let n = normal_from_derivatives([0.0, -0.01, 0.0], [0.01, 0.0, 0.0]);
+        assert_eq!(n, [0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn falloffs_vanish_outside_the_radius_and_below_the_bias() {
+        let s = crate::Settings::pc();
+        let p = crate::Projection::perspective(1.0, 1.0, 0.1, 100.0).unwrap();
+        for f in crate::Falloff::ALL {
+            let u = SaoUniforms::new(
+                &crate::Settings { falloff: f, ..s },
+                &p,
+                8,
+                8,
+                crate::DepthFormat::Window,
+            );
+            assert_eq!(falloff(&u, 1.01, 1.0), 0.0, "{f:?} outside r");
+            assert_eq!(falloff(&u, 0.25, 0.01), 0.0, "{f:?} below bias");
+            assert!(falloff(&u, 0.25, 0.5) > 0.0, "{f:?} inside");
+            assert_eq!(falloff(&u, 1e12, 1e6), 0.0, "{f:?} background tap");
+        }
+    }
+}

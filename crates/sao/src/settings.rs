@@ -1,0 +1,251 @@
+//! Settings and presets of SAO (DESIGN.md §4; the slides' "hard-coded constants").
+
+use crate::constants::{spiral_turns, MAX_BLUR_RADIUS, MAX_SAMPLES};
+use crate::error::SettingsError;
+
+/// The falloff kernel that weights each tap (the slides' "Falloff Kernel" A–D, DESIGN §3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Falloff {
+    /// `[vv < r²]·max((vn − β)/(ε + vv), 0)·r²·0.6`: the kernel published in the paper.
+    A,
+    /// `max(r² − vv, 0)³·max((vn − β)/(ε + vv), 0) / r⁶`: the authors' recommendation.
+    #[default]
+    B,
+    /// `4·max(1 − vv/r², 0)·max(vn − β, 0)`: no division.
+    C,
+    /// `2·[vv < r²]·max(vn − β, 0)`: no division, hard cut-off.
+    D,
+}
+
+impl Falloff {
+    /// All four kernels, in order.
+    pub const ALL: [Falloff; 4] = [Falloff::A, Falloff::B, Falloff::C, Falloff::D];
+
+    /// Index 0..=3, as the wgpu backend passes it to its shader.
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+}
+
+/// Quality presets of the slides, by sample count. `Custom` takes any count in 1..=99.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Preset {
+    /// 6 samples: the 2005 consoles' budget; noticeably noisy before the blur.
+    Console,
+    /// 11 samples + blur: the paper's DX11 PC setting, ~1/2 the AO cost of `High`.
+    #[default]
+    Pc,
+    /// 20 samples: the top of the slides' 10–20 range for PCs.
+    High,
+    /// 80 samples: the slides' "future" budget, close to converged without a blur.
+    Future,
+    /// Any sample count in 1..=99.
+    Custom {
+        /// Taps per pixel.
+        samples: u32,
+    },
+}
+
+impl Preset {
+    /// Taps per pixel of this preset.
+    pub fn samples(self) -> u32 {
+        match self {
+            Preset::Console => 6,
+            Preset::Pc => 11,
+            Preset::High => 20,
+            Preset::Future => 80,
+            Preset::Custom { samples } => samples,
+        }
+    }
+}
+
+/// Everything that tunes SAO. Plain data: set fields freely, then [`Settings::validate`]
+/// (the [`crate::Sao`] context validates on every change).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// World-space sampling radius r, metres, > 0. Default 1.
+    pub radius: f32,
+    /// Bias β subtracted from v·n, metres, ≥ 0: hides self-occlusion of flat surfaces.
+    /// Default 0.012.
+    pub bias: f32,
+    /// Intensity multiplier of the obscurance sum, ≥ 0. Default 1.
+    pub intensity: f32,
+    /// Taps per pixel s, 1..=99. Default 11 (`Preset::Pc`).
+    pub samples: u32,
+    /// Spiral turns τ; `None` takes the minimum-discrepancy table entry for `samples`.
+    /// When set, ≥ 1.
+    pub spiral_turns: Option<u32>,
+    /// Falloff kernel. Default B.
+    pub falloff: Falloff,
+    /// Bilateral blur taps on each side of the centre, 0..=6 (0 disables both blurs). Default 4.
+    pub blur_radius: u32,
+    /// Pixels between blur taps, 1..=8. Default 2.
+    pub blur_stride: u32,
+    /// Edge sharpness of the bilateral blur, finite and ≥ 0 (0 blurs across edges). Default 1.
+    pub sharpness: f32,
+    /// Camera-space z (metres, < 0) that maps to key 1; farther pixels are treated by the blur
+    /// like background. Default −300.
+    pub key_far_z: f32,
+    /// Guard band in pixels: obscurance and blur skip this border, which reads as unoccluded.
+    /// Default 0.
+    pub guard_band: u32,
+    /// The reference's free 2×2 quad filter. Default on.
+    pub quad_filter: bool,
+    /// Read far taps from the z pyramid (SAO). Off reads every tap from level 0, as
+    /// AlchemyAO did; only for measuring what the pyramid buys. Default on.
+    pub use_mip: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings::pc()
+    }
+}
+
+impl Settings {
+    /// The defaults with the sample count of `preset`.
+    pub fn from_preset(preset: Preset) -> Settings {
+        Settings {
+            radius: 1.0,
+            bias: 0.012,
+            intensity: 1.0,
+            samples: preset.samples(),
+            spiral_turns: None,
+            falloff: Falloff::B,
+            blur_radius: 4,
+            blur_stride: 2,
+            sharpness: 1.0,
+            key_far_z: -300.0,
+            guard_band: 0,
+            quad_filter: true,
+            use_mip: true,
+        }
+    }
+
+    /// 6 samples ([`Preset::Console`]).
+    pub fn console() -> Settings {
+        Settings::from_preset(Preset::Console)
+    }
+
+    /// 11 samples, the default ([`Preset::Pc`]).
+    pub fn pc() -> Settings {
+        Settings::from_preset(Preset::Pc)
+    }
+
+    /// 20 samples ([`Preset::High`]).
+    pub fn high() -> Settings {
+        Settings::from_preset(Preset::High)
+    }
+
+    /// 80 samples ([`Preset::Future`]).
+    pub fn future() -> Settings {
+        Settings::from_preset(Preset::Future)
+    }
+
+    /// Spiral turns in effect: the explicit value or the table's entry for `samples`.
+    ///
+    /// Only meaningful for validated settings; returns 1 for an out-of-range sample count.
+    pub fn effective_spiral_turns(&self) -> u32 {
+        self.spiral_turns
+            .or_else(|| spiral_turns(self.samples))
+            .unwrap_or(1)
+    }
+
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        fn bad(name: &'static str, requirement: &'static str, value: impl ToString) -> SettingsError {
+            SettingsError {
+                name,
+                requirement,
+                value: value.to_string(),
+            }
+        }
+        if !(self.radius.is_finite() && self.radius > 0.0) {
+            return Err(bad("radius", "> 0 and finite", self.radius));
+        }
+        if !(self.bias.is_finite() && self.bias >= 0.0) {
+            return Err(bad("bias", ">= 0 and finite", self.bias));
+        }
+        if !(self.intensity.is_finite() && self.intensity >= 0.0) {
+            return Err(bad("intensity", ">= 0 and finite", self.intensity));
+        }
+        if !(1..=MAX_SAMPLES).contains(&self.samples) {
+            return Err(bad("samples", "in 1..=99", self.samples));
+        }
+        if let Some(turns) = self.spiral_turns {
+            if turns == 0 {
+                return Err(bad("spiral_turns", ">= 1", turns));
+            }
+        }
+        if self.blur_radius > MAX_BLUR_RADIUS {
+            return Err(bad("blur_radius", "in 0..=6", self.blur_radius));
+        }
+        if !(1..=8).contains(&self.blur_stride) {
+            return Err(bad("blur_stride", "in 1..=8", self.blur_stride));
+        }
+        if !(self.sharpness.is_finite() && self.sharpness >= 0.0) {
+            return Err(bad("sharpness", ">= 0 and finite", self.sharpness));
+        }
+        if !(self.key_far_z.is_finite() && self.key_far_z < 0.0) {
+            return Err(bad("key_far_z", "< 0 and finite", self.key_far_z));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid_and_have_the_slides_sample_counts() {
+        let counts: Vec<u32> = [
+            Settings::console(),
+            Settings::pc(),
+            Settings::high(),
+            Settings::future(),
+        ]
+        .iter()
+        .map(|s| {
+            s.validate().unwrap();
+            s.samples
+        })
+        .collect();
+        assert_eq!(counts, [6, 11, 20, 80]);
+        assert_eq!(Settings::default(), Settings::pc());
+        assert_eq!(Settings::pc().effective_spiral_turns(), 3);
+    }
+
+    #[test]
+    fn invalid_values_are_named() {
+        let cases: [(fn(&mut Settings), &str); 10] = [
+            (|s| s.radius = -1.0, "radius must be > 0 and finite, got -1"),
+            (|s| s.radius = f32::NAN, "radius must be > 0 and finite, got NaN"),
+            (
+                |s| s.bias = f32::INFINITY,
+                "bias must be >= 0 and finite, got inf",
+            ),
+            (
+                |s| s.intensity = f32::NAN,
+                "intensity must be >= 0 and finite, got NaN",
+            ),
+            (|s| s.samples = 0, "samples must be in 1..=99, got 0"),
+            (|s| s.samples = 100, "samples must be in 1..=99, got 100"),
+            (|s| s.spiral_turns = Some(0), "spiral_turns must be >= 1, got 0"),
+            (|s| s.blur_radius = 7, "blur_radius must be in 0..=6, got 7"),
+            (
+                |s| s.sharpness = -0.5,
+                "sharpness must be >= 0 and finite, got -0.5",
+            ),
+            (|s| s.key_far_z = 10.0, "key_far_z must be < 0 and finite, got 10"),
+        ];
+        for (change, message) in cases {
+            let mut s = Settings::pc();
+            change(&mut s);
+            assert_eq!(s.validate().unwrap_err().to_string(), message);
+        }
+        let mut s = Settings::pc();
+        s.blur_stride = 0;
+        assert!(s.validate().is_err());
+    }
+}

@@ -1,0 +1,161 @@
+//! Derived per-frame values of SAO, computed once from settings, projection and size
+//! (the reference shaders' uniforms). Both the CPU passes and the wgpu shaders read them.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::camera::{Projection, ProjectionKind};
+use crate::constants::TWO_SIGMA;
+use crate::depth::DepthFormat;
+use crate::settings::{Falloff, Settings};
+
+/// Bit of [`SaoUniforms::flags`]: the 2×2 quad filter is on.
+pub const FLAG_QUAD_FILTER: u32 = 1;
+/// Bit of [`SaoUniforms::flags`]: far taps read the z pyramid.
+pub const FLAG_USE_MIP: u32 = 2;
+/// Bit of [`SaoUniforms::flags`]: the projection is orthographic.
+pub const FLAG_ORTHOGRAPHIC: u32 = 4;
+
+/// Everything a pass needs besides its images, as a `#[repr(C)]` block a GPU can take
+/// verbatim (16-byte multiple, 112 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct SaoUniforms {
+    /// Position-reconstruction constants `pi` (DESIGN §3.1).
+    pub proj_info: [f32; 4],
+    /// Clip constants (c0, c1, c2) and the clear depth (background) in w.
+    pub clip_info: [f32; 4],
+    /// Image width and height in pixels.
+    pub size: [u32; 2],
+    /// Guard band in pixels.
+    pub guard_band: u32,
+    /// `FLAG_*` bits.
+    pub flags: u32,
+    /// `projScale = H·P[1][1]/2`, pixels per metre at z = −1.
+    pub proj_scale: f32,
+    /// World-space radius r, metres.
+    pub radius: f32,
+    /// r².
+    pub radius_sq: f32,
+    /// 1/r².
+    pub inv_radius_sq: f32,
+    /// Bias β, metres.
+    pub bias: f32,
+    /// Multiplier of the tap sum: `intensity·5/s`, and `/r⁶` for falloff B.
+    pub obscurance_scale: f32,
+    /// Camera-space z of key 1 (metres, < 0).
+    pub key_far_z: f32,
+    /// Blur edge sharpness.
+    pub sharpness: f32,
+    /// Taps per pixel s.
+    pub samples: u32,
+    /// Spiral turns τ.
+    pub spiral_turns: u32,
+    /// Falloff kernel index (A = 0 … D = 3).
+    pub falloff: u32,
+    /// Blur taps on each side.
+    pub blur_radius: u32,
+    /// Pixels between blur taps.
+    pub blur_stride: u32,
+    /// [`DepthFormat::index`] of the input.
+    pub depth_format: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub _pad: [u32; 2],
+}
+
+const _: () = assert!(std::mem::size_of::<SaoUniforms>() == 112);
+const _: () = assert!(std::mem::size_of::<SaoUniforms>() % 16 == 0);
+const _: () = assert!(std::mem::align_of::<SaoUniforms>() == 4);
+
+impl SaoUniforms {
+    /// Derives the block for validated `settings`, `projection`, a `width`×`height` image and
+    /// its depth format. Derived values are computed in f64 and rounded once.
+    pub fn new(
+        settings: &Settings,
+        projection: &Projection,
+        width: u32,
+        height: u32,
+        format: DepthFormat,
+    ) -> SaoUniforms {
+        let clip = projection.clip_constants();
+        let r = settings.radius as f64;
+        let mut scale = settings.intensity as f64 * TWO_SIGMA as f64 / settings.samples as f64;
+        if settings.falloff == Falloff::B {
+            scale /= r.powi(6);
+        }
+        let mut flags = 0;
+        if settings.quad_filter {
+            flags |= FLAG_QUAD_FILTER;
+        }
+        if settings.use_mip {
+            flags |= FLAG_USE_MIP;
+        }
+        if projection.kind() == ProjectionKind::Orthographic {
+            flags |= FLAG_ORTHOGRAPHIC;
+        }
+        SaoUniforms {
+            proj_info: projection.position_constants(width, height).to_array(),
+            clip_info: [
+                clip.c0 as f32,
+                clip.c1 as f32,
+                clip.c2 as f32,
+                projection.clear_depth(),
+            ],
+            size: [width, height],
+            guard_band: settings.guard_band,
+            flags,
+            proj_scale: projection.proj_scale(height) as f32,
+            radius: settings.radius,
+            radius_sq: (r * r) as f32,
+            inv_radius_sq: (1.0 / (r * r)) as f32,
+            bias: settings.bias,
+            obscurance_scale: scale as f32,
+            key_far_z: settings.key_far_z,
+            sharpness: settings.sharpness,
+            samples: settings.samples,
+            spiral_turns: settings.effective_spiral_turns(),
+            falloff: settings.falloff.index(),
+            blur_radius: settings.blur_radius,
+            blur_stride: settings.blur_stride,
+            depth_format: format.index(),
+            _pad: [0; 2],
+        }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.size[0] as usize
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.size[1] as usize
+    }
+
+    /// True for an orthographic projection.
+    pub fn is_orthographic(&self) -> bool {
+        self.flags & FLAG_ORTHOGRAPHIC != 0
+    }
+
+    /// View-space position of screen point (sx, sy) at camera-space z.
+    #[inline(always)]
+    pub fn position(&self, sx: f32, sy: f32, z: f32) -> [f32; 3] {
+        let pi = self.proj_info;
+        let x = sx * pi[0] + pi[2];
+        let y = sy * pi[1] + pi[3];
+        if self.is_orthographic() {
+            [x, y, z]
+        } else {
+            [z * x, z * y, z]
+        }
+    }
+
+    /// Screen radius in pixels of the world radius at camera-space z (`ssDiskRadius`).
+    #[inline(always)]
+    pub fn disk_radius(&self, z: f32) -> f32 {
+        if self.is_orthographic() {
+            self.proj_scale * self.radius
+        } else {
+            -self.proj_scale * self.radius / z
+        }
+    }
+}
