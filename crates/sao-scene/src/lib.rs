@@ -1,1 +1,5 @@
-//! Scenes, ray-cast depth, ray-traced ground-truth obscurance and image metrics for `sao`. Not built yet: see the "Scenes and truth" issue.
+//! Scenes, ray-cast depth, ray-traced ground-truth obscurance, image metrics and depth-file
+//! formats for `sao`.
+#![warn(missing_docs)]
+
+pub mod formats;
