@@ -1,1 +1,89 @@
-fn main() {}
+//! Criterion benchmarks of each pass and the whole frame (DESIGN.md §3) at 1280×720 and
+//! 1920×1080 with r = 0.15, 1 and 4 m, on a seeded analytic scene (floor, boxes, spheres).
+//! These are benchmarks, not timed tests; `sao bench` times whole frames on the built-in
+//! scene and is what docs/PERFORMANCE.md quotes.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use glam::DVec3;
+use sao::blur::{blur_f32, blur_u8, Axis};
+use sao::obscurance::{raw_obscurance, spiral_taps};
+use sao::pyramid::ZPyramid;
+use sao::{csz, DepthFormat, DepthImage, Sao, SaoUniforms, Settings};
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{floor, perspective, render, Camera, Rng, Shape};
+
+fn scene(w: usize, h: usize) -> (Vec<f32>, sao::Projection) {
+    let p = perspective(w, h);
+    let cam = Camera::look_at(DVec3::new(0.5, 1.7, 5.0), DVec3::new(0.0, 0.5, 0.0), p);
+    let mut rng = Rng(0x5A0);
+    let mut shapes = vec![floor()];
+    for _ in 0..12 {
+        let c = DVec3::new(
+            rng.next_f32() as f64 * 6.0 - 3.0,
+            0.0,
+            rng.next_f32() as f64 * 6.0 - 4.0,
+        );
+        let s = 0.2 + rng.next_f32() as f64 * 0.6;
+        shapes.push(Shape::Aabb {
+            min: c - DVec3::new(s, 0.0, s),
+            max: c + DVec3::new(s, 2.0 * s, s),
+        });
+        shapes.push(Shape::Sphere {
+            centre: c + DVec3::new(s, 2.5 * s, 0.0),
+            radius: 0.5 * s,
+        });
+    }
+    (render(&shapes, &cam, w, h), p)
+}
+
+fn passes(c: &mut Criterion) {
+    for (w, h) in [(1280, 720), (1920, 1080)] {
+        let (depth, projection) = scene(w, h);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        let size = format!("{w}x{h}");
+        let mut group = c.benchmark_group(format!("sao/{size}"));
+        group.sample_size(10);
+        for radius in [0.15f32, 1.0, 4.0] {
+            let settings = Settings {
+                radius,
+                ..Settings::pc()
+            };
+            let u = SaoUniforms::new(&settings, &projection, w as u32, h as u32, DepthFormat::Window);
+            let taps = spiral_taps(settings.samples, settings.effective_spiral_turns());
+            let mut zs = ZPyramid::new();
+            zs.resize(w, h);
+            csz::reconstruct(&image, &u, zs.level0_mut()).unwrap();
+            zs.build();
+            let (mut vis, mut keys) = (vec![0u8; w * h], vec![0u16; w * h]);
+            raw_obscurance(&u, &taps, &zs, &mut vis, &mut keys);
+            let r = format!("r={radius}");
+            if radius == 1.0 {
+                group.bench_function("csz", |b| {
+                    b.iter(|| csz::reconstruct(&image, &u, zs.level0_mut()).unwrap())
+                });
+                group.bench_function("pyramid", |b| b.iter(|| zs.build()));
+                let mut out = vec![0u8; w * h];
+                group.bench_function("blur_h", |b| {
+                    b.iter(|| blur_u8(&u, &vis, &keys, Axis::Horizontal, &mut out))
+                });
+                let mut out = vec![0f32; w * h];
+                group.bench_function("blur_v", |b| {
+                    b.iter(|| blur_f32(&u, &vis, &keys, Axis::Vertical, &mut out))
+                });
+            }
+            group.bench_function(BenchmarkId::new("obscurance", &r), |b| {
+                b.iter(|| raw_obscurance(&u, &taps, &zs, &mut vis, &mut keys))
+            });
+            let mut sao = Sao::new(settings).unwrap();
+            group.bench_function(BenchmarkId::new("frame", &r), |b| {
+                b.iter(|| sao.compute(&image, &projection).map(|_| ()).unwrap())
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, passes);
+criterion_main!(benches);

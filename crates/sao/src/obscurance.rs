@@ -3,9 +3,20 @@
 //!
 //! Work is done a 2×2 quad at a time, as a GPU fragment shader's quad does: the normal comes
 //! from the quad's fine derivatives of the reconstructed position, and the quad filter
-//! averages the quad's pairs. Outside the image, z reads clamp to the edge while positions
-//! use the unclamped pixel centre, for the derivative partner as for the taps. A pair whose
-//! partner lies outside the image is not quad-filtered.
+//! averages the quad's pairs. A derivative partner outside the image (odd sizes) reads the
+//! clamped z at its own, unclamped pixel centre; a pair whose partner lies outside the image
+//! is not quad-filtered.
+//!
+//! **Departure from DESIGN §3.3 (and the reference shader).** DESIGN rebuilds a tap's
+//! position Q at the pixel centre `ssP + ½` with the z of level m at `ssP >> m`. That z
+//! belongs to another pixel, up to 2^m − 1 pixels away (the pyramid point-samples), and on any
+//! surface not facing the camera the mismatch puts Q in front of the surface: a tilted plane
+//! came out 1–2.5 % occluded at 640×360 (visibility 0.977–0.993 for falloffs A–D, worse with
+//! resolution), and taps past the image edge invented geometry. Here Q is rebuilt at the
+//! centre of the level-0 pixel the z came from ([`ZPyramid::source_pixel`], the same texel's
+//! own position), so every tap is a real surface point: planes are unoccluded at any tilt
+//! and border taps see the edge pixels. Tap directions, radii, mip selection and the z read
+//! are exactly DESIGN's; the position moves by less than 2^m pixels.
 //!
 //! This module is the plain scalar reference path: every other path must equal it.
 
@@ -150,8 +161,10 @@ pub fn pixel_visibility(
         let px = x.saturating_add((ss_r * dir_x) as i32);
         let py = y.saturating_add((ss_r * dir_y) as i32);
         let m = if use_mip { mip_level(ss_r) } else { 0 };
-        let z = zs.fetch(m, px >> m, py >> m);
-        let q = u.position(px as f32 + 0.5, py as f32 + 0.5, z);
+        let (mx, my) = (px >> m, py >> m);
+        let z = zs.fetch(m, mx, my);
+        let (sx, sy) = zs.source_pixel(m, mx, my);
+        let q = u.position(sx as f32 + 0.5, sy as f32 + 0.5, z);
         let v = sub(q, c);
         sum += falloff(u, dot(v, v), dot(v, n));
     }
@@ -181,25 +194,23 @@ pub fn quad_visibility(u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, x0: i
         *ai = pixel_visibility(u, taps, zs, x, y, p[i], n);
     }
     if u.flags & FLAG_QUAD_FILTER != 0 {
-        let pair_x = x0 + 1 < w;
-        let pair_y = y0 + 1 < h;
-        if pair_x {
-            for row in 0..2 {
-                if dx[row][2].abs() < QUAD_FILTER_MAX_DZ {
-                    let (i0, i1) = (2 * row, 2 * row + 1);
-                    let da = a[i1] - a[i0];
-                    a[i0] -= da * -0.5;
-                    a[i1] -= da * 0.5;
+        // A −= dA/dx·((x & 1) − ½) where |dz/dx| is small, then the same in y.
+        let filter = |a: &mut [f32; 4], i0: usize, i1: usize| {
+            let da = a[i1] - a[i0];
+            a[i0] -= da * -0.5;
+            a[i1] -= da * 0.5;
+        };
+        if x0 + 1 < w {
+            for (row, d) in dx.iter().enumerate() {
+                if d[2].abs() < QUAD_FILTER_MAX_DZ {
+                    filter(&mut a, 2 * row, 2 * row + 1);
                 }
             }
         }
-        if pair_y {
-            for col in 0..2 {
-                if dy[col][2].abs() < QUAD_FILTER_MAX_DZ {
-                    let (i0, i1) = (col, col + 2);
-                    let da = a[i1] - a[i0];
-                    a[i0] -= da * -0.5;
-                    a[i1] -= da * 0.5;
+        if y0 + 1 < h {
+            for (col, d) in dy.iter().enumerate() {
+                if d[2].abs() < QUAD_FILTER_MAX_DZ {
+                    filter(&mut a, col, col + 2);
                 }
             }
         }

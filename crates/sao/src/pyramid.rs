@@ -88,6 +88,23 @@ impl ZPyramid {
         self.levels[m][y * w + x]
     }
 
+    /// The level-0 pixel whose z texel (x, y) of level `m` holds (coordinates clamped to
+    /// level m first): the rotated-grid offsets and edge clamps of [`downsample`], followed
+    /// down the levels.
+    #[inline(always)]
+    pub fn source_pixel(&self, m: usize, x: i32, y: i32) -> (i32, i32) {
+        let (w, h) = self.sizes[m];
+        let mut x = x.clamp(0, w as i32 - 1);
+        let mut y = y.clamp(0, h as i32 - 1);
+        for level in (0..m).rev() {
+            let (lw, lh) = self.sizes[level];
+            let nx = (2 * x + (y & 1)).min(lw as i32 - 1);
+            let ny = (2 * y + (x & 1)).min(lh as i32 - 1);
+            (x, y) = (nx, ny);
+        }
+        (x, y)
+    }
+
     /// Bytes of storage held.
     pub fn bytes(&self) -> usize {
         self.levels.iter().map(|l| l.capacity() * 4).sum()

@@ -218,7 +218,8 @@ mod tests {
 
     #[test]
     fn invalid_values_are_named() {
-        let cases: [(fn(&mut Settings), &str); 10] = [
+        type Case = (fn(&mut Settings), &'static str);
+        let cases: [Case; 10] = [
             (|s| s.radius = -1.0, "radius must be > 0 and finite, got -1"),
             (|s| s.radius = f32::NAN, "radius must be > 0 and finite, got NaN"),
             (

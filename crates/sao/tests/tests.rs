@@ -1,0 +1,10 @@
+//! Integration tests of the core crate: analytic scenes, projections, passes, bad input.
+
+mod common;
+
+mod analytic;
+mod bad_input;
+mod depth_precision;
+mod passes;
+mod properties;
+mod threads;
