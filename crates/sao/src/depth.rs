@@ -49,9 +49,8 @@ pub struct DepthImage<'a> {
     pub format: DepthFormat,
 }
 
-/// Largest supported side: pixel coordinates and the rotation hash stay exact in 32 bits
-/// and f32 below 2²⁴.
-pub const MAX_SIDE: usize = 1 << 24;
+/// Sides must be below this: the pyramid packs a pixel's x and y into 16 bits each.
+pub const MAX_SIDE: usize = 1 << 16;
 
 impl<'a> DepthImage<'a> {
     /// A depth image, checked for size (values are checked when converted).

@@ -73,7 +73,7 @@ pub enum DepthError {
         actual: usize,
     },
     /// The image is larger than the algorithm's 32-bit pixel coordinates allow.
-    #[error("depth image {width}x{height} is too large (each side must be below 2^24)")]
+    #[error("depth image {width}x{height} is too large (each side must be below 65536)")]
     TooLarge {
         /// Width in pixels.
         width: usize,

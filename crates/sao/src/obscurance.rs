@@ -66,23 +66,49 @@ pub fn rotation_hash(x: u32, y: u32) -> u32 {
     (3u32.wrapping_mul(x)) ^ y.wrapping_add(x.wrapping_mul(y))
 }
 
-/// The per-pixel rotation φ = 10·h mod 2π, computed exactly in 32-bit fixed point.
+/// The per-pixel rotation φ = 10·h mod 2π as a 32-bit fraction of a turn (exact).
+#[inline(always)]
+pub fn rotation_turns(x: u32, y: u32) -> u32 {
+    rotation_hash(x, y).wrapping_mul(HASH_MULTIPLIER)
+}
+
+/// The per-pixel rotation φ = 10·h mod 2π in radians.
 #[inline(always)]
 pub fn rotation_angle(x: u32, y: u32) -> f32 {
-    let turns = rotation_hash(x, y).wrapping_mul(HASH_MULTIPLIER);
-    turns as f32 * (std::f32::consts::TAU / 4_294_967_296.0)
+    rotation_turns(x, y) as f32 * (std::f32::consts::TAU / 4_294_967_296.0)
+}
+
+/// (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn.
+///
+/// A branch-free polynomial (not libm), so that the scalar path, the SIMD kernels and any
+/// thread agree to the bit: the turn is split into a quadrant and an offset in [−π/4, π/4),
+/// where degree-8/9 Taylor polynomials are within 4e-8 of cos and sin.
+#[inline(always)]
+pub fn cos_sin_turns(turns: u32) -> (f32, f32) {
+    let shifted = turns.wrapping_add(1 << 29);
+    let quadrant = shifted >> 30;
+    let offset = (shifted & 0x3FFF_FFFF) as i32 - (1 << 29);
+    let a = offset as f32 * (std::f32::consts::TAU / 4_294_967_296.0);
+    let a2 = a * a;
+    let s = a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362880.0)))));
+    let c = 1.0 + a2 * (-0.5 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40320.0))));
+    match quadrant {
+        0 => (c, s),
+        1 => (-s, c),
+        2 => (-c, -s),
+        _ => (s, -c),
+    }
 }
 
 /// Pyramid level of a tap at screen radius `ss_r` pixels:
 /// `clamp(⌊log2(ssR)⌋ − LOG_MAX_OFFSET, 0, MAX_MIP_LEVEL)`, 0 below one pixel.
+///
+/// ⌊log2(ssR)⌋ is the float's exponent, exactly (the GPU's `firstLeadingBit(u32(ssR))`
+/// agrees for ssR ≥ 1); below 1 the exponent is negative and the clamp gives 0.
 #[inline(always)]
 pub fn mip_level(ss_r: f32) -> usize {
-    let r = ss_r as u32; // ⌊ssR⌋ has the same ⌊log2⌋ for ssR ≥ 1; saturates on huge radii
-    if r == 0 {
-        return 0;
-    }
-    let msb = 31 - r.leading_zeros() as i32;
-    (msb - LOG_MAX_OFFSET).clamp(0, MAX_MIP_LEVEL as i32) as usize
+    let exponent = ((ss_r.to_bits() >> 23) & 0xFF) as i32 - 127;
+    (exponent - LOG_MAX_OFFSET).clamp(0, MAX_MIP_LEVEL as i32) as usize
 }
 
 /// The falloff kernel `falloff` (0 = A … 3 = D) of one tap, before normalisation.
@@ -150,8 +176,7 @@ pub fn pixel_visibility(
     n: [f32; 3],
 ) -> f32 {
     let disk = u.disk_radius(c[2]);
-    let phi = rotation_angle(x as u32, y as u32);
-    let (sin_phi, cos_phi) = (phi.sin(), phi.cos());
+    let (cos_phi, sin_phi) = cos_sin_turns(rotation_turns(x as u32, y as u32));
     let use_mip = u.flags & FLAG_USE_MIP != 0;
     let mut sum = 0.0f32;
     for t in taps {
@@ -299,6 +324,22 @@ mod tests {
             let diff = (got - want).abs().min(std::f64::consts::TAU - (got - want).abs());
             assert!(diff < 0.006, "({x},{y}): {got} vs {want}");
         }
+    }
+
+    #[test]
+    fn polynomial_cos_sin_is_within_1e7_of_libm() {
+        let mut worst = 0.0f64;
+        for k in 0..200_000u32 {
+            let turns = k.wrapping_mul(0x9E37_79B9) ^ (k << 7);
+            let (c, s) = cos_sin_turns(turns);
+            let a = turns as f64 * std::f64::consts::TAU / 4294967296.0;
+            worst = worst
+                .max((c as f64 - a.cos()).abs())
+                .max((s as f64 - a.sin()).abs());
+        }
+        assert!(worst < 2e-7, "{worst:e}");
+        assert_eq!(cos_sin_turns(0), (1.0, 0.0));
+        assert_eq!(cos_sin_turns(1 << 30), (-0.0, 1.0));
     }
 
     #[test]

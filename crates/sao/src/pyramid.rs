@@ -27,10 +27,20 @@ pub fn downsample(src: &[f32], sw: usize, sh: usize, dst: &mut [f32], dw: usize,
     });
 }
 
-/// The camera-space z pyramid: level 0 (full resolution) and levels 1..=MAX_MIP_LEVEL.
+/// Packs a level-0 pixel for [`ZPyramid::sources`]: `x | y << 16`.
+#[inline(always)]
+pub fn pack_source(x: usize, y: usize) -> u32 {
+    x as u32 | (y as u32) << 16
+}
+
+/// The camera-space z pyramid: level 0 (full resolution) and levels 1..=MAX_MIP_LEVEL, in
+/// one allocation (levels one after another), plus for levels 1..=5 the level-0 pixel each
+/// texel was copied from.
 #[derive(Debug, Clone, Default)]
 pub struct ZPyramid {
-    levels: [Vec<f32>; Z_LEVELS],
+    z: Vec<f32>,
+    sources: Vec<u32>,
+    offsets: [usize; Z_LEVELS + 1],
     sizes: [(usize, usize); Z_LEVELS],
 }
 
@@ -40,18 +50,27 @@ impl ZPyramid {
         ZPyramid::default()
     }
 
-    /// Gives every level the size a `width×height` level 0 implies. Allocates only when the
-    /// size changes.
+    /// Gives every level the size a `width×height` level 0 implies (each side below 2¹⁶).
+    /// Allocates only when the size changes.
     pub fn resize(&mut self, width: usize, height: usize) {
-        if self.sizes[0] == (width, height) && !self.levels[0].is_empty() {
+        if self.sizes[0] == (width, height) && !self.z.is_empty() {
             return;
         }
+        assert!(
+            width < 1 << 16 && height < 1 << 16,
+            "pyramid sides must be below 65536"
+        );
         let (mut w, mut h) = (width, height);
+        let mut total = 0;
         for i in 0..Z_LEVELS {
             self.sizes[i] = (w, h);
-            self.levels[i] = vec![0.0; w * h];
+            self.offsets[i] = total;
+            total += w * h;
             (w, h) = next_level_size(w, h);
         }
+        self.offsets[Z_LEVELS] = total;
+        self.z = vec![0.0; total];
+        self.sources = vec![0; total - self.offsets[1]];
     }
 
     /// `(width, height)` of level `i`.
@@ -61,21 +80,58 @@ impl ZPyramid {
 
     /// Level `i`, row-major.
     pub fn level(&self, i: usize) -> &[f32] {
-        &self.levels[i]
+        &self.z[self.offsets[i]..self.offsets[i + 1]]
     }
 
     /// Level 0, for the CSZ pass to write.
     pub fn level0_mut(&mut self) -> &mut [f32] {
-        &mut self.levels[0]
+        let end = self.offsets[1];
+        &mut self.z[..end]
     }
 
-    /// Builds levels 1..=MAX_MIP_LEVEL from level 0.
+    /// All levels, one after another (level i starts at [`ZPyramid::offset`]`(i)`).
+    pub fn all_levels(&self) -> &[f32] {
+        &self.z
+    }
+
+    /// Start of level `i` in [`ZPyramid::all_levels`].
+    pub fn offset(&self, i: usize) -> usize {
+        self.offsets[i]
+    }
+
+    /// For each texel of levels 1..=5 (indexed like [`ZPyramid::all_levels`] minus
+    /// `offset(1)`), the level-0 pixel it holds, packed by [`pack_source`].
+    pub fn sources(&self) -> &[u32] {
+        &self.sources
+    }
+
+    /// Builds levels 1..=MAX_MIP_LEVEL from level 0, and their source pixels.
     pub fn build(&mut self) {
+        let base = self.offsets[1];
         for i in 1..Z_LEVELS {
             let (sw, sh) = self.sizes[i - 1];
             let (dw, dh) = self.sizes[i];
-            let (lower, upper) = self.levels.split_at_mut(i);
-            downsample(&lower[i - 1], sw, sh, &mut upper[0], dw, dh);
+            let (lower, upper) = self.z.split_at_mut(self.offsets[i]);
+            let src = &lower[self.offsets[i - 1]..];
+            downsample(src, sw, sh, &mut upper[..dw * dh], dw, dh);
+            let (lower, upper) = self.sources.split_at_mut(self.offsets[i] - base);
+            let dst = &mut upper[..dw * dh];
+            if i == 1 {
+                dst.par_chunks_mut(dw).enumerate().for_each(|(py, row)| {
+                    for (px, out) in row.iter_mut().enumerate() {
+                        *out = pack_source((2 * px + (py & 1)).min(sw - 1), (2 * py + (px & 1)).min(sh - 1));
+                    }
+                });
+            } else {
+                let prev = &lower[self.offsets[i - 1] - base..];
+                dst.par_chunks_mut(dw).enumerate().for_each(|(py, row)| {
+                    for (px, out) in row.iter_mut().enumerate() {
+                        let sx = (2 * px + (py & 1)).min(sw - 1);
+                        let sy = (2 * py + (px & 1)).min(sh - 1);
+                        *out = prev[sy * sw + sx];
+                    }
+                });
+            }
         }
     }
 
@@ -85,7 +141,7 @@ impl ZPyramid {
         let (w, h) = self.sizes[m];
         let x = x.clamp(0, w as i32 - 1) as usize;
         let y = y.clamp(0, h as i32 - 1) as usize;
-        self.levels[m][y * w + x]
+        self.z[self.offsets[m] + y * w + x]
     }
 
     /// The level-0 pixel whose z texel (x, y) of level `m` holds (coordinates clamped to
@@ -107,7 +163,7 @@ impl ZPyramid {
 
     /// Bytes of storage held.
     pub fn bytes(&self) -> usize {
-        self.levels.iter().map(|l| l.capacity() * 4).sum()
+        self.z.capacity() * 4 + self.sources.capacity() * 4
     }
 }
 
@@ -144,5 +200,34 @@ mod tests {
             (0..6).map(|i| p.size(i)).collect::<Vec<_>>(),
             [(3, 70), (1, 35), (1, 17), (1, 8), (1, 4), (1, 2)]
         );
+    }
+
+    #[test]
+    fn source_pixels_hold_the_texels_values() {
+        for (w, h) in [(64, 48), (67, 45), (5, 97), (1, 1)] {
+            let mut p = ZPyramid::new();
+            p.resize(w, h);
+            for (i, z) in p.level0_mut().iter_mut().enumerate() {
+                *z = i as f32;
+            }
+            p.build();
+            for m in 0..Z_LEVELS {
+                let (lw, lh) = p.size(m);
+                for y in -2..lh as i32 + 2 {
+                    for x in -2..lw as i32 + 2 {
+                        let (sx, sy) = p.source_pixel(m, x, y);
+                        assert!(sx >= 0 && sy >= 0 && (sx as usize) < w && (sy as usize) < h);
+                        let want = (sy as usize * w + sx as usize) as f32;
+                        assert_eq!(p.fetch(m, x, y), want, "{w}x{h} level {m} ({x},{y})");
+                        if m > 0 {
+                            let cx = x.clamp(0, lw as i32 - 1) as usize;
+                            let cy = y.clamp(0, lh as i32 - 1) as usize;
+                            let packed = p.sources()[p.offset(m) - p.offset(1) + cy * lw + cx];
+                            assert_eq!(packed, pack_source(sx as usize, sy as usize));
+                        }
+                    }
+                }
+            }
+        }
     }
 }
