@@ -1,1 +1,48 @@
-//! The SAO passes as WGSL compute shaders on wgpu. Not built yet: see the "GPU" issue.
+//! Scalable Ambient Obscurance (McGuire, Mara and Luebke, HPG 2012) as WGSL compute passes
+//! on wgpu, for engines that render with wgpu, equal pixel for pixel (within 8-bit rounding)
+//! to the CPU reference in the `sao` crate.
+//!
+//! Settings, constants, camera math and the per-frame [`sao::SaoUniforms`] come from `sao`;
+//! the shaders get them through a generated WGSL prelude ([`prelude`]) and a verbatim
+//! uniform upload, so nothing is declared twice. Scenes and file formats are left to
+//! `sao-scene`, the command line to `sao-cli`.
+//!
+//! Two ways in:
+//! - **Engines:** [`SaoPass`]. Create it once for a device, a size and [`sao::Settings`];
+//!   each frame call [`SaoPass::encode`] with your command encoder, your depth view
+//!   (`Depth32Float`, or `R32Float` holding window depth, linear depth or ray distance) and
+//!   the [`sao::Projection`]; bind the returned R8Unorm view where you light, and multiply
+//!   ambient light by it. `examples/wgpu_frame.rs` is the integration guide.
+//! - **Tools** (`sao ao --backend gpu`, `sao bench`): [`GpuSao`]. `GpuSao::new()?` finds an
+//!   adapter (honouring `WGPU_BACKEND`), and [`GpuSao::compute`] takes a
+//!   [`sao::DepthImage`] and returns a [`GpuFrame`]: the 8-bit visibility, per-pass GPU
+//!   times ([`sao::PassTimings`], as the CPU path reports) and optionally every
+//!   intermediate.
+//!
+//! The passes (DESIGN.md §3), each a module with its `.wgsl` beside it: CSZ (camera-space
+//! z), minify (pyramid levels 1..=5), obscurance (one invocation per 2×2 quad, so normals and
+//! the quad filter use the CPU's quad differences), blur H (compute) and blur V (a
+//! full-screen triangle into the R8Unorm target). The RGBA8 intermediates hold
+//! R = visibility, G/B = key hi/lo bytes. Conventions are `sao`'s: view space looks down −Z,
+//! window depth in [0, 1], row 0 at the top.
+//!
+//! Device errors (validation, out of memory, device lost) and missing capabilities
+//! ([`Error::Unsupported`], naming the limit) are typed [`Error`]s, never panics.
+#![warn(missing_docs)]
+#![deny(unsafe_code)]
+
+mod error;
+mod gpu;
+mod pass;
+mod passes;
+pub mod prelude;
+mod readback;
+mod timestamps;
+
+pub use error::{Error, Result};
+pub use gpu::{describe_adapter, GpuFrame, GpuSao, Intermediates, ZLevel};
+pub use pass::{
+    check_device, SaoPass, SaoPassDescriptor, SaoPipelines, SaoTargets, AO_KEY_FORMAT, OUTPUT_FORMAT,
+    Z_FORMAT,
+};
+pub use readback::{read_texture, Readback};

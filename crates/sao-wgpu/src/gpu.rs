@@ -1,0 +1,403 @@
+//! [`GpuSao`], the one-call API for tools (the `sao` command line's `--backend gpu`): it
+//! owns an instance, adapter and device, uploads a CPU depth image, runs [`SaoPass`] and reads
+//! the visibility back, with per-pass GPU times.
+
+use std::sync::{Arc, Mutex};
+
+use sao::constants::Z_LEVELS;
+use sao::{DepthImage, PassTimings, Projection, SaoUniforms, Settings};
+
+use crate::error::{Error, ErrorScopes, Result};
+use crate::pass::{SaoPass, SaoPassDescriptor, SaoPipelines, Z_FORMAT};
+use crate::readback::Readback;
+
+/// Errors the device reported outside any error scope, and whether it was lost.
+#[derive(Debug, Default)]
+struct Health {
+    uncaptured: Mutex<Option<Error>>,
+    lost: Mutex<Option<String>>,
+}
+
+impl Health {
+    fn check(&self) -> Result<()> {
+        if let Some(reason) = self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone() {
+            return Err(Error::DeviceLost(reason));
+        }
+        if let Some(e) = self.uncaptured.lock().unwrap_or_else(|e| e.into_inner()).take() {
+            return Err(e);
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug)]
+struct Frame {
+    pass: SaoPass,
+    upload: wgpu::Texture,
+    upload_view: wgpu::TextureView,
+}
+
+/// One level of the z pyramid read back from the GPU.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZLevel {
+    /// Width in texels.
+    pub width: usize,
+    /// Height in texels.
+    pub height: usize,
+    /// Camera-space z in metres, row-major (`sao::constants::BACKGROUND_Z` for background).
+    pub z: Vec<f32>,
+}
+
+/// The intermediates of one GPU frame, laid out as `sao::Sao`'s accessors lay out the CPU's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Intermediates {
+    /// Levels 0..=MAX_MIP_LEVEL of the z pyramid (level 0 is the CSZ output); as
+    /// `sao::Sao::pyramid().level(i)`.
+    pub pyramid: Vec<ZLevel>,
+    /// Raw obscurance, 8-bit visibility before the blurs; as `sao::Sao::raw_visibility()`.
+    pub raw_visibility: Vec<u8>,
+    /// Packed 16-bit keys (65535 for background and guard band); as `sao::Sao::keys()`.
+    pub keys: Vec<u16>,
+    /// 8-bit visibility after the horizontal blur; as `sao::Sao::blurred_h()`.
+    pub blurred_h: Vec<u8>,
+}
+
+/// What [`GpuSao::compute`] returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpuFrame {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Final visibility as 8-bit unorm, `round(255·v)`, row-major (1 = 255 = unoccluded):
+    /// the R8Unorm texture's bytes; as `sao::Sao::visibility_u8()`.
+    pub visibility: Vec<u8>,
+    /// GPU time per pass from timestamp queries; `None` where the adapter lacks
+    /// `TIMESTAMP_QUERY`.
+    pub timings: Option<PassTimings>,
+    /// Intermediates, when asked for with [`GpuSao::compute_with_intermediates`].
+    pub intermediates: Option<Intermediates>,
+}
+
+impl GpuFrame {
+    /// The visibility as f32 in [0, 1] (`v / 255`).
+    pub fn visibility_f32(&self) -> Vec<f32> {
+        self.visibility
+            .iter()
+            .map(|&v| sao::key::unpack_visibility(v))
+            .collect()
+    }
+}
+
+/// SAO on a GPU in one call per frame, for tools and tests.
+///
+/// ```no_run
+/// use sao::{DepthFormat, DepthImage, Projection, Settings};
+/// let mut gpu = sao_wgpu::GpuSao::new()?; // logs the adapter at info level
+/// let depth = vec![0.5f32; 640 * 360];
+/// let image = DepthImage::new(&depth, 640, 360, DepthFormat::Window)?;
+/// let projection = Projection::perspective(1.0, 640.0 / 360.0, 0.1, 100.0)?;
+/// let frame = gpu.compute(&image, &projection, &Settings::pc())?;
+/// assert_eq!(frame.visibility.len(), 640 * 360); // u8, 255 = unoccluded
+/// if let Some(t) = frame.timings {
+///     println!("GPU: {:?} total, obscurance {:?}", t.total(), t.obscurance);
+/// }
+/// # Ok::<(), sao_wgpu::Error>(())
+/// ```
+///
+/// The context keeps the [`SaoPass`] and the upload texture of the last size, so frames of
+/// the same size allocate only their readback buffers. Errors are the CPU reference's for bad
+/// input (same messages, same first pixel), and typed [`Error`]s for the device.
+#[derive(Debug)]
+pub struct GpuSao {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    pipelines: Arc<SaoPipelines>,
+    health: Arc<Health>,
+    frame: Option<Frame>,
+}
+
+impl GpuSao {
+    /// Creates an instance (backends from `WGPU_BACKEND`, e.g. `vulkan`, through
+    /// `InstanceDescriptor::with_env`), takes the high-performance adapter, logs
+    /// `adapter.get_info()` at info level, and creates a device with the adapter's limits and
+    /// `TIMESTAMP_QUERY` where it has it. [`Error::NoAdapter`] when there is no adapter.
+    pub fn new() -> Result<GpuSao> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))?;
+        let info = adapter.get_info();
+        log::info!("{}", describe_adapter(&info));
+        let downlevel = adapter.get_downlevel_capabilities();
+        if !downlevel.flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS) {
+            return Err(Error::Unsupported {
+                limit: "DownlevelFlags::COMPUTE_SHADERS",
+                required: "compute shaders".into(),
+                available: format!("{:?} without compute shaders", info.backend),
+            });
+        }
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("sao"),
+            required_features: features,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))?;
+        GpuSao::from_device(device, queue, info)
+    }
+
+    /// Wraps an existing device (e.g. an engine's). Builds the pipelines, and installs an
+    /// uncaptured-error handler and a device-lost callback that turn those events into
+    /// [`Error`]s returned by the next call.
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Result<GpuSao> {
+        let health = Arc::new(Health::default());
+        let h = Arc::clone(&health);
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            log::error!("sao-wgpu: uncaptured device error: {e}");
+            let mut slot = h.uncaptured.lock().unwrap_or_else(|e| e.into_inner());
+            slot.get_or_insert(Error::from(e));
+        }));
+        let h = Arc::clone(&health);
+        device.set_device_lost_callback(move |reason, message| {
+            if reason != wgpu::DeviceLostReason::Destroyed {
+                log::error!("sao-wgpu: device lost ({reason:?}): {message}");
+            }
+            *h.lost.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
+        });
+        let pipelines = SaoPipelines::new(&device)?;
+        Ok(GpuSao {
+            device,
+            queue,
+            info,
+            pipelines,
+            health,
+            frame: None,
+        })
+    }
+
+    /// A second context on the same device and pipelines, with its own frame storage (for
+    /// one context per thread; building pipelines again would be slow).
+    pub fn share(&self) -> GpuSao {
+        GpuSao {
+            device: self.device.clone(),
+            queue: self.queue.clone(),
+            info: self.info.clone(),
+            pipelines: Arc::clone(&self.pipelines),
+            health: Arc::clone(&self.health),
+            frame: None,
+        }
+    }
+
+    /// The adapter in use (name, backend, driver).
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    /// One line naming the adapter, backend and driver, as [`GpuSao::new`] logs it.
+    pub fn describe_adapter(&self) -> String {
+        describe_adapter(&self.info)
+    }
+
+    /// The device.
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// The queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// The shared pipelines.
+    pub fn pipelines(&self) -> &Arc<SaoPipelines> {
+        &self.pipelines
+    }
+
+    /// True when frames report per-pass GPU times.
+    pub fn has_timestamps(&self) -> bool {
+        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+    }
+
+    /// Runs SAO on `depth` seen through `projection`: uploads the depth as R32Float, records
+    /// the five passes, reads the 8-bit visibility back, and the per-pass GPU times where
+    /// the adapter has timestamps. Input is validated as the CPU reference validates it
+    /// (settings, size, guard band, every depth value), with the same errors.
+    pub fn compute(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        settings: &Settings,
+    ) -> Result<GpuFrame> {
+        self.run(depth, projection, settings, false)
+    }
+
+    /// [`GpuSao::compute`], also reading back every intermediate (for parity tests and
+    /// debugging; slower).
+    pub fn compute_with_intermediates(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        settings: &Settings,
+    ) -> Result<GpuFrame> {
+        self.run(depth, projection, settings, true)
+    }
+
+    fn run(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        settings: &Settings,
+        intermediates: bool,
+    ) -> Result<GpuFrame> {
+        self.health.check()?;
+        settings.validate()?;
+        depth.check_size()?;
+        let (w, h) = (depth.width, depth.height);
+        validate_depth(depth, projection, settings)?;
+        let scopes = ErrorScopes::push(&self.device);
+        let result = self.run_scoped(depth, projection, settings, intermediates);
+        let scoped = scopes.pop();
+        self.health.check()?;
+        scoped?;
+        let (visibility, timings, inter) = result?;
+        debug_assert_eq!(visibility.len(), w * h);
+        Ok(GpuFrame {
+            width: w,
+            height: h,
+            visibility,
+            timings,
+            intermediates: inter,
+        })
+    }
+
+    fn ensure_frame(&mut self, depth: &DepthImage<'_>, settings: &Settings) -> Result<&mut Frame> {
+        let size = (depth.width as u32, depth.height as u32);
+        let reuse = matches!(&self.frame, Some(f) if f.pass.size() == size);
+        if reuse {
+            let frame = self.frame.as_mut().expect("checked above");
+            frame.pass.set_settings(*settings)?;
+            frame.pass.set_depth_format(depth.format);
+        } else {
+            self.frame = None; // drop the old size first
+            let mut desc = SaoPassDescriptor::new(size.0, size.1, *settings);
+            desc.depth_format = depth.format;
+            let pass = SaoPass::with_pipelines(&self.device, &self.queue, Arc::clone(&self.pipelines), desc)?;
+            let upload = self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("sao.depth_upload"),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: Z_FORMAT,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            let upload_view = upload.create_view(&Default::default());
+            self.frame = Some(Frame {
+                pass,
+                upload,
+                upload_view,
+            });
+        }
+        Ok(self.frame.as_mut().expect("set above"))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn run_scoped(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        settings: &Settings,
+        intermediates: bool,
+    ) -> Result<(Vec<u8>, Option<PassTimings>, Option<Intermediates>)> {
+        let device = self.device.clone();
+        let queue = self.queue.clone();
+        let frame = self.ensure_frame(depth, settings)?;
+        let (w, h) = (depth.width as u32, depth.height as u32);
+        queue.write_texture(
+            frame.upload.as_image_copy(),
+            bytemuck::cast_slice(depth.data),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * w),
+                rows_per_image: Some(h),
+            },
+            frame.upload.size(),
+        );
+        let mut encoder =
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sao") });
+        frame.pass.encode(&mut encoder, &frame.upload_view, projection)?;
+        let mut readback = Readback::new();
+        let targets = frame.pass.targets();
+        let vis = readback.copy(&device, &mut encoder, targets.visibility(), 0)?;
+        let mut extra = None;
+        if intermediates {
+            let mips = targets.pyramid().mip_level_count();
+            let levels: Vec<usize> = (0..Z_LEVELS as u32)
+                .map(|i| readback.copy(&device, &mut encoder, targets.pyramid(), i.min(mips - 1)))
+                .collect::<Result<_>>()?;
+            let raw = readback.copy(&device, &mut encoder, targets.raw_ao_key(), 0)?;
+            let blurred = readback.copy(&device, &mut encoder, targets.blurred_ao_key(), 0)?;
+            extra = Some((levels, raw, blurred));
+        }
+        queue.submit([encoder.finish()]);
+        let mut bytes = readback.finish(&device)?;
+        let timings = frame.pass.read_timings()?;
+        let visibility = std::mem::take(&mut bytes[vis]);
+        let inter = extra.map(|(levels, raw, blurred)| {
+            let pyramid = levels
+                .iter()
+                .enumerate()
+                .map(|(i, &index)| ZLevel {
+                    width: (w >> i).max(1) as usize,
+                    height: (h >> i).max(1) as usize,
+                    z: bytemuck::pod_collect_to_vec(&bytes[index]),
+                })
+                .collect();
+            let raw = &bytes[raw];
+            Intermediates {
+                pyramid,
+                raw_visibility: raw.chunks_exact(4).map(|t| t[0]).collect(),
+                keys: raw
+                    .chunks_exact(4)
+                    .map(|t| u16::from_be_bytes([t[1], t[2]]))
+                    .collect(),
+                blurred_h: bytes[blurred].chunks_exact(4).map(|t| t[0]).collect(),
+            }
+        });
+        Ok((visibility, timings, inter))
+    }
+}
+
+/// Checks every depth value as the CPU's CSZ pass does, returning its error for the first bad
+/// pixel in row-major order.
+fn validate_depth(depth: &DepthImage<'_>, projection: &Projection, settings: &Settings) -> Result<()> {
+    let u = SaoUniforms::new(
+        settings,
+        projection,
+        depth.width as u32,
+        depth.height as u32,
+        depth.format,
+    );
+    for (y, row) in depth.data.chunks_exact(depth.width).enumerate() {
+        for (x, &v) in row.iter().enumerate() {
+            sao::csz::csz_value(&u, depth.format, v, x, y)?;
+        }
+    }
+    Ok(())
+}
+
+/// "adapter NAME (BACKEND, DEVICE_TYPE, driver DRIVER INFO)".
+pub fn describe_adapter(info: &wgpu::AdapterInfo) -> String {
+    format!(
+        "sao-wgpu adapter: {} ({:?}, {:?}, driver {} {})",
+        info.name, info.backend, info.device_type, info.driver, info.driver_info
+    )
+}

@@ -1,0 +1,102 @@
+// Passes 4 and 5, the separable bilateral blur (DESIGN.md §3.4; sao::blur, followed
+// operation for operation).
+//
+// Bindings (@group(0)), in the order blur.rs lists them:
+//   0  u        SaoUniforms                       uniform
+//   1  src      texture_2d<f32>                   RGBA8 AO + key: R = visibility, G/B = key
+//   2  dst      texture_storage_2d<rgba8unorm>    horizontal pass only: AO + key out
+//
+// blur_h is a compute pass (WORKGROUP_SIZE² per workgroup, one invocation per pixel) that
+// writes the RGBA8 intermediate. blur_v runs as a full-screen triangle into the R8Unorm
+// visibility target: r8unorm is not a storage format in core WebGPU, but it is always a
+// render target. Each pixel reads 2·blur_radius + 1 taps along one row or column, which the
+// texture cache serves; a shared-memory row would save little at radius 4, stride 2.
+// A blur radius of 0 copies its input; background and guard-band pixels (key = KEY_MAX) pass
+// through; taps outside the image clamp to its edge; the key travels with the value.
+
+@group(0) @binding(0) var<uniform> u: SaoUniforms;
+@group(0) @binding(1) var src: texture_2d<f32>;
+
+struct Texel {
+    visibility: u32,
+    key: u32,
+}
+
+fn byte_of(x: f32) -> u32 {
+    return u32(round(x * 255.0));
+}
+
+fn load_texel(p: vec2<i32>) -> Texel {
+    let t = textureLoad(src, p, 0);
+    return Texel(byte_of(t.x), byte_of(t.y) * 256u + byte_of(t.z));
+}
+
+// sao::key::unpack_visibility and unpack_key.
+fn unpack_visibility(v: u32) -> f32 {
+    return f32(v) / 255.0;
+}
+
+fn unpack_key(k: u32) -> f32 {
+    return f32(k) / 65535.0;
+}
+
+// The blurred visibility of pixel p along `axis` ((1, 0) or (0, 1)), before rounding.
+fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
+    let c = load_texel(p);
+    let centre = unpack_visibility(c.visibility);
+    if c.key == KEY_MAX || u.blur_radius == 0u {
+        return centre;
+    }
+    let key_c = unpack_key(c.key);
+    let edge = BLUR_EDGE_SCALE * u.sharpness;
+    let radius = i32(u.blur_radius);
+    let stride = i32(u.blur_stride);
+    let last = vec2<i32>(u.size) - 1;
+    var gauss = BLUR_GAUSSIAN;
+    var sum = 0.0;
+    var total = 0.0;
+    for (var r = -radius; r <= radius; r++) {
+        let t = clamp(p + axis * (r * stride), vec2<i32>(0), last);
+        let tap = load_texel(t);
+        let weight = (BLUR_WEIGHT_FLOOR + gauss[abs(r)])
+            * max(1.0 - edge * abs(unpack_key(tap.key) - key_c), 0.0);
+        sum += weight * unpack_visibility(tap.visibility);
+        total += weight;
+    }
+    return sum / (total + BLUR_WEIGHT_EPSILON);
+}
+
+// round(255·a) with ties away from zero, as sao::key::pack_visibility.
+fn pack_visibility(a: f32) -> u32 {
+    let x = clamp(a, 0.0, 1.0) * 255.0;
+    let f = floor(x);
+    return u32(select(f, f + 1.0, x - f >= 0.5));
+}
+
+@group(0) @binding(2) var dst: texture_storage_2d<rgba8unorm, write>;
+
+@compute @workgroup_size(WORKGROUP_SIZE, WORKGROUP_SIZE)
+fn blur_h(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if gid.x >= u.size.x || gid.y >= u.size.y {
+        return;
+    }
+    let p = vec2<i32>(gid.xy);
+    let v = pack_visibility(blur_pixel(p, vec2<i32>(1, 0)));
+    let key = load_texel(p).key;
+    let texel = vec4<f32>(f32(v), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
+    textureStore(dst, p, texel);
+}
+
+@vertex
+fn fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    // One triangle covering the viewport: (-1, -1), (3, -1), (-1, 3).
+    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    return vec4<f32>(xy, 0.0, 1.0);
+}
+
+@fragment
+fn blur_v(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = vec2<i32>(frag.xy);
+    let v = pack_visibility(blur_pixel(p, vec2<i32>(0, 1)));
+    return vec4<f32>(f32(v) / 255.0, 0.0, 0.0, 1.0);
+}

@@ -1,0 +1,65 @@
+//! Pass 2, the z pyramid (DESIGN.md §3.2), driving `minify.wgsl`: one dispatch per level
+//! 1..=5, each reading the level below through a single-mip view.
+
+use super::{compute_pipeline, groups, shader, storage_entry, texture_entry};
+
+/// Layout and pipeline of the minify pass.
+#[derive(Debug)]
+pub(crate) struct MinifyPass {
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
+}
+
+impl MinifyPass {
+    pub(crate) fn new(device: &wgpu::Device) -> MinifyPass {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sao.minify"),
+            entries: &[
+                texture_entry(
+                    0,
+                    wgpu::ShaderStages::COMPUTE,
+                    wgpu::TextureSampleType::Float { filterable: false },
+                ),
+                storage_entry(1, wgpu::TextureFormat::R32Float),
+            ],
+        });
+        let module = shader(device, "sao.minify", include_str!("minify.wgsl"));
+        let pipeline = compute_pipeline(device, "sao.minify", &layout, &module, "minify", &[]);
+        MinifyPass { layout, pipeline }
+    }
+
+    /// The bind group that builds level `i + 1` from level `i`.
+    pub(crate) fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        src: &wgpu::TextureView,
+        dst: &wgpu::TextureView,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sao.minify"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(src),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(dst),
+                },
+            ],
+        })
+    }
+
+    /// Records one level; `dst_size` is that level's size.
+    pub(crate) fn record(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        bind_group: &wgpu::BindGroup,
+        dst_size: (u32, u32),
+    ) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.dispatch_workgroups(groups(dst_size.0), groups(dst_size.1), 1);
+    }
+}

@@ -1,0 +1,24 @@
+// Pass 2, one level of the z pyramid by rotated-grid subsampling (DESIGN.md §3.2;
+// sao::pyramid). Dispatched once per level 1..=5, one invocation per destination texel.
+//
+// Bindings (@group(0)), in the order minify.rs lists them:
+//   0  src  texture_2d<f32>                  level i (a single-mip view)
+//   1  dst  texture_storage_2d<r32float>     level i + 1
+//
+// Workgroup WORKGROUP_SIZE²; a point fetch per texel, so no shared memory. The level sizes
+// come from the views themselves (max(1, ⌊size/2⌋), as wgpu sizes mips).
+
+@group(0) @binding(0) var src: texture_2d<f32>;
+@group(0) @binding(1) var dst: texture_storage_2d<r32float, write>;
+
+@compute @workgroup_size(WORKGROUP_SIZE, WORKGROUP_SIZE)
+fn minify(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let p = gid.xy;
+    let dst_size = textureDimensions(dst);
+    if p.x >= dst_size.x || p.y >= dst_size.y {
+        return;
+    }
+    let src_size = textureDimensions(src);
+    let s = min(2u * p + vec2<u32>(p.y & 1u, p.x & 1u), src_size - 1u);
+    textureStore(dst, vec2<i32>(p), textureLoad(src, vec2<i32>(s), 0));
+}

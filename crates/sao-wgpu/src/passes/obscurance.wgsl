@@ -1,0 +1,298 @@
+// Pass 3, raw obscurance (DESIGN.md §3.3; sao::obscurance, whose scalar reference this
+// follows operation for operation: same f32 formulas in the same order).
+//
+// Bindings (@group(0)), in the order obscurance.rs lists them:
+//   0  u          SaoUniforms                         uniform
+//   1  taps       array<SpiralTap, MAX_SAMPLES>       uniform (the first u.samples are used)
+//   2  z_pyramid  texture_2d<f32>                     all levels of the z pyramid
+//   3  ao_key     texture_storage_2d<rgba8unorm>      R = visibility, G/B = key hi/lo bytes
+//
+// One invocation owns a 2×2 quad (quads start at even x and y), as a fragment shader's quad
+// does: the normal comes from the quad's fine derivatives and the quad filter averages the
+// quad's pairs, with exactly the differences the CPU reference uses. A workgroup of
+// WORKGROUP_SIZE² invocations covers a 16×16 pixel tile. No shared memory: the spiral's taps
+// land up to hundreds of pixels away, and the z pyramid exists precisely to keep those
+// fetches cache-local, so the texture cache serves them better than any tile we could stage.
+//
+// The falloff kernel is an override constant (one pipeline per kernel), so the tap loop
+// carries no kernel switch.
+
+override FALLOFF: u32 = FALLOFF_B;
+
+@group(0) @binding(0) var<uniform> u: SaoUniforms;
+@group(0) @binding(1) var<uniform> taps: array<SpiralTap, MAX_SAMPLES>;
+@group(0) @binding(2) var z_pyramid: texture_2d<f32>;
+@group(0) @binding(3) var ao_key: texture_storage_2d<rgba8unorm, write>;
+
+const I32_MAX: i32 = 2147483647i;
+
+// Size of pyramid level m: max(1, size >> m) per axis, as sao::pyramid sizes its levels.
+fn level_size(m: u32) -> vec2<i32> {
+    return max(vec2<i32>(1), vec2<i32>(u.size >> vec2<u32>(m)));
+}
+
+// A z read from the pyramid and the level-0 pixel it came from.
+struct Tap {
+    z: f32,
+    source: vec2<i32>,
+}
+
+// z at texel p of pyramid level m, the coordinates clamped to that level, and the level-0
+// pixel that texel copies (sao::pyramid::ZPyramid::fetch and source_pixel): the rotated-grid
+// offsets and edge clamps of the minify pass followed down the levels. A pyramid texture
+// with fewer than MAX_MIP_LEVEL + 1 mips (images under 32 px on their long side) ends in a
+// 1×1 level, which every higher level of the CPU pyramid equals, texel and source alike.
+fn fetch_tap(m: u32, p: vec2<i32>, last_level: u32) -> Tap {
+    let level = min(m, last_level);
+    var s = clamp(p, vec2<i32>(0), level_size(level) - 1);
+    let z = textureLoad(z_pyramid, s, level).x;
+    for (var l = i32(level) - 1; l >= 0; l--) {
+        let size = level_size(u32(l));
+        s = min(2 * s + vec2<i32>(s.y & 1, s.x & 1), size - 1);
+    }
+    return Tap(z, s);
+}
+
+// z of level-0 pixel p, clamped to the image.
+fn fetch_z0(p: vec2<i32>) -> f32 {
+    return textureLoad(z_pyramid, clamp(p, vec2<i32>(0), vec2<i32>(u.size) - 1), 0).x;
+}
+
+// View-space position of screen point s at camera-space z (SaoUniforms::position).
+fn position(sx: f32, sy: f32, z: f32) -> vec3<f32> {
+    let x = sx * u.proj_info.x + u.proj_info.z;
+    let y = sy * u.proj_info.y + u.proj_info.w;
+    if (u.flags & FLAG_ORTHOGRAPHIC) != 0u {
+        return vec3<f32>(x, y, z);
+    }
+    return vec3<f32>(z * x, z * y, z);
+}
+
+fn dot3(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    // Left to right, as the CPU's dot; the builtin may reorder.
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+// normalize(cross(dy, dx)), facing the camera (obscurance::normal_from_derivatives).
+fn normal_from_derivatives(dy: vec3<f32>, dx: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(
+        dy.y * dx.z - dy.z * dx.y,
+        dy.z * dx.x - dy.x * dx.z,
+        dy.x * dx.y - dy.y * dx.x,
+    );
+    let len = sqrt(dot3(c, c));
+    if len > 0.0 {
+        return vec3<f32>(c.x / len, c.y / len, c.z / len);
+    }
+    return vec3<f32>(0.0, 0.0, 1.0);
+}
+
+// clamp(⌊log2(ssR)⌋ − LOG_MAX_OFFSET, 0, MAX_MIP_LEVEL) with ⌊log2⌋ the float's exponent,
+// exactly as sao::obscurance::mip_level (0 below one pixel).
+fn mip_level(ss_r: f32) -> u32 {
+    let exponent = i32((bitcast<u32>(ss_r) >> 23u) & 0xffu) - 127;
+    return u32(clamp(exponent - LOG_MAX_OFFSET, 0i, i32(MAX_MIP_LEVEL)));
+}
+
+// (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn: the core's branch-free
+// polynomial (sao::obscurance::cos_sin_turns), not the GPU's sin/cos, so both sides agree
+// to the bit. Quadrant from the top bits, offset in [−π/4, π/4), degree-8/9 Taylor terms
+// with the coefficients the prelude carries.
+fn cos_sin_turns(turns: u32) -> vec2<f32> {
+    let shifted = turns + (1u << 29u);
+    let quadrant = shifted >> 30u;
+    let offset = i32(shifted & 0x3fffffffu) - (1i << 29u);
+    let a = f32(offset) * TURN_TO_RADIANS;
+    let a2 = a * a;
+    let s = a * (1.0 + a2 * (SIN_C3 + a2 * (SIN_C5 + a2 * (SIN_C7 + a2 * SIN_C9))));
+    let c = 1.0 + a2 * (-0.5 + a2 * (COS_C4 + a2 * (COS_C6 + a2 * COS_C8)));
+    switch quadrant {
+        case 0u: { return vec2<f32>(c, s); }
+        case 1u: { return vec2<f32>(-s, c); }
+        case 2u: { return vec2<f32>(-c, -s); }
+        default: { return vec2<f32>(s, -c); }
+    }
+}
+
+fn falloff(vv: f32, vn: f32) -> f32 {
+    switch FALLOFF {
+        case FALLOFF_A: {
+            let inside = select(0.0, 1.0, vv < u.radius_sq);
+            return inside * max((vn - u.bias) / (EPSILON + vv), 0.0) * u.radius_sq * 0.6;
+        }
+        case FALLOFF_B: {
+            let f = max(u.radius_sq - vv, 0.0);
+            return f * f * f * max((vn - u.bias) / (EPSILON + vv), 0.0);
+        }
+        case FALLOFF_C: {
+            return 4.0 * max(1.0 - vv * u.inv_radius_sq, 0.0) * max(vn - u.bias, 0.0);
+        }
+        default: {
+            let inside = select(0.0, 1.0, vv < u.radius_sq);
+            return 2.0 * inside * max(vn - u.bias, 0.0);
+        }
+    }
+}
+
+// x + offset, saturating at i32::MAX as Rust's saturating_add (x ≥ 0 here).
+fn saturating_add(x: i32, offset: i32) -> i32 {
+    if offset > 0 && x > I32_MAX - offset {
+        return I32_MAX;
+    }
+    return x + offset;
+}
+
+// Unfiltered visibility of pixel (x, y) with position c and normal n (pixel_visibility).
+fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32) -> f32 {
+    var disk: f32;
+    if (u.flags & FLAG_ORTHOGRAPHIC) != 0u {
+        disk = u.proj_scale * u.radius;
+    } else {
+        disk = -u.proj_scale * u.radius / c.z;
+    }
+    // The HPG12 hash (3x) XOR (y + x·y), wrapping, and φ = 2π·(h·HASH_MULTIPLIER mod 2³²)/2³².
+    let ux = u32(x);
+    let uy = u32(y);
+    let turns = ((3u * ux) ^ (uy + ux * uy)) * HASH_MULTIPLIER;
+    let cs = cos_sin_turns(turns);
+    let cos_phi = cs.x;
+    let sin_phi = cs.y;
+    let use_mip = (u.flags & FLAG_USE_MIP) != 0u;
+    var sum = 0.0;
+    for (var i = 0u; i < u.samples; i++) {
+        let t = taps[i];
+        let dir_x = t.cos * cos_phi - t.sin * sin_phi;
+        let dir_y = t.sin * cos_phi + t.cos * sin_phi;
+        let ss_r = t.alpha * disk;
+        // Truncation toward zero, saturating, as Rust's `as i32`.
+        let px = saturating_add(x, i32(ss_r * dir_x));
+        let py = saturating_add(y, i32(ss_r * dir_y));
+        var m = 0u;
+        if use_mip {
+            m = mip_level(ss_r);
+        }
+        let tap = fetch_tap(m, vec2<i32>(px >> m, py >> m), last_level);
+        // Q is rebuilt at the centre of the level-0 pixel whose z was read, so every tap is
+        // a real surface point (the core crate's departure from DESIGN §3.3, documented in
+        // sao::obscurance).
+        let q = position(f32(tap.source.x) + 0.5, f32(tap.source.y) + 0.5, tap.z);
+        let v = q - c;
+        sum += falloff(dot3(v, v), dot3(v, n));
+    }
+    return max(1.0 - sum * u.obscurance_scale, 0.0);
+}
+
+// round(x) with ties away from zero, as Rust's f32::round, for x ≥ 0 (WGSL's round() ties
+// to even, and floor(x + 0.5) is wrong just below ½).
+fn round_half_up(x: f32) -> f32 {
+    let f = floor(x);
+    return select(f, f + 1.0, x - f >= 0.5);
+}
+
+fn pack_visibility(a: f32) -> u32 {
+    return u32(round_half_up(clamp(a, 0.0, 1.0) * 255.0));
+}
+
+fn pack_key(z: f32) -> u32 {
+    let key = clamp(z / u.key_far_z, 0.0, 1.0);
+    return u32(round_half_up(key * 65535.0));
+}
+
+fn store(p: vec2<i32>, visibility: u32, key: u32) {
+    // Each channel holds an exact k/255, so the unorm store keeps the byte exactly.
+    let texel = vec4<f32>(f32(visibility), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
+    textureStore(ao_key, p, texel);
+}
+
+fn in_interior(p: vec2<i32>) -> bool {
+    let g = i32(u.guard_band);
+    let size = vec2<i32>(u.size);
+    return p.x >= g && p.y >= g && p.x < size.x - g && p.y < size.y - g;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE, WORKGROUP_SIZE)
+fn obscurance(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let w = i32(u.size.x);
+    let h = i32(u.size.y);
+    let x0 = 2 * i32(gid.x);
+    let y0 = 2 * i32(gid.y);
+    if x0 >= w || y0 >= h {
+        return;
+    }
+    var pix = array<vec2<i32>, 4>(
+        vec2<i32>(x0, y0),
+        vec2<i32>(x0 + 1, y0),
+        vec2<i32>(x0, y0 + 1),
+        vec2<i32>(x0 + 1, y0 + 1),
+    );
+    var any_interior = false;
+    for (var i = 0; i < 4; i++) {
+        if pix[i].x < w && pix[i].y < h && in_interior(pix[i]) {
+            any_interior = true;
+        }
+    }
+    if !any_interior {
+        // Guard band: unoccluded, background key, so the blur never draws from it.
+        for (var i = 0; i < 4; i++) {
+            if pix[i].x < w && pix[i].y < h {
+                store(pix[i], 255u, KEY_MAX);
+            }
+        }
+        return;
+    }
+    let last_level = textureNumLevels(z_pyramid) - 1u;
+    // Positions of the quad's pixel centres; z reads clamp, positions do not.
+    var p: array<vec3<f32>, 4>;
+    for (var i = 0; i < 4; i++) {
+        let z = fetch_z0(pix[i]);
+        p[i] = position(f32(pix[i].x) + 0.5, f32(pix[i].y) + 0.5, z);
+    }
+    let dx = array<vec3<f32>, 2>(p[1] - p[0], p[3] - p[2]); // per quad row
+    let dy = array<vec3<f32>, 2>(p[2] - p[0], p[3] - p[1]); // per quad column
+    var a = array<f32, 4>(1.0, 1.0, 1.0, 1.0);
+    for (var i = 0; i < 4; i++) {
+        let qx = i & 1;
+        let qy = i >> 1u;
+        if pix[i].x >= w || pix[i].y >= h || p[i].z <= BACKGROUND_Z {
+            continue;
+        }
+        let n = normal_from_derivatives(dy[qx], dx[qy]);
+        a[i] = pixel_visibility(pix[i].x, pix[i].y, p[i], n, last_level);
+    }
+    if (u.flags & FLAG_QUAD_FILTER) != 0u {
+        // A −= dA·((x & 1) − ½) per pair whose |dz| < QUAD_FILTER_MAX_DZ and whose partner
+        // lies inside the image; horizontal pairs first, then vertical on those results.
+        if x0 + 1 < w {
+            for (var row = 0; row < 2; row++) {
+                if abs(dx[row].z) < QUAD_FILTER_MAX_DZ {
+                    let i0 = 2 * row;
+                    let i1 = 2 * row + 1;
+                    let da = a[i1] - a[i0];
+                    a[i0] -= da * -0.5;
+                    a[i1] -= da * 0.5;
+                }
+            }
+        }
+        if y0 + 1 < h {
+            for (var col = 0; col < 2; col++) {
+                if abs(dy[col].z) < QUAD_FILTER_MAX_DZ {
+                    let i0 = col;
+                    let i1 = col + 2;
+                    let da = a[i1] - a[i0];
+                    a[i0] -= da * -0.5;
+                    a[i1] -= da * 0.5;
+                }
+            }
+        }
+    }
+    for (var i = 0; i < 4; i++) {
+        if pix[i].x >= w || pix[i].y >= h {
+            continue;
+        }
+        if !in_interior(pix[i]) || p[i].z <= BACKGROUND_Z {
+            store(pix[i], 255u, KEY_MAX);
+        } else {
+            store(pix[i], pack_visibility(a[i]), pack_key(p[i].z));
+        }
+    }
+}

@@ -1,0 +1,831 @@
+//! GPU equals CPU: every pass of sao-wgpu against the `sao` reference, on the adapter found
+//! (CI: Mesa lavapipe with `WGPU_BACKEND=vulkan`).
+//!
+//! Tolerances (DESIGN.md §5, as the issue states them): camera-space z and every pyramid
+//! level to relative 1e-6; raw visibility and the output of each blur max |Δ| ≤ 2/255 and
+//! mean |Δ| ≤ 0.25/255; keys exact. Without an adapter the tests say so and pass, unless
+//! `SAO_REQUIRE_GPU=1`, where they fail. One device is shared by all tests (creating one
+//! per test is slow on lavapipe); each test takes its own context on it.
+
+use std::sync::OnceLock;
+
+use glam::DVec3;
+use sao::{ClipDepth, DepthFormat, DepthImage, Falloff, Intrinsics, Projection, Sao, Settings};
+use sao_wgpu::{Error, GpuSao, SaoPass, SaoPassDescriptor};
+
+const MAX_DIFF: u32 = 2;
+const MEAN_DIFF: f64 = 0.25;
+const Z_REL: f32 = 1e-6;
+
+fn gpu() -> Option<GpuSao> {
+    static BASE: OnceLock<Option<GpuSao>> = OnceLock::new();
+    let base = BASE.get_or_init(|| match GpuSao::new() {
+        Ok(g) => {
+            eprintln!("{}", g.describe_adapter());
+            Some(g)
+        }
+        Err(e @ Error::NoAdapter(_)) => {
+            if std::env::var("SAO_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("SAO_REQUIRE_GPU=1 but no GPU adapter: {e}");
+            }
+            None
+        }
+        Err(e) => panic!("a GPU adapter exists but SAO could not start on it: {e}"),
+    });
+    match base {
+        Some(g) => Some(g.share()),
+        None => {
+            eprintln!("skipped: no GPU adapter (set SAO_REQUIRE_GPU=1 to fail instead)");
+            None
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Scenes, ray-cast in view space.
+
+#[derive(Clone, Copy)]
+enum Shape {
+    /// Points p with n·p = d (seen from either side).
+    Plane {
+        n: DVec3,
+        d: f64,
+    },
+    Box {
+        min: DVec3,
+        max: DVec3,
+    },
+}
+
+impl Shape {
+    fn plane(point: DVec3, normal: DVec3) -> Shape {
+        let n = normal.normalize();
+        Shape::Plane { n, d: n.dot(point) }
+    }
+
+    fn hit(&self, o: DVec3, dir: DVec3) -> Option<f64> {
+        match *self {
+            Shape::Plane { n, d } => {
+                let denom = n.dot(dir);
+                let t = (d - n.dot(o)) / denom;
+                (denom.abs() > 1e-12 && t > 1e-9).then_some(t)
+            }
+            Shape::Box { min, max } => {
+                let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+                for a in 0..3 {
+                    let inv = 1.0 / dir[a];
+                    let (t0, t1) = ((min[a] - o[a]) * inv, (max[a] - o[a]) * inv);
+                    lo = lo.max(t0.min(t1));
+                    hi = hi.min(t0.max(t1));
+                }
+                (lo <= hi && lo > 1e-9).then_some(lo)
+            }
+        }
+    }
+}
+
+fn planes() -> Vec<Shape> {
+    vec![
+        Shape::plane(DVec3::new(0.0, -1.0, 0.0), DVec3::Y),
+        Shape::plane(DVec3::new(0.0, 0.0, -9.0), DVec3::Z),
+    ]
+}
+
+fn crease() -> Vec<Shape> {
+    // A floor meeting an oblique wall: a concave crease across the image.
+    vec![
+        Shape::plane(DVec3::new(0.0, -1.0, 0.0), DVec3::new(0.0, 1.0, 0.15)),
+        Shape::plane(DVec3::new(1.0, 0.0, -5.0), DVec3::new(-0.6, 0.1, 0.8)),
+    ]
+}
+
+fn boxes() -> Vec<Shape> {
+    let b = |x: f64, z: f64, s: f64, h: f64| Shape::Box {
+        min: DVec3::new(x - s, -1.0, z - s),
+        max: DVec3::new(x + s, -1.0 + h, z + s),
+    };
+    vec![
+        Shape::plane(DVec3::new(0.0, -1.0, 0.0), DVec3::Y),
+        Shape::plane(DVec3::new(0.0, 0.0, -12.0), DVec3::Z),
+        b(-1.2, -5.0, 0.6, 1.5),
+        b(0.9, -4.0, 0.4, 0.8),
+        b(0.2, -7.0, 1.0, 2.5),
+        Shape::Box {
+            min: DVec3::new(-3.0, 1.2, -6.0),
+            max: DVec3::new(3.0, 1.6, -3.5),
+        },
+    ]
+}
+
+/// Depth of `shapes` seen through `p` at w×h in `format`; no hit (or beyond `far`) is
+/// background.
+fn render(shapes: &[Shape], p: &Projection, w: usize, h: usize, format: DepthFormat, far: f64) -> Vec<f32> {
+    let mut out = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let s = [x as f64 + 0.5, y as f64 + 0.5];
+            let (o, dir) = p.view_ray(s, w as u32, h as u32);
+            let t = shapes
+                .iter()
+                .filter_map(|sh| sh.hit(o, dir))
+                .fold(f64::INFINITY, f64::min);
+            let point = o + dir * t;
+            let hit = t.is_finite() && -point.z < far;
+            out.push(match (format, hit) {
+                (DepthFormat::Window, false) => p.clear_depth(),
+                (_, false) => 0.0,
+                (DepthFormat::Window, true) => p.depth_from_z(point.z) as f32,
+                (DepthFormat::Linear, true) => -point.z as f32,
+                (DepthFormat::Distance, true) => (point - o).length() as f32,
+            });
+        }
+    }
+    out
+}
+
+/// Linear depth in [1, 9] m from a fixed-seed LCG, 10 % of pixels missing (0).
+fn random_depth(w: usize, h: usize, seed: u64) -> Vec<f32> {
+    let mut state = seed;
+    (0..w * h)
+        .map(|_| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (state >> 40) as f32 / (1u64 << 24) as f32;
+            if u < 0.1 {
+                0.0
+            } else {
+                1.0 + 8.0 * (u - 0.1) / 0.9
+            }
+        })
+        .collect()
+}
+
+fn standard(w: usize, h: usize) -> Projection {
+    Projection::perspective(60f64.to_radians(), w as f64 / h as f64, 0.1, 100.0).unwrap()
+}
+
+fn projections(w: usize, h: usize) -> Vec<(&'static str, Projection)> {
+    let aspect = w as f64 / h as f64;
+    let fovy = 60f64.to_radians();
+    let gl = {
+        let (n, f) = (0.1, 100.0);
+        let t = 1.0 / (fovy / 2.0).tan();
+        glam::DMat4::from_cols(
+            glam::DVec4::new(t / aspect, 0.0, 0.0, 0.0),
+            glam::DVec4::new(0.0, t, 0.0, 0.0),
+            glam::DVec4::new(0.0, 0.0, (f + n) / (n - f), -1.0),
+            glam::DVec4::new(0.0, 0.0, 2.0 * f * n / (n - f), 0.0),
+        )
+    };
+    let k = Intrinsics {
+        fx: 0.9 * w as f64,
+        fy: 0.85 * w as f64,
+        cx: 0.47 * w as f64,
+        cy: 0.55 * h as f64,
+        width: w as u32,
+        height: h as u32,
+    };
+    vec![
+        ("standard", standard(w, h)),
+        (
+            "reversed",
+            Projection::perspective_reversed(fovy, aspect, 0.1, 100.0).unwrap(),
+        ),
+        (
+            "infinite",
+            Projection::perspective_infinite(fovy, aspect, 0.1).unwrap(),
+        ),
+        (
+            "infinite reversed",
+            Projection::perspective_infinite_reversed(fovy, aspect, 0.1).unwrap(),
+        ),
+        (
+            "opengl",
+            Projection::from_matrix_f64(gl, ClipDepth::NegOneToOne).unwrap(),
+        ),
+        (
+            "intrinsics",
+            Projection::from_intrinsics(&k, 0.1, 100.0, false).unwrap(),
+        ),
+        (
+            "orthographic",
+            Projection::orthographic(6.0, aspect, 0.5, 50.0, false).unwrap(),
+        ),
+        (
+            "orthographic reversed",
+            Projection::orthographic(6.0, aspect, 0.5, 50.0, true).unwrap(),
+        ),
+    ]
+}
+
+// ---------------------------------------------------------------------------------------
+// Comparison.
+
+/// max and mean |Δ| of two 8-bit images, in 1/255 units.
+fn byte_diff(gpu: &[u8], cpu: &[u8]) -> (u32, f64, usize) {
+    assert_eq!(gpu.len(), cpu.len());
+    let mut max = 0;
+    let mut sum = 0u64;
+    let mut worst = 0;
+    for (i, (&a, &b)) in gpu.iter().zip(cpu).enumerate() {
+        let d = (a as i32 - b as i32).unsigned_abs();
+        if d > max {
+            max = d;
+            worst = i;
+        }
+        sum += d as u64;
+    }
+    (max, sum as f64 / gpu.len().max(1) as f64, worst)
+}
+
+/// Runs `settings` on both paths and checks every pass; returns a one-line summary.
+fn check(
+    gpu: &mut GpuSao,
+    name: &str,
+    image: &DepthImage<'_>,
+    p: &Projection,
+    settings: &Settings,
+) -> String {
+    let mut cpu = Sao::new(*settings).unwrap();
+    cpu.compute(image, p).unwrap();
+    let frame = gpu.compute_with_intermediates(image, p, settings).unwrap();
+    let g = frame.intermediates.as_ref().unwrap();
+    let (w, h) = (image.width, image.height);
+    assert_eq!((frame.width, frame.height), (w, h));
+
+    let mut z_rel = 0.0f32;
+    for (level, gl) in g.pyramid.iter().enumerate() {
+        let cl = cpu.pyramid().level(level);
+        assert_eq!(
+            (gl.width, gl.height),
+            cpu.pyramid().size(level),
+            "{name}: level {level} size"
+        );
+        for (i, (&a, &b)) in gl.z.iter().zip(cl).enumerate() {
+            let rel = (a - b).abs() / b.abs();
+            assert!(
+                rel <= Z_REL,
+                "{name}: z level {level} texel ({}, {}): gpu {a} cpu {b} (rel {rel:e})",
+                i % gl.width,
+                i / gl.width
+            );
+            z_rel = z_rel.max(rel);
+        }
+    }
+    if let Some(i) = g.keys.iter().zip(cpu.keys()).position(|(a, b)| a != b) {
+        panic!(
+            "{name}: key at ({}, {}): gpu {} cpu {}",
+            i % w,
+            i / w,
+            g.keys[i],
+            cpu.keys()[i]
+        );
+    }
+    let mut line = format!("{name}: z rel {z_rel:.1e}, keys exact");
+    for (pass, gpu_bytes, cpu_bytes) in [
+        ("raw", &g.raw_visibility[..], cpu.raw_visibility()),
+        ("blur_h", &g.blurred_h[..], cpu.blurred_h()),
+        ("final", &frame.visibility[..], cpu.visibility_u8()),
+    ] {
+        let (max, mean, worst) = byte_diff(gpu_bytes, cpu_bytes);
+        line += &format!(", {pass} max {max} mean {mean:.4}");
+        assert!(
+            max <= MAX_DIFF && mean <= MEAN_DIFF,
+            "{name}: {pass} max |Δ| {max}/255 (worst at ({}, {}): gpu {} cpu {}), mean {mean:.4}/255; \
+             tolerance max {MAX_DIFF}, mean {MEAN_DIFF}",
+            worst % w,
+            worst / w,
+            gpu_bytes[worst],
+            cpu_bytes[worst]
+        );
+    }
+    // A scene that is all background, or never occluded, would prove little.
+    eprintln!("{line}");
+    line
+}
+
+fn scene_image(shapes: &[Shape], p: &Projection, w: usize, h: usize, format: DepthFormat) -> Vec<f32> {
+    render(shapes, p, w, h, format, 90.0)
+}
+
+// ---------------------------------------------------------------------------------------
+// Cases.
+
+#[test]
+fn analytic_planes_and_crease() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (96, 64);
+    let p = standard(w, h);
+    for (name, shapes) in [("planes", planes()), ("crease", crease()), ("boxes", boxes())] {
+        let depth = scene_image(&shapes, &p, w, h, DepthFormat::Window);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        check(&mut g, name, &image, &p, &Settings::pc());
+    }
+}
+
+#[test]
+fn every_projection() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (80, 56);
+    for (name, p) in projections(w, h) {
+        let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        check(&mut g, &format!("projection {name}"), &image, &p, &Settings::pc());
+    }
+}
+
+#[test]
+fn linear_and_distance_inputs() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (80, 56);
+    for (name, p) in [("standard", standard(w, h)), projections(w, h).pop().unwrap()] {
+        for format in [DepthFormat::Linear, DepthFormat::Distance] {
+            let depth = scene_image(&boxes(), &p, w, h, format);
+            let image = DepthImage::new(&depth, w, h, format).unwrap();
+            check(
+                &mut g,
+                &format!("{} {name}", format.name()),
+                &image,
+                &p,
+                &Settings::pc(),
+            );
+        }
+    }
+}
+
+#[test]
+fn all_falloffs() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (80, 56);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    for falloff in Falloff::ALL {
+        let s = Settings {
+            falloff,
+            ..Settings::pc()
+        };
+        check(&mut g, &format!("falloff {falloff:?}"), &image, &p, &s);
+    }
+}
+
+#[test]
+fn sample_counts() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (80, 56);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    for samples in [1, 6, 11, 20, 80, 99] {
+        let s = Settings {
+            samples,
+            ..Settings::pc()
+        };
+        check(&mut g, &format!("samples {samples}"), &image, &p, &s);
+    }
+    let s = Settings {
+        spiral_turns: Some(13),
+        ..Settings::pc()
+    };
+    check(&mut g, "spiral turns 13", &image, &p, &s);
+}
+
+#[test]
+fn blur_radii_strides_and_sharpness() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (80, 56);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    for blur_radius in 0..=6 {
+        let s = Settings {
+            blur_radius,
+            ..Settings::pc()
+        };
+        check(&mut g, &format!("blur radius {blur_radius}"), &image, &p, &s);
+    }
+    for (blur_stride, sharpness) in [(1, 1.0), (3, 1.0), (8, 1.0), (2, 0.0), (2, 4.0)] {
+        let s = Settings {
+            blur_stride,
+            sharpness,
+            ..Settings::pc()
+        };
+        check(
+            &mut g,
+            &format!("blur stride {blur_stride} sharpness {sharpness}"),
+            &image,
+            &p,
+            &s,
+        );
+    }
+}
+
+#[test]
+fn options_radii_and_keys() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (80, 56);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let pc = Settings::pc();
+    let cases = [
+        ("radius 0.15", Settings { radius: 0.15, ..pc }),
+        ("radius 4", Settings { radius: 4.0, ..pc }),
+        ("radius 20 (top mip)", Settings { radius: 20.0, ..pc }),
+        (
+            "no quad filter",
+            Settings {
+                quad_filter: false,
+                ..pc
+            },
+        ),
+        ("no mip", Settings { use_mip: false, ..pc }),
+        (
+            "intensity 3, bias 0",
+            Settings {
+                intensity: 3.0,
+                bias: 0.0,
+                ..pc
+            },
+        ),
+        (
+            "key far -5",
+            Settings {
+                key_far_z: -5.0,
+                ..pc
+            },
+        ),
+    ];
+    for (name, s) in cases {
+        check(&mut g, name, &image, &p, &s);
+    }
+}
+
+#[test]
+fn guard_band() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (81, 57);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    for guard_band in [1, 4, 11] {
+        let s = Settings {
+            guard_band,
+            ..Settings::pc()
+        };
+        check(&mut g, &format!("guard band {guard_band}"), &image, &p, &s);
+    }
+}
+
+#[test]
+fn random_depth_images() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (97, 61);
+    let p = standard(w, h);
+    let depth = random_depth(w, h, 7);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+    check(&mut g, "random", &image, &p, &Settings::pc());
+    let s = Settings {
+        falloff: Falloff::A,
+        samples: 20,
+        ..Settings::pc()
+    };
+    check(&mut g, "random, falloff A, 20 samples", &image, &p, &s);
+}
+
+#[test]
+fn odd_size_641x359() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (641, 359);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    check(&mut g, "boxes 641x359", &image, &p, &Settings::pc());
+    let depth = random_depth(w, h, 11);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+    check(&mut g, "random 641x359", &image, &p, &Settings::pc());
+}
+
+#[test]
+fn tiny_images_with_short_pyramids() {
+    let Some(mut g) = gpu() else { return };
+    for (w, h) in [(1, 1), (3, 70), (17, 5), (31, 2), (33, 33)] {
+        let p = standard(w, h);
+        let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        check(
+            &mut g,
+            &format!("{w}x{h}"),
+            &image,
+            &p,
+            &Settings {
+                radius: 3.0,
+                ..Settings::pc()
+            },
+        );
+    }
+}
+
+#[test]
+fn context_reuse_across_sizes_and_settings() {
+    let Some(mut g) = gpu() else { return };
+    // The same context, sizes and settings changing back and forth: results never depend on
+    // what ran before.
+    for (w, h, samples) in [(64, 48, 11), (40, 30, 6), (64, 48, 20), (64, 48, 11)] {
+        let p = standard(w, h);
+        let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        check(
+            &mut g,
+            &format!("reuse {w}x{h} s={samples}"),
+            &image,
+            &p,
+            &Settings {
+                samples,
+                ..Settings::pc()
+            },
+        );
+    }
+}
+
+#[test]
+fn timestamps_cover_every_pass() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (64, 48);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let frame = g.compute(&image, &p, &Settings::pc()).unwrap();
+    assert!(frame.intermediates.is_none());
+    match frame.timings {
+        Some(t) => {
+            eprintln!("timings at {w}x{h}: {t:?}");
+            assert!(t.obscurance > std::time::Duration::ZERO, "{t:?}");
+        }
+        None => assert!(!g.has_timestamps()),
+    }
+}
+
+#[test]
+fn bad_input_gives_the_cpu_errors() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (16, 8);
+    let p = standard(w, h);
+    let mut depth = vec![0.5f32; w * h];
+    depth[3 * w + 5] = 1.5;
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let cpu = sao::compute(&image, &p, &Settings::pc()).unwrap_err();
+    let gpu = g.compute(&image, &p, &Settings::pc()).unwrap_err();
+    assert_eq!(gpu.to_string(), cpu.to_string());
+    assert!(matches!(gpu, Error::Sao(sao::Error::Depth(_))), "{gpu:?}");
+
+    let depth = vec![2.0f32; w * h];
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+    let s = Settings {
+        radius: -1.0,
+        ..Settings::pc()
+    };
+    let e = g.compute(&image, &p, &s).unwrap_err();
+    assert_eq!(e.to_string(), "radius must be > 0 and finite, got -1");
+    let s = Settings {
+        guard_band: 4,
+        ..Settings::pc()
+    };
+    let e = g.compute(&image, &p, &s).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        sao::compute(&image, &p, &s).unwrap_err().to_string()
+    );
+    // The context still works afterwards.
+    g.compute(&image, &p, &Settings::pc()).unwrap();
+}
+
+// ---------------------------------------------------------------------------------------
+// SaoPass directly: Depth32Float input, wrong textures, resize.
+
+fn depth_texture(
+    g: &GpuSao,
+    w: u32,
+    h: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    g.device().create_texture(&wgpu::TextureDescriptor {
+        label: Some("test depth"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// Copies an R32Float texture into a Depth32Float one by drawing a full-screen triangle
+/// that writes `frag_depth` (buffer-to-depth copies are not allowed in WebGPU).
+fn copy_to_depth32(g: &GpuSao, src: &wgpu::TextureView, dst: &wgpu::TextureView) {
+    let device = g.device();
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("to depth"),
+        source: wgpu::ShaderSource::Wgsl(
+            "@group(0) @binding(0) var src: texture_2d<f32>;
+             @vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+                 let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+                 return vec4<f32>(xy, 0.0, 1.0);
+             }
+             @fragment fn fs(@builtin(position) p: vec4<f32>) -> @builtin(frag_depth) f32 {
+                 return textureLoad(src, vec2<i32>(p.xy), 0).x;
+             }"
+            .into(),
+        ),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("to depth"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: wgpu::TextureFormat::Depth32Float,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::TextureView(src),
+        }],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("to depth"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: dst,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    g.queue().submit([encoder.finish()]);
+}
+
+#[test]
+fn sao_pass_reads_depth32float_like_r32float() {
+    let Some(g) = gpu() else { return };
+    let (w, h) = (72u32, 40u32);
+    let p = standard(w as usize, h as usize);
+    let depth = scene_image(&boxes(), &p, w as usize, h as usize, DepthFormat::Window);
+    let (device, queue) = (g.device(), g.queue());
+    use wgpu::TextureUsages as U;
+    let float = depth_texture(
+        &g,
+        w,
+        h,
+        wgpu::TextureFormat::R32Float,
+        U::TEXTURE_BINDING | U::COPY_DST,
+    );
+    queue.write_texture(
+        float.as_image_copy(),
+        bytemuck::cast_slice(&depth),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * w),
+            rows_per_image: None,
+        },
+        float.size(),
+    );
+    let float_view = float.create_view(&Default::default());
+    let d32 = depth_texture(
+        &g,
+        w,
+        h,
+        wgpu::TextureFormat::Depth32Float,
+        U::TEXTURE_BINDING | U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let d32_view = d32.create_view(&Default::default());
+    copy_to_depth32(&g, &float_view, &d32_view);
+    let copied: Vec<f32> =
+        bytemuck::pod_collect_to_vec(&sao_wgpu::read_texture(device, queue, &d32, 0).unwrap());
+    assert_eq!(copied, depth, "frag_depth copy is exact");
+
+    let mut pass = SaoPass::with_pipelines(
+        device,
+        queue,
+        g.pipelines().clone(),
+        SaoPassDescriptor::new(w, h, Settings::pc()),
+    )
+    .unwrap();
+    let mut run = |view: &wgpu::TextureView| {
+        let mut encoder = device.create_command_encoder(&Default::default());
+        pass.encode(&mut encoder, view, &p).unwrap();
+        queue.submit([encoder.finish()]);
+        sao_wgpu::read_texture(device, queue, pass.targets().visibility(), 0).unwrap()
+    };
+    let from_float = run(&float_view);
+    let from_d32 = run(&d32_view);
+    assert_eq!(from_float, from_d32);
+    let mut cpu = Sao::new(Settings::pc()).unwrap();
+    cpu.compute(
+        &DepthImage::new(&depth, w as usize, h as usize, DepthFormat::Window).unwrap(),
+        &p,
+    )
+    .unwrap();
+    let (max, mean, _) = byte_diff(&from_d32, cpu.visibility_u8());
+    eprintln!("Depth32Float input: final max {max} mean {mean:.4}");
+    assert!(max <= MAX_DIFF && mean <= MEAN_DIFF);
+}
+
+#[test]
+fn sao_pass_rejects_unusable_depth_textures_and_resizes() {
+    let Some(g) = gpu() else { return };
+    let (device, queue) = (g.device(), g.queue());
+    use wgpu::TextureUsages as U;
+    let mut pass = SaoPass::with_pipelines(
+        device,
+        queue,
+        g.pipelines().clone(),
+        SaoPassDescriptor::new(32, 16, Settings::pc()),
+    )
+    .unwrap();
+    let p = standard(32, 16);
+    let mut encoder = device.create_command_encoder(&Default::default());
+    let r8 = depth_texture(&g, 32, 16, wgpu::TextureFormat::R8Unorm, U::TEXTURE_BINDING);
+    let e = pass
+        .encode(&mut encoder, &r8.create_view(&Default::default()), &p)
+        .unwrap_err();
+    assert!(e.to_string().contains("R8Unorm"), "{e}");
+    let small = depth_texture(&g, 16, 16, wgpu::TextureFormat::R32Float, U::TEXTURE_BINDING);
+    let e = pass
+        .encode(&mut encoder, &small.create_view(&Default::default()), &p)
+        .unwrap_err();
+    assert!(e.to_string().contains("16x16"), "{e}");
+    let no_binding = depth_texture(&g, 32, 16, wgpu::TextureFormat::R32Float, U::COPY_DST);
+    let e = pass
+        .encode(&mut encoder, &no_binding.create_view(&Default::default()), &p)
+        .unwrap_err();
+    assert!(matches!(e, Error::DepthTexture(_)), "{e}");
+    // Depth32Float holds window depth only.
+    pass.set_depth_format(DepthFormat::Linear);
+    let d32 = depth_texture(&g, 32, 16, wgpu::TextureFormat::Depth32Float, U::TEXTURE_BINDING);
+    let e = pass
+        .encode(&mut encoder, &d32.create_view(&Default::default()), &p)
+        .unwrap_err();
+    assert!(e.to_string().contains("linear"), "{e}");
+    pass.set_depth_format(DepthFormat::Window);
+    // Resizing rebuilds the targets; the same size is a no-op; invalid settings change nothing.
+    pass.resize(48, 20).unwrap();
+    assert_eq!(pass.size(), (48, 20));
+    let before = pass.visibility_view().clone();
+    pass.resize(48, 20).unwrap();
+    assert_eq!(&before, pass.visibility_view());
+    assert!(pass.resize(0, 20).is_err());
+    assert!(pass
+        .set_settings(Settings {
+            samples: 0,
+            ..Settings::pc()
+        })
+        .is_err());
+    assert!(pass
+        .set_settings(Settings {
+            guard_band: 10,
+            ..Settings::pc()
+        })
+        .is_err());
+    assert_eq!(pass.settings(), &Settings::pc());
+    drop(encoder);
+}
