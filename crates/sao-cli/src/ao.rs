@@ -1,0 +1,477 @@
+//! `sao ao`: ambient obscurance of depth files.
+//!
+//! Each input is read by extension, its values scaled and converted to what `sao` reads
+//! (window depth or linear/distance metres), run through the chosen backend and written as a
+//! visibility image. Many inputs (or a directory) go to `-o DIR` in parallel; one bad input
+//! does not stop the others.
+
+use std::collections::HashSet;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use rayon::prelude::*;
+use sao_scene::formats::{self, DepthMap, Format, Limits, Mask, PngDepth, WriteOptions};
+
+use crate::args::{DepthKind, SettingsArgs};
+use crate::backend::{Backend, Engine};
+use crate::camera::{self, CameraArgs, CameraSpec, Resolved};
+use crate::{usage, UsageError};
+
+/// `sao ao INPUT... -o OUTPUT`.
+#[derive(Debug, Clone, Args)]
+#[command(after_long_help = AFTER_HELP)]
+pub struct AoArgs {
+    /// Depth files (.exr, .pfm, .png, .npy) or directories of them.
+    #[arg(required = true, value_name = "INPUT")]
+    pub inputs: Vec<PathBuf>,
+    /// Output visibility file (format by extension), or a directory when there are several
+    /// inputs, a directory input, or OUTPUT is an existing directory or ends in '/'.
+    #[arg(short, long, value_name = "OUTPUT")]
+    pub output: PathBuf,
+    /// Format of the files written into an output directory. Default png.
+    #[arg(long, value_enum, value_name = "EXT")]
+    pub format: Option<OutFormat>,
+    /// Write 16-bit PNGs (round(65535·v)) instead of 8-bit (round(255·v)).
+    #[arg(long)]
+    pub png16: bool,
+    /// A PNG mask of the input's size: pixels where it is 0 are treated as background.
+    #[arg(long, value_name = "PNG")]
+    pub mask: Option<PathBuf>,
+    /// Read files of any size (the default refuses images over 512 MiB decoded).
+    #[arg(long)]
+    pub no_limits: bool,
+    /// No progress bar or summary (errors are still printed).
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Which implementation runs the passes.
+    #[arg(long, value_enum, default_value_t, value_name = "NAME")]
+    pub backend: Backend,
+    #[command(flatten)]
+    pub camera: CameraArgs,
+    #[command(flatten)]
+    pub settings: SettingsArgs,
+}
+
+const AFTER_HELP: &str = "\
+Examples:
+  sao ao depth.exr -o vis.png --fovy 60 --near 0.1 --far 100
+  sao ao TUM_depth.png -o vis.png --depth linear --depth-scale 0.0002 \\
+      --intrinsics 525,525,319.5,239.5
+  sao ao disp0GT.pfm --calib calib.txt --mask mask0nocc.png -o vis.png
+  sao ao renders/ -o out/ --format exr --camera camera.json
+
+Camera JSON (--camera FILE, or a sidecar beside an input: a.pfm.json, else a.json);
+every field is optional, flags override the file, the file overrides the sidecar:
+  {\"fovy\": 60}  or  {\"intrinsics\": [fx, fy, cx, cy]}  or  {\"ortho_height\": 10}
+  or {\"matrix\": [[P00,P01,P02,P03], ..4 rows..], \"clip\": \"zero-to-one\"|\"neg-one-to-one\"}
+  plus \"near\": M, \"far\": M|\"inf\", \"depth\": \"window\"|\"window-reversed\"|\"linear\"|
+  \"distance\"|\"disparity\", \"depth_scale\": K, \"baseline\": M, \"doffs\": PX
+
+Values: window depth must lie in [0, 1] (the clear value 1, or 0 reversed, is background);
+linear, distance and disparity inputs use 0 (and disparity inf) for no measurement. NaN or
+negative depth is an error.
+
+Exit codes: 0 all written, 1 a file or its data was at fault, 2 a usage error.";
+
+/// Output format of a directory batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OutFormat {
+    /// 8-bit (or --png16) greyscale PNG.
+    Png,
+    /// One f32 channel "Y".
+    Exr,
+    /// Little-endian greyscale PFM.
+    Pfm,
+    /// 2-D little-endian f32 NumPy array.
+    Npy,
+}
+
+impl OutFormat {
+    fn format(self) -> Format {
+        match self {
+            OutFormat::Png => Format::Png,
+            OutFormat::Exr => Format::Exr,
+            OutFormat::Pfm => Format::Pfm,
+            OutFormat::Npy => Format::Npy,
+        }
+    }
+}
+
+/// One input and where its visibility goes.
+#[derive(Debug, Clone)]
+struct Job {
+    input: PathBuf,
+    output: PathBuf,
+}
+
+/// What every job shares.
+struct Shared {
+    settings: sao::Settings,
+    backend: Backend,
+    camera_file: CameraSpec,
+    flags: CameraSpec,
+    mask: Option<Mask>,
+    limits: Limits,
+    write: WriteOptions,
+}
+
+fn known_extension(path: &Path) -> bool {
+    Format::from_path(path).is_ok()
+}
+
+/// Expands directories and decides the output of each input.
+fn plan(a: &AoArgs) -> anyhow::Result<(Vec<Job>, bool)> {
+    let out_is_dir = a.output.is_dir() || a.output.as_os_str().to_string_lossy().ends_with(['/', '\\']);
+    let any_dir = a.inputs.iter().any(|p| p.is_dir());
+    let batch = a.inputs.len() > 1 || any_dir || out_is_dir;
+    let mut inputs = Vec::new();
+    for p in &a.inputs {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("reading directory {}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.is_file() && known_extension(f))
+                .collect();
+            if found.is_empty() {
+                return Err(usage(format!(
+                    "no depth files (.exr, .pfm, .png, .npy) in directory {}",
+                    p.display()
+                )));
+            }
+            found.sort();
+            inputs.extend(found);
+        } else {
+            Format::from_path(p).map_err(|e| usage(format!("input {}: {e}", p.display())))?;
+            inputs.push(p.clone());
+        }
+    }
+    let jobs: Vec<Job> = if batch {
+        let ext = a.format.map_or(Format::Png, OutFormat::format).extension();
+        inputs
+            .into_iter()
+            .map(|input| {
+                let stem = input.file_stem().unwrap_or_default();
+                let output = a.output.join(Path::new(stem).with_extension(ext));
+                Job { input, output }
+            })
+            .collect()
+    } else {
+        let format =
+            Format::from_path(&a.output).map_err(|e| usage(format!("output {}: {e}", a.output.display())))?;
+        if let Some(f) = a.format {
+            if f.format() != format {
+                return Err(usage(format!(
+                    "--format {} disagrees with the output's extension {}",
+                    f.format().extension(),
+                    a.output.display()
+                )));
+            }
+        }
+        vec![Job {
+            input: inputs.remove(0),
+            output: a.output.clone(),
+        }]
+    };
+    let mut seen = HashSet::new();
+    for j in &jobs {
+        if !seen.insert(j.output.clone()) {
+            return Err(usage(format!(
+                "two inputs would write the same output {} (rename one)",
+                j.output.display()
+            )));
+        }
+        if same_file(&j.input, &j.output) {
+            return Err(usage(format!(
+                "output {} would overwrite its input",
+                j.output.display()
+            )));
+        }
+    }
+    Ok((jobs, batch))
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// Scaled, checked values and the depth format `sao` reads them as.
+fn to_sao_depth(
+    map: &DepthMap,
+    r: &Resolved,
+    mask: Option<&Mask>,
+) -> anyhow::Result<(Vec<f32>, sao::DepthFormat)> {
+    let format = match r.depth {
+        DepthKind::Window | DepthKind::WindowReversed => sao::DepthFormat::Window,
+        DepthKind::Linear | DepthKind::Disparity => sao::DepthFormat::Linear,
+        DepthKind::Distance => sao::DepthFormat::Distance,
+    };
+    let background = match format {
+        sao::DepthFormat::Window => r.projection.clear_depth(),
+        _ => 0.0,
+    };
+    let w = map.width;
+    let mut out = Vec::with_capacity(map.data.len());
+    for (i, &raw) in map.data.iter().enumerate() {
+        let (x, y) = (i % w, i / w);
+        if raw.is_nan() {
+            anyhow::bail!("depth at pixel ({x}, {y}) is NaN");
+        }
+        let v = raw as f64 * r.depth_scale;
+        let v = match r.disparity {
+            Some((baseline, fx, doffs)) => {
+                if v.is_infinite() && v > 0.0 {
+                    0.0 // unknown disparity: no measurement
+                } else if v < 0.0 {
+                    anyhow::bail!("disparity at pixel ({x}, {y}) is negative: {raw}");
+                } else if v + doffs <= 0.0 {
+                    anyhow::bail!("disparity at pixel ({x}, {y}) is {raw}: disparity + doffs must be > 0");
+                } else {
+                    baseline * fx / (v + doffs)
+                }
+            }
+            None => {
+                if v < 0.0 && format != sao::DepthFormat::Window {
+                    anyhow::bail!("{} depth at pixel ({x}, {y}) is negative: {raw}", r.depth.name());
+                }
+                v
+            }
+        };
+        let keep = mask.is_none_or(|m| m.keep[i]);
+        out.push(if keep { v as f32 } else { background });
+    }
+    Ok((out, format))
+}
+
+fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()> {
+    let map = formats::read(&job.input, &shared.limits)
+        .with_context(|| format!("reading depth map {}", job.input.display()))?;
+    let mut spec = CameraSpec::default();
+    if let Some(side) = camera::sidecar(&job.input) {
+        spec = CameraSpec::from_file(&side)?;
+    }
+    let spec = spec
+        .overridden_by(&shared.camera_file)
+        .overridden_by(&shared.flags);
+    let resolved = camera::resolve(&spec, map.width, map.height)
+        .with_context(|| format!("depth map {}", job.input.display()))?;
+    if let Some(m) = &shared.mask {
+        if (m.width, m.height) != (map.width, map.height) {
+            anyhow::bail!(
+                "mask is {}x{} but depth map {} is {}x{}",
+                m.width,
+                m.height,
+                job.input.display(),
+                map.width,
+                map.height
+            );
+        }
+    }
+    let (values, format) = to_sao_depth(&map, &resolved, shared.mask.as_ref())
+        .with_context(|| format!("depth map {}", job.input.display()))?;
+    let image = sao::DepthImage::new(&values, map.width, map.height, format)
+        .with_context(|| format!("depth map {}", job.input.display()))?;
+    let visibility = engine
+        .compute(&image, &resolved.projection)
+        .with_context(|| format!("depth map {}", job.input.display()))?;
+    let out = DepthMap::new(map.width, map.height, visibility.to_vec())?;
+    formats::write(&job.output, &out, &shared.write)
+        .with_context(|| format!("writing {}", job.output.display()))?;
+    Ok(())
+}
+
+/// Runs `sao ao`.
+pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
+    let settings = a.settings.settings()?;
+    a.backend.resolve()?;
+    let (jobs, batch) = plan(&a)?;
+    let mut camera_file = CameraSpec::default();
+    if let Some(calib) = &a.camera.calib {
+        camera_file = CameraSpec::from_calib(calib)?;
+    }
+    if let Some(path) = &a.camera.camera {
+        camera_file = camera_file.overridden_by(&CameraSpec::from_file(path)?);
+    }
+    let limits = if a.no_limits {
+        Limits::no_limits()
+    } else {
+        Limits::default()
+    };
+    let mask = match &a.mask {
+        Some(p) => {
+            Some(formats::read_mask(p, &limits).with_context(|| format!("reading mask {}", p.display()))?)
+        }
+        None => None,
+    };
+    let shared = Shared {
+        settings,
+        backend: a.backend,
+        camera_file,
+        flags: CameraSpec::from_flags(&a.camera),
+        mask,
+        limits,
+        write: WriteOptions {
+            png_depth: if a.png16 {
+                PngDepth::Sixteen
+            } else {
+                PngDepth::Eight
+            },
+            exr_channel: "Y".into(),
+        },
+    };
+    if !batch {
+        let mut engine = Engine::new(shared.backend, shared.settings)?;
+        process(&jobs[0], &shared, &mut engine)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    std::fs::create_dir_all(&a.output)
+        .with_context(|| format!("creating output directory {}", a.output.display()))?;
+    let bar = if a.quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {wide_msg}")
+        {
+            bar.set_style(style);
+        }
+        bar
+    };
+    let results: Vec<(usize, anyhow::Result<()>)> = jobs
+        .par_iter()
+        .enumerate()
+        .map_init(
+            || Engine::new(shared.backend, shared.settings),
+            |engine, (i, job)| {
+                let r = match engine {
+                    Ok(engine) => process(job, &shared, engine),
+                    Err(e) => Err(anyhow::anyhow!("{e:#}")),
+                };
+                bar.inc(1);
+                (i, r)
+            },
+        )
+        .collect();
+    bar.finish_and_clear();
+    let failures: Vec<(usize, anyhow::Error)> = results
+        .into_iter()
+        .filter_map(|(i, r)| r.err().map(|e| (i, e)))
+        .collect();
+    for (_, e) in &failures {
+        eprintln!("sao: {e:#}");
+    }
+    if failures.is_empty() {
+        if !a.quiet {
+            eprintln!(
+                "sao: wrote {} visibility images to {}",
+                jobs.len(),
+                a.output.display()
+            );
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let names: Vec<String> = failures
+        .iter()
+        .map(|(i, _)| jobs[*i].input.display().to_string())
+        .collect();
+    eprintln!(
+        "sao: {} of {} inputs failed: {}",
+        failures.len(),
+        jobs.len(),
+        names.join(", ")
+    );
+    let usage_failure = failures
+        .iter()
+        .any(|(_, e)| e.chain().any(|c| c.downcast_ref::<UsageError>().is_some()));
+    Ok(ExitCode::from(if usage_failure { 2 } else { 1 }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct T {
+        #[command(flatten)]
+        a: AoArgs,
+    }
+
+    fn parse(args: &[&str]) -> Result<AoArgs, clap::Error> {
+        let mut all = vec!["sao-ao"];
+        all.extend_from_slice(args);
+        Ok(T::try_parse_from(all)?.a)
+    }
+
+    #[test]
+    fn ao_flags() {
+        let a = parse(&[
+            "a.pfm",
+            "b.npy",
+            "-o",
+            "out",
+            "--format",
+            "exr",
+            "--png16",
+            "-q",
+            "--backend",
+            "cpu",
+        ])
+        .unwrap();
+        assert_eq!(a.inputs.len(), 2);
+        assert_eq!(
+            (a.format, a.png16, a.quiet, a.backend),
+            (Some(OutFormat::Exr), true, true, Backend::Cpu)
+        );
+        let a = parse(&["a.pfm", "-o", "v.png", "--mask", "m.png", "--no-limits"]).unwrap();
+        assert_eq!(a.mask.as_deref(), Some(Path::new("m.png")));
+        assert!(a.no_limits);
+        assert!(parse(&["a.pfm"]).is_err(), "-o is required");
+        assert!(parse(&["-o", "x.png"]).is_err(), "an input is required");
+        assert!(parse(&["a.pfm", "-o", "x.png", "--backend", "tpu"]).is_err());
+        assert!(parse(&["a.pfm", "-o", "x.png", "--format", "tiff"]).is_err());
+    }
+
+    fn resolved(depth: DepthKind, scale: f64, disparity: Option<(f64, f64, f64)>) -> Resolved {
+        Resolved {
+            projection: sao::Projection::perspective(1.0, 1.0, 0.1, 10.0).unwrap(),
+            depth,
+            depth_scale: scale,
+            disparity,
+        }
+    }
+
+    #[test]
+    fn values_are_scaled_converted_and_checked() {
+        let map = DepthMap::new(2, 1, vec![1000.0, 0.0]).unwrap();
+        let (v, f) = to_sao_depth(&map, &resolved(DepthKind::Linear, 0.001, None), None).unwrap();
+        assert_eq!((v, f), (vec![1.0, 0.0], sao::DepthFormat::Linear));
+        let map = DepthMap::new(2, 1, vec![10.0, f32::INFINITY]).unwrap();
+        let (v, _) = to_sao_depth(
+            &map,
+            &resolved(DepthKind::Disparity, 1.0, Some((0.5, 100.0, 10.0))),
+            None,
+        )
+        .unwrap();
+        assert_eq!(v, vec![2.5, 0.0]);
+        let nan = DepthMap::new(2, 1, vec![1.0, f32::NAN]).unwrap();
+        let e = to_sao_depth(&nan, &resolved(DepthKind::Linear, 1.0, None), None).unwrap_err();
+        assert_eq!(e.to_string(), "depth at pixel (1, 0) is NaN");
+        let neg = DepthMap::new(1, 1, vec![-2.0]).unwrap();
+        let e = to_sao_depth(&neg, &resolved(DepthKind::Distance, 1.0, None), None).unwrap_err();
+        assert_eq!(e.to_string(), "distance depth at pixel (0, 0) is negative: -2");
+        let mask = Mask {
+            width: 2,
+            height: 1,
+            keep: vec![false, true],
+        };
+        let map = DepthMap::new(2, 1, vec![0.5, 0.5]).unwrap();
+        let (v, _) = to_sao_depth(&map, &resolved(DepthKind::Window, 1.0, None), Some(&mask)).unwrap();
+        assert_eq!(v, vec![1.0, 0.5]);
+    }
+}

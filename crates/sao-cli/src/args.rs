@@ -1,0 +1,423 @@
+//! Argument types shared by the subcommands, and the step that turns parsed flags into
+//! `sao::Settings` (parse first, validate after, as ripgrep's `LowArgs` → `HiArgs`).
+
+use std::fmt;
+use std::str::FromStr;
+
+use clap::{Args, ValueEnum};
+
+use crate::usage;
+
+/// An image size `WxH` in pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Size {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+}
+
+impl Size {
+    /// `width · height`.
+    pub fn pixels(self) -> u64 {
+        self.width as u64 * self.height as u64
+    }
+}
+
+impl FromStr for Size {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Size, String> {
+        let (w, h) = s
+            .split_once(['x', 'X'])
+            .ok_or_else(|| format!("size {s:?} is not WxH, e.g. 1920x1080"))?;
+        let parse = |v: &str| {
+            v.trim()
+                .parse::<u32>()
+                .ok()
+                .filter(|&n| (1..1 << 24).contains(&n))
+                .ok_or_else(|| format!("size {s:?}: {v:?} is not a whole number in 1..16777216"))
+        };
+        Ok(Size {
+            width: parse(w)?,
+            height: parse(h)?,
+        })
+    }
+}
+
+impl fmt::Display for Size {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}x{}", self.width, self.height)
+    }
+}
+
+/// A point or direction `X,Y,Z`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vec3Arg(pub [f64; 3]);
+
+impl FromStr for Vec3Arg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Vec3Arg, String> {
+        let v = parse_floats(s, 3)?;
+        Ok(Vec3Arg([v[0], v[1], v[2]]))
+    }
+}
+
+/// Exactly `n` comma-separated finite numbers.
+pub fn parse_floats(s: &str, n: usize) -> Result<Vec<f64>, String> {
+    let v = s
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{t:?} is not a finite number"))
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    if v.len() != n {
+        return Err(format!("want {n} comma-separated numbers, got {}", v.len()));
+    }
+    Ok(v)
+}
+
+/// A far plane: metres or `inf`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Far(pub f64);
+
+impl FromStr for Far {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Far, String> {
+        if s.eq_ignore_ascii_case("inf") || s.eq_ignore_ascii_case("infinity") {
+            return Ok(Far(f64::INFINITY));
+        }
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => Ok(Far(v)),
+            _ => Err(format!("{s:?} is not a distance > 0 in metres or \"inf\"")),
+        }
+    }
+}
+
+/// What the values of a depth file mean (`--depth`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DepthKind {
+    /// Window depth in [0, 1] of a standard projection (1 = far, the clear value).
+    Window,
+    /// Window depth of a reversed-Z projection (0 = far, the clear value).
+    WindowReversed,
+    /// Metres along the view axis (−z); 0 = no measurement.
+    Linear,
+    /// Metres from the eye along each pixel's ray; 0 = no measurement.
+    Distance,
+    /// Stereo disparity in pixels: depth = baseline·fx / (disparity + doffs); inf = unknown.
+    Disparity,
+}
+
+impl DepthKind {
+    /// The name as `--depth` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            DepthKind::Window => "window",
+            DepthKind::WindowReversed => "window-reversed",
+            DepthKind::Linear => "linear",
+            DepthKind::Distance => "distance",
+            DepthKind::Disparity => "disparity",
+        }
+    }
+}
+
+/// `--preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PresetArg {
+    /// 6 samples per pixel.
+    Console,
+    /// 11 samples (the default).
+    Pc,
+    /// 20 samples.
+    High,
+    /// 80 samples.
+    Future,
+}
+
+impl PresetArg {
+    /// The core crate's preset.
+    pub fn preset(self) -> sao::Preset {
+        match self {
+            PresetArg::Console => sao::Preset::Console,
+            PresetArg::Pc => sao::Preset::Pc,
+            PresetArg::High => sao::Preset::High,
+            PresetArg::Future => sao::Preset::Future,
+        }
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PresetArg::Console => "console",
+            PresetArg::Pc => "pc",
+            PresetArg::High => "high",
+            PresetArg::Future => "future",
+        }
+    }
+}
+
+/// `--falloff`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FalloffArg {
+    /// The paper's kernel: (v·n − β)/(ε + v·v) inside r.
+    A,
+    /// The authors' recommendation (default): (r² − v·v)³ · (v·n − β)/(ε + v·v).
+    B,
+    /// No division: (1 − v·v/r²) · (v·n − β).
+    C,
+    /// No division, hard cut-off at r.
+    D,
+}
+
+impl FalloffArg {
+    /// The core crate's falloff.
+    pub fn falloff(self) -> sao::Falloff {
+        match self {
+            FalloffArg::A => sao::Falloff::A,
+            FalloffArg::B => sao::Falloff::B,
+            FalloffArg::C => sao::Falloff::C,
+            FalloffArg::D => sao::Falloff::D,
+        }
+    }
+}
+
+/// The SAO settings flags, shared by `ao`, `demo` and `render`.
+#[derive(Debug, Clone, Default, Args)]
+#[command(next_help_heading = "SAO settings")]
+pub struct SettingsArgs {
+    /// Quality preset: samples per pixel 6 (console), 11 (pc, default), 20 (high), 80 (future).
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub preset: Option<PresetArg>,
+    /// World-space sampling radius r, metres (> 0). Default 1.
+    #[arg(long, allow_negative_numbers = true, value_name = "M")]
+    pub radius: Option<f32>,
+    /// Bias β subtracted from v·n, metres (>= 0); hides self-occlusion. Default 0.012.
+    #[arg(long, allow_negative_numbers = true, value_name = "M")]
+    pub bias: Option<f32>,
+    /// Intensity multiplier of the obscurance (>= 0). Default 1.
+    #[arg(long, allow_negative_numbers = true, value_name = "K")]
+    pub intensity: Option<f32>,
+    /// Taps per pixel, 1..=99 (overrides the preset's count).
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u32>,
+    /// Falloff kernel of the slides, a..d. Default b.
+    #[arg(long, value_enum, value_name = "K")]
+    pub falloff: Option<FalloffArg>,
+    /// Bilateral blur taps on each side, 0..=6 (0 turns the blur off). Default 4.
+    #[arg(long, value_name = "N")]
+    pub blur_radius: Option<u32>,
+    /// Pixels between blur taps, 1..=8. Default 2.
+    #[arg(long, value_name = "N")]
+    pub blur_stride: Option<u32>,
+    /// Edge sharpness of the blur (>= 0; 0 blurs across depth edges). Default 1.
+    #[arg(long, allow_negative_numbers = true, value_name = "X")]
+    pub sharpness: Option<f32>,
+    /// Distance in metres (> 0) at which the blur's depth key saturates. Default 300.
+    #[arg(long, allow_negative_numbers = true, value_name = "M")]
+    pub key_far: Option<f32>,
+    /// Border in pixels left unoccluded, whose depth taps may still read. Default 0.
+    #[arg(long, value_name = "PX")]
+    pub guard_band: Option<u32>,
+    /// Read every tap from full resolution (AlchemyAO-style; slower at large radii).
+    #[arg(long)]
+    pub no_mip: bool,
+    /// Turn off the free 2×2 quad filter.
+    #[arg(long)]
+    pub no_quad_filter: bool,
+}
+
+impl SettingsArgs {
+    /// The settings these flags describe, validated; invalid values are usage errors.
+    pub fn settings(&self) -> anyhow::Result<sao::Settings> {
+        let mut s = sao::Settings::from_preset(self.preset.map_or(sao::Preset::Pc, PresetArg::preset));
+        if let Some(v) = self.radius {
+            s.radius = v;
+        }
+        if let Some(v) = self.bias {
+            s.bias = v;
+        }
+        if let Some(v) = self.intensity {
+            s.intensity = v;
+        }
+        if let Some(v) = self.samples {
+            s.samples = v;
+        }
+        if let Some(v) = self.falloff {
+            s.falloff = v.falloff();
+        }
+        if let Some(v) = self.blur_radius {
+            s.blur_radius = v;
+        }
+        if let Some(v) = self.blur_stride {
+            s.blur_stride = v;
+        }
+        if let Some(v) = self.sharpness {
+            s.sharpness = v;
+        }
+        if let Some(v) = self.key_far {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(usage(format!("--key-far must be > 0 metres, got {v}")));
+            }
+            s.key_far_z = -v;
+        }
+        if let Some(v) = self.guard_band {
+            s.guard_band = v;
+        }
+        s.use_mip = !self.no_mip;
+        s.quad_filter = !self.no_quad_filter;
+        s.validate()
+            .map_err(|e| usage(format!("invalid settings: {e}")))?;
+        Ok(s)
+    }
+}
+
+/// A comma-separated list, e.g. `--sizes 1280x720,1920x1080` (one flag value).
+#[derive(Debug, Clone, PartialEq)]
+pub struct List<T>(pub Vec<T>);
+
+impl<T> std::ops::Deref for List<T> {
+    type Target = [T];
+
+    fn deref(&self) -> &[T] {
+        &self.0
+    }
+}
+
+impl<T: FromStr> FromStr for List<T>
+where
+    T::Err: fmt::Display,
+{
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<List<T>, String> {
+        parse_list(s).map(List)
+    }
+}
+
+/// Parses a comma-separated list; empty is an error.
+pub fn parse_list<T: FromStr>(s: &str) -> Result<Vec<T>, String>
+where
+    T::Err: fmt::Display,
+{
+    let v = s
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse::<T>().map_err(|e| format!("{t:?}: {e}")))
+        .collect::<Result<Vec<T>, String>>()?;
+    if v.is_empty() {
+        return Err("the list is empty".into());
+    }
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct T {
+        #[command(flatten)]
+        s: SettingsArgs,
+    }
+
+    fn settings(args: &[&str]) -> anyhow::Result<sao::Settings> {
+        let mut all = vec!["t"];
+        all.extend_from_slice(args);
+        T::try_parse_from(all)?.s.settings()
+    }
+
+    #[test]
+    fn sizes() {
+        assert_eq!(
+            "1920x1080".parse::<Size>().unwrap(),
+            Size {
+                width: 1920,
+                height: 1080
+            }
+        );
+        assert_eq!("64X48".parse::<Size>().unwrap().to_string(), "64x48");
+        for bad in ["1920", "0x5", "ax5", "5x", "-1x5", "99999999x1"] {
+            assert!(bad.parse::<Size>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn vectors_and_far() {
+        assert_eq!("1,2.5,-3".parse::<Vec3Arg>().unwrap().0, [1.0, 2.5, -3.0]);
+        assert!("1,2".parse::<Vec3Arg>().is_err());
+        assert!("1,nan,2".parse::<Vec3Arg>().is_err());
+        assert_eq!("inf".parse::<Far>().unwrap().0, f64::INFINITY);
+        assert_eq!("100".parse::<Far>().unwrap().0, 100.0);
+        assert!("-1".parse::<Far>().is_err());
+        assert_eq!(parse_list::<u32>("1, 2,3").unwrap(), [1, 2, 3]);
+        assert!(parse_list::<u32>("").is_err());
+    }
+
+    #[test]
+    fn every_settings_flag() {
+        assert_eq!(settings(&[]).unwrap(), sao::Settings::pc());
+        assert_eq!(settings(&["--preset", "future"]).unwrap().samples, 80);
+        let s = settings(&[
+            "--preset",
+            "console",
+            "--radius",
+            "0.5",
+            "--bias",
+            "0.02",
+            "--intensity",
+            "2",
+            "--samples",
+            "16",
+            "--falloff",
+            "c",
+            "--blur-radius",
+            "3",
+            "--blur-stride",
+            "1",
+            "--sharpness",
+            "0.5",
+            "--key-far",
+            "50",
+            "--guard-band",
+            "8",
+            "--no-mip",
+            "--no-quad-filter",
+        ])
+        .unwrap();
+        assert_eq!(
+            (s.radius, s.bias, s.intensity, s.samples, s.falloff),
+            (0.5, 0.02, 2.0, 16, sao::Falloff::C)
+        );
+        assert_eq!(
+            (s.blur_radius, s.blur_stride, s.sharpness, s.key_far_z),
+            (3, 1, 0.5, -50.0)
+        );
+        assert_eq!((s.guard_band, s.use_mip, s.quad_filter), (8, false, false));
+    }
+
+    #[test]
+    fn bad_settings_are_usage_errors() {
+        for (args, want) in [
+            (&["--radius", "-1"][..], "radius must be > 0 and finite, got -1"),
+            (&["--samples", "0"], "samples must be in 1..=99, got 0"),
+            (&["--blur-radius", "9"], "blur_radius must be in 0..=6, got 9"),
+            (&["--key-far", "0"], "--key-far must be > 0 metres, got 0"),
+        ] {
+            let e = settings(args).unwrap_err();
+            assert!(e.to_string().contains(want), "{e}");
+            assert!(e.downcast_ref::<crate::UsageError>().is_some());
+        }
+        assert!(settings(&["--falloff", "e"]).is_err());
+        assert!(settings(&["--preset", "ultra"]).is_err());
+    }
+}

@@ -1,0 +1,282 @@
+//! `sao bench`: per-pass and whole-frame timings on the built-in scene.
+//!
+//! The scene is ray-cast once per size (not timed); then, per radius and backend, one
+//! warm-up frame (which also allocates) and N timed frames. Medians are reported, and the
+//! worst frame, since in real time the worst case is what matters. The criterion benches in
+//! `crates/sao/benches/` time each pass alone on seeded inputs.
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::Args;
+use serde::Serialize;
+
+use crate::args::{List, Size};
+use crate::backend::{Backend, Engine};
+use crate::output::{median, Table};
+use crate::{scenes, usage};
+
+/// `sao bench`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// Frame sizes, WxH, comma-separated.
+    #[arg(
+        long,
+        value_name = "WxH,...",
+        default_value = "1280x720,1920x1080,2560x1600,3840x2160,7680x4320"
+    )]
+    pub sizes: List<Size>,
+    /// World-space radii in metres, comma-separated (cost should not depend on them).
+    #[arg(long, value_name = "M,...", default_value = "0.15,1,4")]
+    pub radii: List<f32>,
+    /// Backends to time, comma-separated (auto, cpu, gpu).
+    #[arg(long, value_name = "NAME,...", default_value = "auto")]
+    pub backend: List<Backend>,
+    /// Read every tap from full resolution (AlchemyAO-style), to see what the pyramid buys.
+    #[arg(long)]
+    pub no_mip: bool,
+    /// Timed frames per configuration, after one warm-up frame.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub frames: u32,
+    /// Print a JSON array instead of the Markdown table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One row of the results; the JSON field names are part of the interface.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchRow {
+    /// "1920x1080".
+    pub size: String,
+    /// Radius, metres.
+    pub radius: f32,
+    /// The backend that ran.
+    pub backend: String,
+    /// Taps per pixel.
+    pub samples: u32,
+    /// Median of pass 1, ms.
+    pub csz_ms: f64,
+    /// Median of pass 2, ms.
+    pub pyramid_ms: f64,
+    /// Median of pass 3, ms.
+    pub ao_ms: f64,
+    /// Median of pass 4, ms.
+    pub blur_h_ms: f64,
+    /// Median of pass 5, ms.
+    pub blur_v_ms: f64,
+    /// Median of the frame total, ms.
+    pub total_ms: f64,
+    /// The worst frame's total, ms.
+    pub total_max_ms: f64,
+    /// Median total per pixel, ns.
+    pub ns_per_px: f64,
+}
+
+/// Times `frames` frames after a warm-up; per-pass medians and the worst total.
+pub fn measure(
+    engine: &mut Engine,
+    depth: &sao::DepthImage<'_>,
+    projection: &sao::Projection,
+    frames: u32,
+) -> anyhow::Result<[f64; 7]> {
+    engine.compute(depth, projection)?;
+    let mut passes: [Vec<f64>; 6] = Default::default();
+    for _ in 0..frames {
+        engine.compute(depth, projection)?;
+        let t = engine.timings();
+        for (v, d) in passes
+            .iter_mut()
+            .zip([t.csz, t.pyramid, t.obscurance, t.blur_h, t.blur_v, t.total()])
+        {
+            v.push(d.as_secs_f64() * 1e3);
+        }
+    }
+    let worst = passes[5].iter().copied().fold(0.0, f64::max);
+    Ok([
+        median(&passes[0]),
+        median(&passes[1]),
+        median(&passes[2]),
+        median(&passes[3]),
+        median(&passes[4]),
+        median(&passes[5]),
+        worst,
+    ])
+}
+
+/// Runs `sao bench`.
+pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
+    if a.frames == 0 {
+        return Err(usage("--frames must be >= 1"));
+    }
+    for b in a.backend.iter() {
+        b.resolve()?;
+    }
+    let mut base = sao::Settings::pc();
+    base.use_mip = !a.no_mip;
+    let mut rows = Vec::new();
+    for &size in a.sizes.iter() {
+        let frame = scenes::builtin_frame(size)?;
+        let depth = frame.depth_image();
+        for &radius in a.radii.iter() {
+            let settings = sao::Settings { radius, ..base };
+            settings
+                .validate()
+                .map_err(|e| usage(format!("invalid settings: {e}")))?;
+            for &backend in a.backend.iter() {
+                let mut engine = Engine::new(backend, settings)?;
+                let m = measure(&mut engine, &depth, &frame.projection, a.frames)?;
+                rows.push(BenchRow {
+                    size: size.to_string(),
+                    radius,
+                    backend: engine.backend().name().to_string(),
+                    samples: settings.samples,
+                    csz_ms: m[0],
+                    pyramid_ms: m[1],
+                    ao_ms: m[2],
+                    blur_h_ms: m[3],
+                    blur_v_ms: m[4],
+                    total_ms: m[5],
+                    total_max_ms: m[6],
+                    ns_per_px: m[5] * 1e6 / size.pixels() as f64,
+                });
+            }
+        }
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if a.json {
+        serde_json::to_writer_pretty(&mut out, &rows)?;
+        writeln!(out)?;
+    } else {
+        table(&rows).write(&mut out)?;
+        writeln!(
+            out,
+            "\nmedian of {} frames after a warm-up; worst = slowest frame's total; {} threads",
+            a.frames,
+            rayon::current_num_threads()
+        )?;
+    }
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The Markdown table of `sao bench`.
+pub fn table(rows: &[BenchRow]) -> Table {
+    let mut t = Table::new(&[
+        "size",
+        ">radius m",
+        "backend",
+        ">samples",
+        ">csz ms",
+        ">pyramid ms",
+        ">ao ms",
+        ">blur h ms",
+        ">blur v ms",
+        ">total ms",
+        ">worst ms",
+        ">ns/px",
+    ]);
+    for r in rows {
+        t.row(vec![
+            r.size.clone(),
+            format!("{}", r.radius),
+            r.backend.clone(),
+            r.samples.to_string(),
+            format!("{:.2}", r.csz_ms),
+            format!("{:.2}", r.pyramid_ms),
+            format!("{:.2}", r.ao_ms),
+            format!("{:.2}", r.blur_h_ms),
+            format!("{:.2}", r.blur_v_ms),
+            format!("{:.2}", r.total_ms),
+            format!("{:.2}", r.total_max_ms),
+            format!("{:.1}", r.ns_per_px),
+        ]);
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct T {
+        #[command(flatten)]
+        a: BenchArgs,
+    }
+
+    fn parse(args: &[&str]) -> Result<BenchArgs, clap::Error> {
+        let mut all = vec!["sao-bench"];
+        all.extend_from_slice(args);
+        Ok(T::try_parse_from(all)?.a)
+    }
+
+    #[test]
+    fn bench_flags() {
+        let a = parse(&[]).unwrap();
+        assert_eq!(a.sizes.len(), 5);
+        assert_eq!(*a.radii, [0.15, 1.0, 4.0]);
+        assert_eq!(
+            (&*a.backend, a.frames, a.json, a.no_mip),
+            (&[Backend::Auto][..], 10, false, false)
+        );
+        let a = parse(&[
+            "--sizes",
+            "64x32,32x16",
+            "--radii",
+            "0.5",
+            "--backend",
+            "cpu,gpu",
+            "--no-mip",
+            "--frames",
+            "3",
+            "--json",
+        ])
+        .unwrap();
+        assert_eq!(a.sizes[1].to_string(), "32x16");
+        assert_eq!(*a.backend, [Backend::Cpu, Backend::Gpu]);
+        assert!(a.no_mip && a.json && a.frames == 3);
+        assert!(parse(&["--sizes", "64"]).is_err());
+        assert!(parse(&["--radii", "x"]).is_err());
+        assert!(parse(&["--backend", "npu"]).is_err());
+    }
+
+    #[test]
+    fn json_fields_are_the_documented_ones() {
+        let row = BenchRow {
+            size: "64x32".into(),
+            radius: 1.0,
+            backend: "cpu".into(),
+            samples: 11,
+            csz_ms: 0.1,
+            pyramid_ms: 0.1,
+            ao_ms: 1.0,
+            blur_h_ms: 0.2,
+            blur_v_ms: 0.2,
+            total_ms: 1.6,
+            total_max_ms: 2.0,
+            ns_per_px: 781.25,
+        };
+        let v = serde_json::to_value(&row).unwrap();
+        let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+        let mut want = vec![
+            "size",
+            "radius",
+            "backend",
+            "samples",
+            "csz_ms",
+            "pyramid_ms",
+            "ao_ms",
+            "blur_h_ms",
+            "blur_v_ms",
+            "total_ms",
+            "total_max_ms",
+            "ns_per_px",
+        ];
+        want.sort();
+        let mut got = keys.clone();
+        got.sort();
+        assert_eq!(got, want);
+    }
+}

@@ -1,0 +1,382 @@
+//! `sao ao` on depth files: every format both ways, every depth kind and camera source,
+//! batches, and the real depth maps of the shared data folder.
+
+use crate::{box_scene, read_visibility, setup, stderr, write_depth};
+
+const W: usize = 48;
+const H: usize = 36;
+
+/// The box scene's visibility is plausible: the open wall far from the box is unoccluded,
+/// the wall beside the box is darker.
+fn check_box(v: &[f32]) {
+    let corner = v[2 * W + 2];
+    let beside = v[(H / 2) * W + W / 3 - 2];
+    assert!(corner > 0.95, "open wall {corner}");
+    assert!(
+        beside < corner - 0.02,
+        "wall beside the box {beside} vs open wall {corner}"
+    );
+}
+
+#[test]
+fn linear_pfm_to_every_output_format() {
+    let s = setup("ao-outputs");
+    write_depth(&s.join("box.pfm"), W, H, box_scene(W, H));
+    let mut all = Vec::new();
+    for out in ["vis.png", "vis.exr", "vis.pfm", "vis.npy"] {
+        s.sao(&["ao", "box.pfm", "-o", out, "--depth", "linear", "--fovy", "60"])
+            .assert()
+            .success();
+        let v = read_visibility(&s.join(out), W, H);
+        check_box(&v);
+        all.push(v);
+    }
+    // Float formats hold the same values; the 8-bit PNG is within rounding.
+    assert_eq!(all[1], all[2]);
+    assert_eq!(all[2], all[3]);
+    assert!(all[0]
+        .iter()
+        .zip(&all[1])
+        .all(|(a, b)| (a - b).abs() <= 0.5 / 255.0 + 1e-6));
+    s.sao(&[
+        "ao",
+        "box.pfm",
+        "-o",
+        "vis16.png",
+        "--png16",
+        "--depth",
+        "linear",
+        "--fovy",
+        "60",
+    ])
+    .assert()
+    .success();
+    let v16 = read_visibility(&s.join("vis16.png"), W, H);
+    assert!(v16
+        .iter()
+        .zip(&all[1])
+        .all(|(a, b)| (a - b).abs() <= 0.5 / 65535.0 + 1e-6));
+}
+
+#[test]
+fn every_input_format_gives_the_same_result() {
+    let s = setup("ao-inputs");
+    let metres = box_scene(W, H);
+    write_depth(&s.join("d.pfm"), W, H, metres.clone());
+    write_depth(&s.join("d.exr"), W, H, metres.clone());
+    write_depth(&s.join("d.npy"), W, H, metres.clone());
+    // 16-bit PNG in millimetres, scaled back to metres.
+    let mm: Vec<f32> = metres.iter().map(|m| m * 1000.0).collect();
+    let png = sao_scene::formats::DepthMap::new(W, H, mm.iter().map(|v| v / 65535.0).collect()).unwrap();
+    let options = sao_scene::formats::WriteOptions {
+        png_depth: sao_scene::formats::PngDepth::Sixteen,
+        ..Default::default()
+    };
+    sao_scene::formats::write(&s.join("d.png"), &png, &options).unwrap();
+    let mut results = Vec::new();
+    for (input, scale) in [("d.pfm", "1"), ("d.exr", "1"), ("d.npy", "1"), ("d.png", "0.001")] {
+        let out = format!("{input}.out.pfm");
+        s.sao(&[
+            "ao",
+            input,
+            "-o",
+            &out,
+            "--depth",
+            "linear",
+            "--depth-scale",
+            scale,
+            "--fovy",
+            "60",
+        ])
+        .assert()
+        .success();
+        results.push(read_visibility(&s.join(&out), W, H));
+    }
+    for r in &results[1..] {
+        assert_eq!(r, &results[0]);
+    }
+}
+
+#[test]
+fn window_depth_standard_and_reversed_match_linear() {
+    let s = setup("ao-window");
+    let metres = box_scene(W, H);
+    let aspect = W as f64 / H as f64;
+    let fovy = 60f64.to_radians();
+    let standard = sao::Projection::perspective(fovy, aspect, 0.5, 20.0).unwrap();
+    let reversed = sao::Projection::perspective_reversed(fovy, aspect, 0.5, 20.0).unwrap();
+    let window = |p: &sao::Projection| {
+        metres
+            .iter()
+            .map(|&m| p.depth_from_z(-m as f64) as f32)
+            .collect::<Vec<f32>>()
+    };
+    write_depth(&s.join("std.exr"), W, H, window(&standard));
+    write_depth(&s.join("rev.exr"), W, H, window(&reversed));
+    write_depth(&s.join("lin.exr"), W, H, metres.clone());
+    let base = ["--fovy", "60", "--near", "0.5", "--far", "20"];
+    let run = |input: &str, depth: &str| {
+        let out = format!("{input}.pfm");
+        let mut args = vec!["ao", input, "-o", &out, "--depth", depth];
+        args.extend_from_slice(&base);
+        s.sao(&args).assert().success();
+        read_visibility(&s.join(&out), W, H)
+    };
+    let lin = run("lin.exr", "linear");
+    let std = run("std.exr", "window");
+    let rev = run("rev.exr", "window-reversed");
+    check_box(&std);
+    for (name, v) in [("standard", &std), ("reversed", &rev)] {
+        let worst = v.iter().zip(&lin).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+        assert!(worst <= 2.0 / 255.0, "{name} differs from linear by {worst}");
+    }
+}
+
+#[test]
+fn camera_from_sidecar_file_and_intrinsics() {
+    let s = setup("ao-camera");
+    write_depth(&s.join("box.pfm"), W, H, box_scene(W, H));
+    std::fs::write(s.join("box.pfm.json"), r#"{"fovy": 60, "depth": "linear"}"#).unwrap();
+    s.sao(&["ao", "box.pfm", "-o", "side.pfm"]).assert().success();
+    let side = read_visibility(&s.join("side.pfm"), W, H);
+    s.sao(&[
+        "ao",
+        "box.pfm",
+        "-o",
+        "flags.pfm",
+        "--fovy",
+        "60",
+        "--depth",
+        "linear",
+    ])
+    .assert()
+    .success();
+    assert_eq!(side, read_visibility(&s.join("flags.pfm"), W, H));
+    // The same camera as intrinsics: fy = (H/2)/tan(30°), centred.
+    let f = (H as f64 / 2.0) / 30f64.to_radians().tan();
+    let k = format!(
+        "{{\"intrinsics\": [{f}, {f}, {}, {}], \"depth\": \"linear\"}}",
+        W as f64 / 2.0 - 0.5,
+        H as f64 / 2.0 - 0.5
+    );
+    std::fs::write(s.join("cam.json"), k).unwrap();
+    s.sao(&["ao", "box.pfm", "-o", "k.pfm", "--camera", "cam.json"])
+        .assert()
+        .success();
+    let kv = read_visibility(&s.join("k.pfm"), W, H);
+    let worst = kv
+        .iter()
+        .zip(&side)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f32::max);
+    assert!(worst < 1e-3, "intrinsics vs fovy: {worst}");
+    // A 4×4 matrix in the JSON, OpenGL convention.
+    let p = sao::Projection::perspective(60f64.to_radians(), W as f64 / H as f64, 0.1, 100.0).unwrap();
+    let rows: Vec<Vec<f64>> = (0..4).map(|r| (0..4).map(|c| p.entry(r, c)).collect()).collect();
+    let m = serde_json::json!({ "matrix": rows, "depth": "linear" });
+    std::fs::write(s.join("m.json"), m.to_string()).unwrap();
+    s.sao(&["ao", "box.pfm", "-o", "m.pfm", "--camera", "m.json"])
+        .assert()
+        .success();
+    let mv = read_visibility(&s.join("m.pfm"), W, H);
+    let worst = mv
+        .iter()
+        .zip(&side)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f32::max);
+    assert!(worst < 1e-3, "matrix vs fovy: {worst}");
+    // Orthographic.
+    s.sao(&[
+        "ao",
+        "box.pfm",
+        "-o",
+        "o.png",
+        "--ortho-height",
+        "3",
+        "--depth",
+        "linear",
+    ])
+    .assert()
+    .success();
+    read_visibility(&s.join("o.png"), W, H);
+}
+
+#[test]
+fn settings_flags_change_the_result() {
+    let s = setup("ao-settings");
+    write_depth(&s.join("box.pfm"), W, H, box_scene(W, H));
+    let run = |out: &str, extra: &[&str]| {
+        let mut args = vec!["ao", "box.pfm", "-o", out, "--depth", "linear", "--fovy", "60"];
+        args.extend_from_slice(extra);
+        s.sao(&args).assert().success();
+        read_visibility(&s.join(out), W, H)
+    };
+    let base = run("a.pfm", &[]);
+    let strong = run(
+        "b.pfm",
+        &[
+            "--intensity",
+            "3",
+            "--radius",
+            "2",
+            "--preset",
+            "high",
+            "--falloff",
+            "c",
+        ],
+    );
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    assert!(mean(&strong) < mean(&base));
+    let off = run("c.pfm", &["--intensity", "0"]);
+    assert!(
+        off.iter().all(|&v| v > 0.999),
+        "intensity 0 leaves everything unoccluded"
+    );
+}
+
+#[test]
+fn mask_makes_background() {
+    let s = setup("ao-mask");
+    write_depth(&s.join("box.pfm"), W, H, box_scene(W, H));
+    let mask = image::GrayImage::from_fn(W as u32, H as u32, |x, _| {
+        image::Luma([if x < 8 { 0 } else { 255 }])
+    });
+    mask.save(s.join("mask.png")).unwrap();
+    s.sao(&[
+        "ao", "box.pfm", "-o", "v.pfm", "--mask", "mask.png", "--depth", "linear", "--fovy", "60",
+    ])
+    .assert()
+    .success();
+    let v = read_visibility(&s.join("v.pfm"), W, H);
+    assert!((0..H).all(|y| (0..8).all(|x| v[y * W + x] == 1.0)));
+}
+
+#[test]
+fn batch_of_files_and_directories() {
+    let s = setup("ao-batch");
+    std::fs::create_dir(s.join("in")).unwrap();
+    for name in ["a.pfm", "b.exr", "c.npy"] {
+        write_depth(&s.join("in").join(name), W, H, box_scene(W, H));
+    }
+    std::fs::write(s.join("in").join("notes.txt"), "not a depth map").unwrap();
+    let out = s
+        .sao(&[
+            "ao", "in", "-o", "out", "--depth", "linear", "--fovy", "60", "--format", "exr", "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(stderr(&out), "", "-q prints nothing on success");
+    for name in ["a.exr", "b.exr", "c.exr"] {
+        check_box(&read_visibility(&s.join("out").join(name), W, H));
+    }
+    // Explicit files into an existing directory, with a summary when not quiet.
+    let out = s
+        .sao(&[
+            "ao", "in/a.pfm", "in/b.exr", "-o", "out2/", "--depth", "linear", "--fovy", "60",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("wrote 2 visibility images"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(std::fs::read_dir(s.join("out2")).unwrap().count(), 2);
+}
+
+/// The real depth maps of `$SAO_DATA_DIR` (skipped, saying so, when it is unset).
+mod real_data {
+    use super::*;
+
+    fn data_dir() -> Option<std::path::PathBuf> {
+        let dir = std::env::var_os("SAO_DATA_DIR").filter(|v| !v.is_empty());
+        if dir.is_none() {
+            eprintln!("skipping: SAO_DATA_DIR is not set (point it at shared/data)");
+        }
+        dir.map(std::path::PathBuf::from)
+    }
+
+    #[test]
+    fn tum_kinect_png() {
+        let Some(data) = data_dir() else { return };
+        let s = setup("ao-tum");
+        let input = data.join("tum_rgbd/TUM_depth.png");
+        s.sao(&[
+            "ao",
+            input.to_str().unwrap(),
+            "-o",
+            "tum.png",
+            "--depth",
+            "linear",
+            "--depth-scale",
+            "0.0002",
+            "--intrinsics",
+            "525,525,319.5,239.5",
+            "--radius",
+            "0.3",
+            // Kinect depth comes in steps of centimetres at a few metres: a larger bias
+            // keeps the steps from occluding themselves.
+            "--bias",
+            "0.05",
+        ])
+        .assert()
+        .success();
+        let v = read_visibility(&s.join("tum.png"), 640, 480);
+        let mean = v.iter().sum::<f32>() / v.len() as f32;
+        let dark = v.iter().filter(|&&x| x < 0.7).count() as f32 / v.len() as f32;
+        assert!(mean > 0.6 && mean < 0.99, "mean visibility {mean}");
+        assert!(dark > 0.005, "some creases are occluded: {dark}");
+    }
+
+    #[test]
+    fn middlebury_disparity_pfm() {
+        let Some(data) = data_dir() else { return };
+        let s = setup("ao-middlebury");
+        let dir = data.join("middlebury2014_Q/Adirondack");
+        let input = dir.join("disp0GT.pfm");
+        let calib = dir.join("calib.txt");
+        // The README's intrinsics and calibration, by flags ...
+        s.sao(&[
+            "ao",
+            input.to_str().unwrap(),
+            "-o",
+            "flags.png",
+            "--depth",
+            "disparity",
+            "--intrinsics",
+            "1038.018,1038.018,322.037,243.393",
+            "--baseline",
+            "0.176252",
+            "--doffs",
+            "53.271",
+            "--radius",
+            "0.2",
+        ])
+        .assert()
+        .success();
+        // ... or from calib.txt, with the non-occlusion mask.
+        let mask = dir.join("mask0nocc.png");
+        s.sao(&[
+            "ao",
+            input.to_str().unwrap(),
+            "-o",
+            "calib.png",
+            "--calib",
+            calib.to_str().unwrap(),
+            "--mask",
+            mask.to_str().unwrap(),
+            "--radius",
+            "0.2",
+        ])
+        .assert()
+        .success();
+        let a = read_visibility(&s.join("flags.png"), 718, 496);
+        let b = read_visibility(&s.join("calib.png"), 718, 496);
+        for v in [&a, &b] {
+            let mean = v.iter().sum::<f32>() / v.len() as f32;
+            assert!(mean > 0.5 && mean < 0.99, "mean visibility {mean}");
+        }
+    }
+}
