@@ -1,0 +1,666 @@
+//! Scenes: world-space triangles loaded from glTF 2.0 or OBJ, or built in code.
+//!
+//! A [`Scene`] is a flat list of world-space triangles (metres, +Y up by convention), each
+//! tagged with the object it came from. glTF node transforms are applied (the whole hierarchy,
+//! as `parent · child`); OBJ polygons are fan-triangulated and negative (relative) indices
+//! resolved by `tobj`. Nothing else of the file is kept: no materials, normals or textures,
+//! since ambient obscurance depends on geometry alone. Triangles are double-sided.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, SceneError};
+
+/// How to load a scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LoadOptions {
+    /// Multiplies every position after the file's own transforms, e.g. 0.01 for a scene in
+    /// centimetres (Crytek Sponza), 0.001 for millimetres (the Cornell box). Default 1.
+    pub scale: f32,
+    /// Names to leave out. A glTF node whose name is listed is dropped with all its
+    /// children; so is any primitive whose mesh or material name is listed. An OBJ object
+    /// or group (`o`/`g`) or material (`usemtl`) whose name is listed is dropped. Names must
+    /// match exactly. Sponza's floating banner is node `16___Default`. Default: none.
+    pub exclude: Vec<String>,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            scale: 1.0,
+            exclude: Vec::new(),
+        }
+    }
+}
+
+impl LoadOptions {
+    /// Options that scale by `scale` (file units to metres) and exclude nothing.
+    pub fn scaled(scale: f32) -> LoadOptions {
+        LoadOptions {
+            scale,
+            ..LoadOptions::default()
+        }
+    }
+
+    /// Adds a name to [`LoadOptions::exclude`].
+    pub fn excluding(mut self, name: impl Into<String>) -> LoadOptions {
+        self.exclude.push(name.into());
+        self
+    }
+
+    fn excludes(&self, name: Option<&str>) -> bool {
+        name.is_some_and(|n| self.exclude.iter().any(|e| e == n))
+    }
+}
+
+/// One triangle in world space. Winding carries no meaning: every triangle is two-sided.
+pub type Triangle = [Vec3; 3];
+
+/// A named run of triangles: a glTF primitive or an OBJ object.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Object {
+    /// Node name (glTF; the mesh name where the node has none) or object name (OBJ).
+    pub name: String,
+    /// Material name, where the file names one.
+    pub material: Option<String>,
+    /// Indices into [`Scene::triangles`].
+    pub range: std::ops::Range<usize>,
+}
+
+/// World-space triangles and where they came from.
+#[derive(Debug, Clone, Default)]
+pub struct Scene {
+    triangles: Vec<Triangle>,
+    objects: Vec<Object>,
+    /// Triangles the load options excluded.
+    excluded: usize,
+}
+
+impl Scene {
+    /// An empty scene, to be filled with [`Scene::push_object`].
+    pub fn new() -> Scene {
+        Scene::default()
+    }
+
+    /// A scene of one unnamed object holding `triangles`.
+    pub fn from_triangles(triangles: Vec<Triangle>) -> Scene {
+        let mut scene = Scene::new();
+        scene.push_object("triangles", None, triangles);
+        scene
+    }
+
+    /// Appends an object. Empty objects are ignored.
+    pub fn push_object(
+        &mut self,
+        name: impl Into<String>,
+        material: Option<String>,
+        triangles: Vec<Triangle>,
+    ) {
+        if triangles.is_empty() {
+            return;
+        }
+        let start = self.triangles.len();
+        self.triangles.extend(triangles);
+        self.objects.push(Object {
+            name: name.into(),
+            material,
+            range: start..self.triangles.len(),
+        });
+    }
+
+    /// Loads a `.gltf` (with its `.bin` files beside it), `.glb` or `.obj` file, chosen by
+    /// the extension (case-insensitive).
+    ///
+    /// ```no_run
+    /// use sao_scene::{LoadOptions, Scene};
+    /// let sponza = Scene::load(
+    ///     "sponza.glb".as_ref(),
+    ///     &LoadOptions::scaled(0.01).excluding("16___Default"),
+    /// )?;
+    /// assert_eq!(sponza.triangle_count(), 262_267);
+    /// # Ok::<(), sao_scene::SceneError>(())
+    /// ```
+    pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("gltf") | Some("glb") => load_gltf(path, options),
+            Some("obj") => load_obj(path, options),
+            _ => Err(SceneError::UnknownFormat {
+                path: path.to_owned(),
+            }),
+        }
+    }
+
+    /// Loads a glTF 2.0 document (JSON or binary) from memory. External buffers are read
+    /// relative to `base_dir`; `path` is only used in messages.
+    pub fn load_gltf_slice(
+        bytes: &[u8],
+        base_dir: Option<&Path>,
+        path: &Path,
+        options: &LoadOptions,
+    ) -> Result<Scene> {
+        gltf_from_slice(bytes, base_dir, path, options)
+    }
+
+    /// Loads an OBJ file from memory. `mtllib` files are looked up relative to `base_dir`
+    /// (and ignored when missing); `path` is only used in messages.
+    pub fn load_obj_reader(
+        reader: impl Read,
+        base_dir: Option<&Path>,
+        path: &Path,
+        options: &LoadOptions,
+    ) -> Result<Scene> {
+        obj_from_reader(reader, base_dir, path, options)
+    }
+
+    /// The built-in procedural scene (see [`crate::builtin`]) and its default camera.
+    pub fn builtin() -> (Scene, crate::Camera) {
+        (crate::builtin::scene(), crate::builtin::camera())
+    }
+
+    /// The triangles, world space.
+    pub fn triangles(&self) -> &[Triangle] {
+        &self.triangles
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The objects, in file order.
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// Triangles that [`LoadOptions::exclude`] dropped while loading.
+    pub fn excluded_triangles(&self) -> usize {
+        self.excluded
+    }
+
+    /// Axis-aligned bounds `(min, max)`; `None` for an empty scene.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut it = self.triangles.iter().flatten();
+        let first = *it.next()?;
+        Some(it.fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p))))
+    }
+
+    /// Adds a square ground plane at height `y`, `half_extent` metres from the centre of the
+    /// scene's footprint each way (for models such as the bunny that come without one).
+    pub fn add_ground_plane(&mut self, y: f32, half_extent: f32) {
+        let (lo, hi) = self.bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+        let c = (lo + hi) * 0.5;
+        let e = half_extent;
+        let p = |dx: f32, dz: f32| Vec3::new(c.x + dx, y, c.z + dz);
+        let (a, b, cc, d) = (p(-e, -e), p(e, -e), p(e, e), p(-e, e));
+        self.push_object("ground", None, vec![[a, cc, b], [a, d, cc]]);
+    }
+
+    /// Applies `m` to every vertex.
+    pub fn transform(&mut self, m: Mat4) {
+        for t in &mut self.triangles {
+            for v in t.iter_mut() {
+                *v = m.transform_point3(*v);
+            }
+        }
+    }
+}
+
+fn io_error(path: &Path, source: std::io::Error) -> SceneError {
+    SceneError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+fn finish(scene: Scene, path: &Path, excluded: usize) -> Result<Scene> {
+    if scene.triangles.is_empty() {
+        return Err(SceneError::Empty {
+            path: path.to_owned(),
+            excluded,
+        });
+    }
+    Ok(Scene { excluded, ..scene })
+}
+
+// ---------------------------------------------------------------------------------------
+// glTF
+
+fn load_gltf(path: &Path, options: &LoadOptions) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
+    gltf_from_slice(&bytes, path.parent(), path, options)
+}
+
+fn gltf_data(path: &Path, reason: String) -> SceneError {
+    SceneError::GltfData {
+        path: path.to_owned(),
+        reason,
+    }
+}
+
+fn gltf_buffers(
+    doc: &gltf::Document,
+    blob: Option<Vec<u8>>,
+    base_dir: Option<&Path>,
+    path: &Path,
+) -> Result<Vec<Vec<u8>>> {
+    use base64::Engine as _;
+    let mut blob = blob;
+    let mut out = Vec::new();
+    for buffer in doc.buffers() {
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                gltf_data(
+                    path,
+                    format!(
+                        "buffer {} refers to a GLB binary chunk that is missing",
+                        buffer.index()
+                    ),
+                )
+            })?,
+            gltf::buffer::Source::Uri(uri) => {
+                if let Some(rest) = uri.strip_prefix("data:") {
+                    let payload = rest.split_once(";base64,").map(|(_, p)| p).ok_or_else(|| {
+                        SceneError::GltfUnsupported {
+                            path: path.to_owned(),
+                            what: format!("buffer {}: data URI that is not base64", buffer.index()),
+                        }
+                    })?;
+                    base64::engine::general_purpose::STANDARD
+                        .decode(payload)
+                        .map_err(|e| gltf_data(path, format!("buffer {}: bad base64: {e}", buffer.index())))?
+                } else if uri.contains("://") {
+                    return Err(SceneError::GltfUnsupported {
+                        path: path.to_owned(),
+                        what: format!("buffer {}: URI {uri:?} is not a relative path", buffer.index()),
+                    });
+                } else {
+                    let file = base_dir
+                        .map(|d| d.join(uri))
+                        .unwrap_or_else(|| PathBuf::from(uri));
+                    std::fs::read(&file).map_err(|e| io_error(&file, e))?
+                }
+            }
+        };
+        if data.len() < buffer.length() {
+            return Err(gltf_data(
+                path,
+                format!(
+                    "buffer {} holds {} bytes, the file declares {} (truncated?)",
+                    buffer.index(),
+                    data.len(),
+                    buffer.length()
+                ),
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+/// Checks that every element of `accessor` lies inside its view and the view inside its
+/// buffer, so that the reader cannot index out of bounds.
+fn check_accessor(accessor: &gltf::Accessor<'_>, buffers: &[Vec<u8>], path: &Path, what: &str) -> Result<()> {
+    if accessor.sparse().is_some() {
+        return Err(SceneError::GltfUnsupported {
+            path: path.to_owned(),
+            what: format!("sparse accessor {} ({what})", accessor.index()),
+        });
+    }
+    let view = accessor.view().ok_or_else(|| SceneError::GltfUnsupported {
+        path: path.to_owned(),
+        what: format!("accessor {} ({what}) without a buffer view", accessor.index()),
+    })?;
+    let buffer_len = buffers.get(view.buffer().index()).map_or(0, Vec::len);
+    let view_end = view.offset().checked_add(view.length());
+    if view_end.is_none_or(|end| end > buffer_len) {
+        return Err(gltf_data(
+            path,
+            format!(
+                "buffer view {} ({}+{} bytes) runs past buffer {} ({buffer_len} bytes)",
+                view.index(),
+                view.offset(),
+                view.length(),
+                view.buffer().index()
+            ),
+        ));
+    }
+    let size = accessor.size();
+    let stride = view.stride().unwrap_or(size).max(size);
+    let count = accessor.count();
+    let needed = if count == 0 {
+        Some(0)
+    } else {
+        (count - 1)
+            .checked_mul(stride)
+            .and_then(|b| b.checked_add(size))
+            .and_then(|b| b.checked_add(accessor.offset()))
+    };
+    if needed.is_none_or(|n| n > view.length()) {
+        return Err(gltf_data(
+            path,
+            format!(
+                "accessor {} ({what}): {count} elements of {size} bytes at offset {} do not fit buffer view {} ({} bytes)",
+                accessor.index(),
+                accessor.offset(),
+                view.index(),
+                view.length()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+struct GltfCtx<'a> {
+    buffers: &'a [Vec<u8>],
+    path: &'a Path,
+    options: &'a LoadOptions,
+    scene: Scene,
+    excluded: usize,
+    depth_guard: usize,
+}
+
+fn gltf_from_slice(
+    bytes: &[u8],
+    base_dir: Option<&Path>,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<Scene> {
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(bytes).map_err(|source| SceneError::Gltf {
+        path: path.to_owned(),
+        source,
+    })?;
+    let buffers = gltf_buffers(&document, blob, base_dir, path)?;
+    let mut ctx = GltfCtx {
+        buffers: &buffers,
+        path,
+        options,
+        scene: Scene::new(),
+        excluded: 0,
+        depth_guard: 0,
+    };
+    let root = Mat4::from_scale(Vec3::splat(options.scale));
+    let roots: Vec<gltf::Node<'_>> = match document.default_scene().or_else(|| document.scenes().next()) {
+        Some(s) => s.nodes().collect(),
+        None => {
+            // No scene: treat every node that is nobody's child as a root.
+            let mut is_child = vec![false; document.nodes().len()];
+            for n in document.nodes() {
+                for c in n.children() {
+                    if let Some(flag) = is_child.get_mut(c.index()) {
+                        *flag = true;
+                    }
+                }
+            }
+            document.nodes().filter(|n| !is_child[n.index()]).collect()
+        }
+    };
+    for node in roots {
+        gltf_node(&mut ctx, &node, root)?;
+    }
+    let excluded = ctx.excluded;
+    finish(ctx.scene, path, excluded)
+}
+
+fn gltf_node(ctx: &mut GltfCtx<'_>, node: &gltf::Node<'_>, parent: Mat4) -> Result<()> {
+    // Validation forbids cycles, but a hostile file should not overflow the stack either.
+    if ctx.depth_guard > 256 {
+        return Err(gltf_data(
+            ctx.path,
+            "node hierarchy deeper than 256 levels".into(),
+        ));
+    }
+    let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    if ctx.options.excludes(node.name()) {
+        ctx.excluded += count_node_triangles(node, 0);
+        return Ok(());
+    }
+    if let Some(mesh) = node.mesh() {
+        for primitive in mesh.primitives() {
+            let material = primitive.material().name().map(str::to_owned);
+            let name = node
+                .name()
+                .or(mesh.name())
+                .map(str::to_owned)
+                .unwrap_or_else(|| format!("node {}", node.index()));
+            let tris = gltf_primitive(ctx, &primitive, world, &name)?;
+            if ctx.options.excludes(mesh.name()) || ctx.options.excludes(material.as_deref()) {
+                ctx.excluded += tris.len();
+                continue;
+            }
+            ctx.scene.push_object(name, material, tris);
+        }
+    }
+    ctx.depth_guard += 1;
+    for child in node.children() {
+        gltf_node(ctx, &child, world)?;
+    }
+    ctx.depth_guard -= 1;
+    Ok(())
+}
+
+fn count_node_triangles(node: &gltf::Node<'_>, depth: usize) -> usize {
+    if depth > 256 {
+        return 0;
+    }
+    let own: usize = node.mesh().map_or(0, |m| {
+        m.primitives()
+            .filter(|p| p.mode() == gltf::mesh::Mode::Triangles)
+            .map(|p| {
+                p.indices().map_or_else(
+                    || p.get(&gltf::Semantic::Positions).map_or(0, |a| a.count()),
+                    |a| a.count(),
+                ) / 3
+            })
+            .sum()
+    });
+    own + node
+        .children()
+        .map(|c| count_node_triangles(&c, depth + 1))
+        .sum::<usize>()
+}
+
+fn gltf_primitive(
+    ctx: &GltfCtx<'_>,
+    primitive: &gltf::Primitive<'_>,
+    world: Mat4,
+    name: &str,
+) -> Result<Vec<Triangle>> {
+    use gltf::mesh::Mode;
+    let path = ctx.path;
+    let mode = primitive.mode();
+    if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+        return Ok(Vec::new()); // points and lines occlude nothing
+    }
+    let Some(pos_accessor) = primitive.get(&gltf::Semantic::Positions) else {
+        return Ok(Vec::new());
+    };
+    check_accessor(&pos_accessor, ctx.buffers, path, "POSITION")?;
+    if let Some(ix) = primitive.indices() {
+        check_accessor(&ix, ctx.buffers, path, "indices")?;
+    }
+    let reader = primitive.reader(|b| ctx.buffers.get(b.index()).map(|v| &v[..]));
+    let positions: Vec<Vec3> = match reader.read_positions() {
+        Some(it) => it.map(|p| world.transform_point3(Vec3::from(p))).collect(),
+        None => return Err(gltf_data(path, format!("{name}: POSITION could not be read"))),
+    };
+    if positions.iter().any(|p| !p.is_finite()) {
+        return Err(SceneError::NonFinite {
+            path: path.to_owned(),
+            object: name.to_owned(),
+        });
+    }
+    let indices: Vec<u32> = match reader.read_indices() {
+        Some(ix) => ix.into_u32().collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+        return Err(gltf_data(
+            path,
+            format!("{name}: index {bad} but only {} vertices", positions.len()),
+        ));
+    }
+    let v = |i: u32| positions[i as usize];
+    let tris = match mode {
+        Mode::Triangles => indices
+            .chunks_exact(3)
+            .map(|c| [v(c[0]), v(c[1]), v(c[2])])
+            .collect(),
+        Mode::TriangleStrip => (2..indices.len())
+            .map(|k| {
+                let (a, b, c) = (indices[k - 2], indices[k - 1], indices[k]);
+                if k % 2 == 0 {
+                    [v(a), v(b), v(c)]
+                } else {
+                    [v(b), v(a), v(c)]
+                }
+            })
+            .collect(),
+        _ => (2..indices.len())
+            .map(|k| [v(indices[0]), v(indices[k - 1]), v(indices[k])])
+            .collect(),
+    };
+    Ok(tris)
+}
+
+// ---------------------------------------------------------------------------------------
+// OBJ
+
+/// A `BufRead` that counts the lines handed out, so a parse error can name its line.
+struct LineCounter<R> {
+    inner: R,
+    newlines: usize,
+    mid_line: bool,
+}
+
+impl<R: BufRead> Read for LineCounter<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = {
+            let available = self.fill_buf()?;
+            let n = available.len().min(buf.len());
+            buf[..n].copy_from_slice(&available[..n]);
+            n
+        };
+        self.consume(n);
+        Ok(n)
+    }
+}
+
+impl<R: BufRead> BufRead for LineCounter<R> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        self.inner.fill_buf()
+    }
+
+    fn consume(&mut self, amt: usize) {
+        if let Ok(buf) = self.inner.fill_buf() {
+            let used = &buf[..amt.min(buf.len())];
+            self.newlines += used.iter().filter(|&&b| b == b'\n').count();
+            if let Some(&last) = used.last() {
+                self.mid_line = last != b'\n';
+            }
+        }
+        self.inner.consume(amt);
+    }
+}
+
+impl<R> LineCounter<R> {
+    /// The 1-based line that was being read last.
+    fn line(&self) -> usize {
+        self.newlines + usize::from(self.mid_line)
+    }
+}
+
+fn load_obj(path: &Path, options: &LoadOptions) -> Result<Scene> {
+    let file = std::fs::File::open(path).map_err(|e| io_error(path, e))?;
+    obj_from_reader(file, path.parent(), path, options)
+}
+
+fn obj_from_reader(
+    reader: impl Read,
+    base_dir: Option<&Path>,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<Scene> {
+    let mut counter = LineCounter {
+        inner: BufReader::new(reader),
+        newlines: 0,
+        mid_line: false,
+    };
+    let load_options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let base = base_dir.map(Path::to_owned);
+    let result = tobj::load_obj_buf(&mut counter, &load_options, |mtl| {
+        let full = base
+            .as_ref()
+            .map(|b| b.join(mtl))
+            .unwrap_or_else(|| mtl.to_owned());
+        tobj::load_mtl(full)
+    });
+    let (models, materials) = result.map_err(|source| SceneError::Obj {
+        path: path.to_owned(),
+        line: match source {
+            tobj::LoadError::OpenFileFailed | tobj::LoadError::InvalidLoadOptionConfig => None,
+            _ => Some(counter.line().max(1)),
+        },
+        source,
+    })?;
+    // A missing or broken .mtl only costs the material names.
+    let materials = materials.unwrap_or_default();
+    let scale = options.scale;
+    let mut scene = Scene::new();
+    let mut excluded = 0;
+    for model in models {
+        let mesh = &model.mesh;
+        let material = mesh
+            .material_id
+            .and_then(|i| materials.get(i))
+            .map(|m| m.name.clone());
+        let nverts = mesh.positions.len() / 3;
+        let p = |i: u32| -> Option<Vec3> {
+            let i = i as usize;
+            (i < nverts).then(|| {
+                Vec3::new(
+                    mesh.positions[3 * i],
+                    mesh.positions[3 * i + 1],
+                    mesh.positions[3 * i + 2],
+                ) * scale
+            })
+        };
+        let mut tris = Vec::with_capacity(mesh.indices.len() / 3);
+        for c in mesh.indices.chunks_exact(3) {
+            match (p(c[0]), p(c[1]), p(c[2])) {
+                (Some(a), Some(b), Some(d)) => tris.push([a, b, d]),
+                _ => {
+                    return Err(SceneError::Obj {
+                        path: path.to_owned(),
+                        line: None,
+                        source: tobj::LoadError::FaceVertexOutOfBounds,
+                    })
+                }
+            }
+        }
+        if tris.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(SceneError::NonFinite {
+                path: path.to_owned(),
+                object: model.name.clone(),
+            });
+        }
+        if options.excludes(Some(&model.name)) || options.excludes(material.as_deref()) {
+            excluded += tris.len();
+            continue;
+        }
+        scene.push_object(model.name, material, tris);
+    }
+    finish(scene, path, excluded)
+}

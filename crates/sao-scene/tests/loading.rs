@@ -1,0 +1,360 @@
+//! Loading: the shared scenes, OBJ quads and negative indices, glTF node transforms, and bad
+//! files that must be typed errors, never panics.
+
+use std::path::Path;
+
+use base64::Engine as _;
+use glam::Vec3;
+use sao_scene::shared::{self, SharedScene};
+use sao_scene::{LoadOptions, Scene, SceneError};
+
+fn data_dir() -> Option<std::path::PathBuf> {
+    let dir = shared::data_dir();
+    if dir.is_none() {
+        eprintln!("skipped: SAO_DATA_DIR is unset");
+    }
+    dir
+}
+
+#[test]
+fn every_shared_scene_loads_with_the_documented_triangle_count() {
+    let Some(dir) = data_dir() else { return };
+    for s in SharedScene::ALL {
+        let scene = Scene::load(&dir.join(s.relative_path()), &LoadOptions::default())
+            .unwrap_or_else(|e| panic!("{}: {e}", s.name()));
+        assert_eq!(scene.triangle_count(), s.file_triangle_count(), "{}", s.name());
+    }
+    // Sponza without the banner is the canonical scene.
+    let sponza = SharedScene::CrytekSponza.load(&dir).unwrap();
+    assert_eq!(sponza.triangle_count(), 262_267);
+    assert_eq!(sponza.excluded_triangles(), 16_896);
+    let (lo, hi) = sponza.bounds().unwrap();
+    // README bounds, centimetres → metres.
+    assert!(
+        (lo.x + 19.21).abs() < 0.02 && (hi.y - 14.29).abs() < 0.02,
+        "{lo} {hi}"
+    );
+    // The van Gogh room's root node turns it −90° about X: it must come out +Y up, a room
+    // a few metres tall.
+    let room = SharedScene::VanGoghRoom.load(&dir).unwrap();
+    let (lo, hi) = room.bounds().unwrap();
+    let size = hi - lo;
+    assert!(
+        lo.y.abs() < 0.05 && size.y > 2.0 && size.y < 5.0 && size.z > size.y,
+        "{lo} {hi}"
+    );
+    // Every README camera sees something.
+    for s in SharedScene::ALL {
+        let Some(camera) = s.camera() else { continue };
+        let scene = s.load(&dir).unwrap();
+        let tracer = sao_scene::Tracer::new(&scene);
+        let frame = sao_scene::render(&tracer, &camera.view(32, 18).unwrap());
+        let seen = frame.surface_mask().iter().filter(|&&m| m).count();
+        assert!(seen > 32 * 18 / 4, "{}: only {seen} pixels hit", s.name());
+    }
+}
+
+#[test]
+fn cornell_box_quads_and_negative_indices() {
+    let Some(dir) = data_dir() else { return };
+    let scene = SharedScene::CornellBox.load(&dir).unwrap();
+    assert_eq!(scene.triangle_count(), 36);
+    // The light ("f -4 -3 -2 -1") is the quad at y = 548 mm.
+    let light = scene.objects().iter().find(|o| o.name == "light").unwrap();
+    assert_eq!(light.range.len(), 2);
+    assert_eq!(light.material.as_deref(), Some("light"));
+    for t in &scene.triangles()[light.range.clone()] {
+        for v in t {
+            assert!((v.y - 0.548).abs() < 1e-6, "{v}");
+        }
+    }
+    let excluded = Scene::load(
+        &dir.join(SharedScene::CornellBox.relative_path()),
+        &LoadOptions::default().excluding("light"),
+    )
+    .unwrap();
+    assert_eq!(
+        (excluded.triangle_count(), excluded.excluded_triangles()),
+        (34, 2)
+    );
+}
+
+const OBJ: &str = "# quads, a pentagon, negative indices, a material without a library
+o square
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+f 1 2 3 4
+o pentagon
+v 0 0 1
+v 1 0 1
+v 1.5 1 1
+v 0.5 2 1
+v -0.5 1 1
+f -5 -4 -3 -2 -1
+o tri
+usemtl red
+f 1 3 -1
+";
+
+#[test]
+fn obj_polygons_are_triangulated_and_relative_indices_resolved() {
+    let fixed = OBJ;
+    let scene = Scene::load_obj_reader(
+        fixed.as_bytes(),
+        None,
+        Path::new("inline.obj"),
+        &LoadOptions::scaled(2.0),
+    )
+    .unwrap();
+    let names: Vec<_> = scene
+        .objects()
+        .iter()
+        .map(|o| (o.name.as_str(), o.range.len()))
+        .collect();
+    assert_eq!(names, [("square", 2), ("pentagon", 3), ("tri", 1)]);
+    let tri = scene.triangles()[5];
+    assert_eq!(
+        tri,
+        [Vec3::ZERO, Vec3::new(2.0, 2.0, 0.0), Vec3::new(-1.0, 2.0, 2.0)]
+    );
+    let pentagon = &scene.triangles()[2..5];
+    assert!(pentagon.iter().flatten().all(|v| v.z == 2.0));
+    let dropped = Scene::load_obj_reader(
+        fixed.as_bytes(),
+        None,
+        Path::new("inline.obj"),
+        &LoadOptions::default().excluding("pentagon"),
+    )
+    .unwrap();
+    assert_eq!(dropped.triangle_count(), 3);
+}
+
+#[test]
+fn bad_obj_is_a_typed_error_with_a_line() {
+    let bad_position = "v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n";
+    match Scene::load_obj_reader(
+        bad_position.as_bytes(),
+        None,
+        Path::new("bad.obj"),
+        &LoadOptions::default(),
+    ) {
+        Err(e @ SceneError::Obj { line: Some(2), .. }) => {
+            assert!(e.to_string().starts_with("bad.obj:2: "), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+    let out_of_range = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n";
+    let e = Scene::load_obj_reader(
+        out_of_range.as_bytes(),
+        None,
+        Path::new("bad.obj"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SceneError::Obj {
+                source: tobj::LoadError::FaceVertexOutOfBounds,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let empty = Scene::load_obj_reader(
+        "# nothing\n".as_bytes(),
+        None,
+        Path::new("e.obj"),
+        &LoadOptions::default(),
+    );
+    assert!(matches!(empty, Err(SceneError::Empty { .. })));
+    let missing = Scene::load(Path::new("/nonexistent/x.obj"), &LoadOptions::default()).unwrap_err();
+    assert!(matches!(missing, SceneError::Io { .. }) && missing.to_string().contains("/nonexistent/x.obj"));
+    assert!(matches!(
+        Scene::load(Path::new("x.fbx"), &LoadOptions::default()),
+        Err(SceneError::UnknownFormat { .. })
+    ));
+    // Every truncation of a valid file loads or fails cleanly.
+    let good = OBJ;
+    for cut in 0..good.len() {
+        let _ = Scene::load_obj_reader(
+            &good.as_bytes()[..cut],
+            None,
+            Path::new("cut.obj"),
+            &LoadOptions::default(),
+        );
+    }
+}
+
+/// A glTF with a translated parent node and a scaled child, one triangle each.
+fn gltf_parts() -> (String, Vec<u8>) {
+    let positions: [f32; 9] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let indices: [u32; 3] = [0, 1, 2];
+    let mut bin: Vec<u8> = positions.iter().flat_map(|f| f.to_le_bytes()).collect();
+    bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    let json = r#"{
+  "asset": {"version": "2.0"},
+  "scene": 0,
+  "scenes": [{"nodes": [0, 2]}],
+  "nodes": [
+    {"name": "parent", "translation": [10, 0, 0], "mesh": 0, "children": [1]},
+    {"name": "child", "scale": [2, 2, 2], "mesh": 0},
+    {"name": "banner", "mesh": 0}
+  ],
+  "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+  "accessors": [
+    {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+     "min": [0, 0, 0], "max": [1, 1, 0]},
+    {"bufferView": 1, "componentType": 5125, "count": 3, "type": "SCALAR"}
+  ],
+  "bufferViews": [
+    {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+    {"buffer": 0, "byteOffset": 36, "byteLength": 12}
+  ],
+  "buffers": [{"byteLength": 48 URI}]
+}"#;
+    (json.to_string(), bin)
+}
+
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let mut b = bin.to_vec();
+    while b.len() % 4 != 0 {
+        b.push(0);
+    }
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((j.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(j);
+    out.extend((b.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(b);
+    out
+}
+
+#[test]
+fn gltf_node_transforms_apply_down_the_hierarchy() {
+    let (json, bin) = gltf_parts();
+    let uri = format!(
+        r#", "uri": "data:application/octet-stream;base64,{}""#,
+        base64::engine::general_purpose::STANDARD.encode(&bin)
+    );
+    let json = json.replace(" URI", &uri);
+    let path = Path::new("inline.gltf");
+    let scene = Scene::load_gltf_slice(json.as_bytes(), None, path, &LoadOptions::default()).unwrap();
+    assert_eq!(scene.triangle_count(), 3);
+    // parent: translated by 10 in x; child: scaled by 2 then translated.
+    assert_eq!(scene.triangles()[0][1], Vec3::new(11.0, 0.0, 0.0));
+    assert_eq!(scene.triangles()[1][1], Vec3::new(12.0, 0.0, 0.0));
+    assert_eq!(scene.triangles()[2][2], Vec3::new(0.0, 1.0, 0.0));
+    // Excluding a node drops it and its children; scale applies last.
+    let opts = LoadOptions::scaled(0.5).excluding("parent");
+    let scene = Scene::load_gltf_slice(json.as_bytes(), None, path, &opts).unwrap();
+    assert_eq!((scene.triangle_count(), scene.excluded_triangles()), (1, 2));
+    assert_eq!(scene.triangles()[0][1], Vec3::new(0.5, 0.0, 0.0));
+    // The same as GLB.
+    let binary = glb(&gltf_parts().0.replace(" URI", ""), &bin);
+    let scene =
+        Scene::load_gltf_slice(&binary, None, Path::new("inline.glb"), &LoadOptions::default()).unwrap();
+    assert_eq!(scene.triangle_count(), 3);
+}
+
+#[test]
+fn bad_gltf_is_a_typed_error_never_a_panic() {
+    let (json, bin) = gltf_parts();
+    let path = Path::new("bad.glb");
+    let opts = LoadOptions::default();
+    let binary = glb(&json.replace(" URI", ""), &bin);
+    for cut in 0..binary.len() {
+        match Scene::load_gltf_slice(&binary[..cut], None, path, &opts) {
+            Err(SceneError::Gltf { .. } | SceneError::GltfData { .. }) => {}
+            other => panic!("cut at {cut}: {other:?}"),
+        }
+    }
+    // The BIN chunk shorter than the buffer declares.
+    let short = glb(&json.replace(" URI", ""), &bin[..40]);
+    let e = Scene::load_gltf_slice(&short, None, path, &opts).unwrap_err();
+    assert!(
+        matches!(e, SceneError::GltfData { .. } | SceneError::Gltf { .. }),
+        "{e}"
+    );
+    // An accessor that claims more elements than its view holds.
+    let liar = glb(
+        &json
+            .replace(" URI", "")
+            .replace(r#""count": 3, "type": "VEC3""#, r#""count": 300, "type": "VEC3""#),
+        &bin,
+    );
+    let e = Scene::load_gltf_slice(&liar, None, path, &opts).unwrap_err();
+    assert!(
+        matches!(e, SceneError::GltfData { .. } | SceneError::Gltf { .. }),
+        "{e}"
+    );
+    // An index past the vertex count.
+    let mut bad_index = bin.clone();
+    bad_index[44..48].copy_from_slice(&7u32.to_le_bytes());
+    let e =
+        Scene::load_gltf_slice(&glb(&json.replace(" URI", ""), &bad_index), None, path, &opts).unwrap_err();
+    assert!(e.to_string().contains("index 7"), "{e}");
+    // Not JSON at all, and a missing external buffer (named in the error).
+    assert!(matches!(
+        Scene::load_gltf_slice(b"{ not json", None, Path::new("x.gltf"), &opts),
+        Err(SceneError::Gltf { .. })
+    ));
+    let external = json.replace(" URI", r#", "uri": "missing.bin""#);
+    let e = Scene::load_gltf_slice(
+        external.as_bytes(),
+        Some(Path::new("/nonexistent")),
+        Path::new("x.gltf"),
+        &opts,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, SceneError::Io { .. }) && e.to_string().contains("missing.bin"),
+        "{e}"
+    );
+    // Truncated JSON text at every length.
+    let inline = json.replace(
+        " URI",
+        &format!(
+            r#", "uri": "data:application/octet-stream;base64,{}""#,
+            base64::engine::general_purpose::STANDARD.encode(&bin)
+        ),
+    );
+    for cut in 0..inline.len() {
+        assert!(Scene::load_gltf_slice(&inline.as_bytes()[..cut], None, Path::new("x.gltf"), &opts).is_err());
+    }
+}
+
+#[test]
+fn truncated_shared_files_fail_cleanly() {
+    let Some(dir) = data_dir() else { return };
+    let bytes = std::fs::read(dir.join(SharedScene::CrytekSponza.relative_path())).unwrap();
+    for frac in [0.0, 0.01, 0.5, 0.999] {
+        let cut = (bytes.len() as f64 * frac) as usize;
+        let r = Scene::load_gltf_slice(
+            &bytes[..cut],
+            None,
+            Path::new("sponza.glb"),
+            &LoadOptions::default(),
+        );
+        assert!(r.is_err(), "cut at {cut}");
+    }
+    let text = std::fs::read(dir.join(SharedScene::VanGoghRoom.relative_path())).unwrap();
+    let r = Scene::load_gltf_slice(
+        &text[..text.len() / 2],
+        Some(&dir.join("van_gogh_room")),
+        Path::new("vg.gltf"),
+        &LoadOptions::default(),
+    );
+    assert!(matches!(r, Err(SceneError::Gltf { .. })), "{r:?}");
+}
