@@ -10,6 +10,7 @@
 use rayon::prelude::*;
 
 use crate::constants::{BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
+use crate::kernels::{blur_row_f32_fast, blur_row_u8_fast, Isa};
 use crate::key::{is_background_key, pack_visibility, unpack_key, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
@@ -56,28 +57,54 @@ pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, 
     sum / (total + BLUR_WEIGHT_EPSILON)
 }
 
-/// One blur pass to 8-bit visibility (the RGBA8 intermediate of pass 4).
+/// One blur pass to 8-bit visibility (the RGBA8 intermediate of pass 4), scalar reference.
 pub fn blur_u8(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [u8]) {
-    let w = u.width();
-    assert_eq!(visibility.len(), w * u.height());
+    blur_u8_with(Isa::Reference, u, visibility, keys, axis, out)
+}
+
+/// One blur pass to f32 visibility (the final pass 5, which the 8-bit form rounds), scalar
+/// reference.
+pub fn blur_f32(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [f32]) {
+    blur_f32_with(Isa::Reference, u, visibility, keys, axis, out)
+}
+
+fn check(u: &SaoUniforms, visibility: &[u8], keys: &[u16], out_len: usize) {
+    assert_eq!(visibility.len(), u.width() * u.height());
     assert_eq!(keys.len(), visibility.len());
-    assert_eq!(out.len(), visibility.len());
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            *o = pack_visibility(blur_pixel(u, visibility, keys, axis, x, y));
+    assert_eq!(out_len, visibility.len());
+}
+
+/// [`blur_u8`] with the kernels of `isa` (every choice gives the same bytes).
+pub fn blur_u8_with(isa: Isa, u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [u8]) {
+    check(u, visibility, keys, out.len());
+    out.par_chunks_mut(u.width()).enumerate().for_each(|(y, row)| {
+        if isa == Isa::Reference {
+            for (x, o) in row.iter_mut().enumerate() {
+                *o = pack_visibility(blur_pixel(u, visibility, keys, axis, x, y));
+            }
+        } else {
+            blur_row_u8_fast(isa, u, visibility, keys, axis, y, row);
         }
     });
 }
 
-/// One blur pass to f32 visibility (the final pass 5, which the 8-bit form rounds).
-pub fn blur_f32(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [f32]) {
-    let w = u.width();
-    assert_eq!(visibility.len(), w * u.height());
-    assert_eq!(keys.len(), visibility.len());
-    assert_eq!(out.len(), visibility.len());
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            *o = blur_pixel(u, visibility, keys, axis, x, y);
+/// [`blur_f32`] with the kernels of `isa` (every choice gives the same bits).
+pub fn blur_f32_with(
+    isa: Isa,
+    u: &SaoUniforms,
+    visibility: &[u8],
+    keys: &[u16],
+    axis: Axis,
+    out: &mut [f32],
+) {
+    check(u, visibility, keys, out.len());
+    out.par_chunks_mut(u.width()).enumerate().for_each(|(y, row)| {
+        if isa == Isa::Reference {
+            for (x, o) in row.iter_mut().enumerate() {
+                *o = blur_pixel(u, visibility, keys, axis, x, y);
+            }
+        } else {
+            blur_row_f32_fast(isa, u, visibility, keys, axis, y, row);
         }
     });
 }

@@ -3,13 +3,14 @@
 
 use std::time::{Duration, Instant};
 
-use crate::blur::{blur_f32, blur_u8, Axis};
+use crate::blur::{blur_f32_with, blur_u8_with, Axis};
 use crate::camera::Projection;
 use crate::csz;
 use crate::depth::DepthImage;
 use crate::error::{DepthError, Error, SettingsError};
+use crate::kernels::Isa;
 use crate::key::pack_visibility;
-use crate::obscurance::{raw_obscurance, spiral_taps, SpiralTap};
+use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
 use crate::settings::Settings;
 use crate::uniforms::SaoUniforms;
@@ -64,6 +65,7 @@ pub struct Sao {
     visibility: Vec<f32>,
     visibility_u8: Vec<u8>,
     timings: PassTimings,
+    isa: Isa,
 }
 
 impl Sao {
@@ -82,6 +84,7 @@ impl Sao {
             visibility: Vec::new(),
             visibility_u8: Vec::new(),
             timings: PassTimings::default(),
+            isa: Isa::best(),
         })
     }
 
@@ -136,7 +139,7 @@ impl Sao {
         self.uniforms = u;
 
         let t0 = Instant::now();
-        if let Err(e) = csz::reconstruct(depth, &u, self.pyramid.level0_mut()) {
+        if let Err(e) = csz::reconstruct_with(self.isa, depth, &u, self.pyramid.level0_mut()) {
             self.size = (0, 0); // the scratch images no longer describe a frame
             self.resize(w, h);
             return Err(e.into());
@@ -144,7 +147,8 @@ impl Sao {
         let t1 = Instant::now();
         self.pyramid.build();
         let t2 = Instant::now();
-        raw_obscurance(
+        raw_obscurance_with(
+            self.isa,
             &u,
             &self.taps,
             &self.pyramid,
@@ -152,7 +156,8 @@ impl Sao {
             &mut self.keys,
         );
         let t3 = Instant::now();
-        blur_u8(
+        blur_u8_with(
+            self.isa,
             &u,
             &self.raw_visibility,
             &self.keys,
@@ -160,7 +165,8 @@ impl Sao {
             &mut self.blurred_h,
         );
         let t4 = Instant::now();
-        blur_f32(
+        blur_f32_with(
+            self.isa,
             &u,
             &self.blurred_h,
             &self.keys,
@@ -179,6 +185,20 @@ impl Sao {
             blur_v: t5 - t4,
         };
         Ok(&self.visibility)
+    }
+
+    /// The instruction set the passes run with (the fastest this CPU has, or `SAO_ISA`).
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Chooses the instruction set; every choice gives the same bits. An unavailable one is
+    /// refused (returns false) and the current choice stays.
+    pub fn set_isa(&mut self, isa: Isa) -> bool {
+        if isa.is_available() {
+            self.isa = isa;
+        }
+        self.isa == isa
     }
 
     /// `(width, height)` of the last frame.

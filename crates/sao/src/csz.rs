@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use crate::constants::BACKGROUND_Z;
 use crate::depth::{DepthFormat, DepthImage};
 use crate::error::DepthError;
+use crate::kernels::{csz_row_fast, Isa};
 use crate::uniforms::SaoUniforms;
 
 /// Camera-space z of one window-depth value (f32, as the shader computes it).
@@ -77,10 +78,21 @@ pub fn csz_value(
     Ok(z)
 }
 
-/// Writes camera-space z of `depth` into `out` (`width·height` values), in parallel by rows.
+/// Writes camera-space z of `depth` into `out` (`width·height` values), in parallel by rows,
+/// with the scalar reference path.
 ///
 /// `u` must have been made for this image's size and format.
 pub fn reconstruct(depth: &DepthImage<'_>, u: &SaoUniforms, out: &mut [f32]) -> Result<(), DepthError> {
+    reconstruct_with(Isa::Reference, depth, u, out)
+}
+
+/// [`reconstruct`] with the kernels of `isa` (every choice gives the same bits and errors).
+pub fn reconstruct_with(
+    isa: Isa,
+    depth: &DepthImage<'_>,
+    u: &SaoUniforms,
+    out: &mut [f32],
+) -> Result<(), DepthError> {
     depth.check_size()?;
     let w = depth.width;
     assert_eq!(
@@ -98,6 +110,13 @@ pub fn reconstruct(depth: &DepthImage<'_>, u: &SaoUniforms, out: &mut [f32]) -> 
         .zip(depth.data.par_chunks(w))
         .enumerate()
         .map(|(y, (dst, src))| {
+            if isa != Isa::Reference {
+                let mut ok = false;
+                csz_row_fast(isa, u, depth.format, y, src, dst, &mut ok);
+                if ok {
+                    return None;
+                }
+            }
             for (x, (o, &v)) in dst.iter_mut().zip(src).enumerate() {
                 match csz_value(u, depth.format, v, x, y) {
                     Ok(z) => *o = z,

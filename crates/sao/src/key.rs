@@ -6,11 +6,21 @@
 
 use crate::constants::KEY_MAX;
 
+/// `round(v)` (half away from zero) for v in [0, 2²³], written so that it vectorises
+/// (`f32::round` is a libm call): the integer part, plus one where the fraction is ≥ ½.
+/// Both parts are exact, so this equals `v.round()` bit for bit.
+#[inline(always)]
+pub fn round_unit_range(v: f32) -> u32 {
+    let whole = v as u32;
+    let fraction = v - whole as f32;
+    whole + (fraction >= 0.5) as u32
+}
+
 /// The 16-bit key of camera-space z: `round(clamp(z / key_far_z, 0, 1)·65535)`.
 #[inline(always)]
 pub fn pack_key(z: f32, key_far_z: f32) -> u16 {
     let key = (z / key_far_z).clamp(0.0, 1.0);
-    (key * 65535.0).round() as u16
+    round_unit_range(key * 65535.0) as u16
 }
 
 /// The key in [0, 1] of a packed key.
@@ -34,7 +44,7 @@ pub fn is_background_key(k: u16) -> bool {
 /// 8-bit unorm of visibility `a` in [0, 1]: `round(255·a)`, as an rgba8unorm store rounds.
 #[inline(always)]
 pub fn pack_visibility(a: f32) -> u8 {
-    (a.clamp(0.0, 1.0) * 255.0).round() as u8
+    round_unit_range(a.clamp(0.0, 1.0) * 255.0) as u8
 }
 
 /// Visibility of an 8-bit unorm.
@@ -58,6 +68,18 @@ mod tests {
         assert!((unpack_key(k) - 1.0 / 300.0).abs() < 0.5 / 65535.0);
         assert_eq!(key_bytes(0xABCD), [0xAB, 0xCD]);
         assert!(is_background_key(KEY_MAX));
+    }
+
+    #[test]
+    fn exact_rounding_equals_f32_round() {
+        let mut v = 0.0f32;
+        while v <= 65535.0 {
+            assert_eq!(round_unit_range(v), v.round() as u32, "{v}");
+            v = f32::from_bits(v.to_bits() + 977);
+        }
+        for v in [0.5, 1.5, 2.5, 0.49999997, 254.5, 254.49998, 65534.5] {
+            assert_eq!(round_unit_range(v), v.round() as u32, "{v}");
+        }
     }
 
     #[test]

@@ -34,6 +34,7 @@ mod context;
 pub mod csz;
 pub mod depth;
 pub mod error;
+pub mod kernels;
 pub mod key;
 pub mod obscurance;
 pub mod pyramid;

@@ -25,6 +25,7 @@ use rayon::prelude::*;
 use crate::constants::{
     BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
 };
+use crate::kernels::{obscurance_quad_row_fast, Isa};
 use crate::key::{pack_key, pack_visibility};
 use crate::pyramid::ZPyramid;
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -92,12 +93,13 @@ pub fn cos_sin_turns(turns: u32) -> (f32, f32) {
     let a2 = a * a;
     let s = a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362880.0)))));
     let c = 1.0 + a2 * (-0.5 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40320.0))));
-    match quadrant {
-        0 => (c, s),
-        1 => (-s, c),
-        2 => (-c, -s),
-        _ => (s, -c),
-    }
+    // Quadrant q rotates (c, s) by q·90°: (c, s), (−s, c), (−c, −s), (s, −c); written as
+    // selects and sign flips so that the SIMD kernels compute the very same bits.
+    let odd = quadrant & 1 != 0;
+    let (cos, sin) = if odd { (s, c) } else { (c, s) };
+    let cos = if quadrant == 1 || quadrant == 2 { -cos } else { cos };
+    let sin = if quadrant >= 2 { -sin } else { sin };
+    (cos, sin)
 }
 
 /// Pyramid level of a tap at screen radius `ss_r` pixels:
@@ -111,10 +113,29 @@ pub fn mip_level(ss_r: f32) -> usize {
     (exponent - LOG_MAX_OFFSET).clamp(0, MAX_MIP_LEVEL as i32) as usize
 }
 
-/// The falloff kernel `falloff` (0 = A … 3 = D) of one tap, before normalisation.
+/// A tap's pixel offset: `trunc(ssR·unit)`, toward zero, bounded to ±2²⁴ so that adding it
+/// to a pixel coordinate cannot overflow (a disk that large reads clamped texels anyway).
+#[inline(always)]
+pub fn tap_offset(offset: f32) -> i32 {
+    offset.clamp(-16_777_216.0, 16_777_216.0) as i32
+}
+
+/// The falloff kernel `u.falloff` (0 = A … 3 = D) of one tap, before normalisation.
 #[inline(always)]
 pub fn falloff(u: &SaoUniforms, vv: f32, vn: f32) -> f32 {
     match u.falloff {
+        0 => falloff_kernel::<0>(u, vv, vn),
+        1 => falloff_kernel::<1>(u, vv, vn),
+        2 => falloff_kernel::<2>(u, vv, vn),
+        _ => falloff_kernel::<3>(u, vv, vn),
+    }
+}
+
+/// Falloff kernel `F` (0 = A … 3 = D) of a tap with `vv = v·v`, `vn = v·n` (the slides'
+/// "Falloff Kernel" code).
+#[inline(always)]
+pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn: f32) -> f32 {
+    match F {
         0 => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
             inside * ((vn - u.bias) / (EPSILON + vv)).max(0.0) * u.radius_sq * 0.6
@@ -183,8 +204,8 @@ pub fn pixel_visibility(
         let dir_x = t.cos * cos_phi - t.sin * sin_phi;
         let dir_y = t.sin * cos_phi + t.cos * sin_phi;
         let ss_r = t.alpha * disk;
-        let px = x.saturating_add((ss_r * dir_x) as i32);
-        let py = y.saturating_add((ss_r * dir_y) as i32);
+        let px = x + tap_offset(ss_r * dir_x);
+        let py = y + tap_offset(ss_r * dir_y);
         let m = if use_mip { mip_level(ss_r) } else { 0 };
         let (mx, my) = (px >> m, py >> m);
         let z = zs.fetch(m, mx, my);
@@ -248,9 +269,22 @@ pub fn quad_visibility(u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, x0: i
     a
 }
 
-/// Raw obscurance of the whole image: 8-bit visibility and 16-bit key per pixel
-/// (`width·height` each). Background and the guard band get visibility 255 and key 65535.
+/// Raw obscurance of the whole image with the scalar reference path: 8-bit visibility and
+/// 16-bit key per pixel (`width·height` each). Background and the guard band get visibility
+/// 255 and key 65535.
 pub fn raw_obscurance(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    visibility: &mut [u8],
+    keys: &mut [u16],
+) {
+    raw_obscurance_with(Isa::Reference, u, taps, zs, visibility, keys)
+}
+
+/// [`raw_obscurance`] with the kernels of `isa` (every choice gives the same bytes).
+pub fn raw_obscurance_with(
+    isa: Isa,
     u: &SaoUniforms,
     taps: &[SpiralTap],
     zs: &ZPyramid,
@@ -263,8 +297,9 @@ pub fn raw_obscurance(
     assert_eq!(keys.len(), w * h);
     assert_eq!(taps.len(), u.samples as usize);
     let g = u.guard_band as usize;
-    let (x_lo, x_hi) = (g, w.saturating_sub(g));
-    let (y_lo, y_hi) = (g, h.saturating_sub(g));
+    assert!(2 * g < w && 2 * g < h, "guard band leaves no interior");
+    let (x_lo, x_hi) = (g, w - g);
+    let (y_lo, y_hi) = (g, h - g);
     let z0 = zs.level(0);
     visibility
         .par_chunks_mut(2 * w)
@@ -275,8 +310,11 @@ pub fn raw_obscurance(
             key.fill(KEY_MAX);
             let y0 = 2 * qy;
             let rows = vis.len() / w;
-            if y0 + rows <= y_lo || y0 >= y_hi || x_lo >= x_hi {
+            if y0 + rows <= y_lo || y0 >= y_hi {
                 return;
+            }
+            if isa != Isa::Reference {
+                return obscurance_quad_row_fast(isa, u, taps, zs, y0, vis, key);
             }
             // Quads that meet the interior [x_lo, x_hi).
             let mut x0 = x_lo & !1;

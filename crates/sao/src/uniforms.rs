@@ -63,7 +63,7 @@ pub struct SaoUniforms {
 }
 
 const _: () = assert!(std::mem::size_of::<SaoUniforms>() == 112);
-const _: () = assert!(std::mem::size_of::<SaoUniforms>() % 16 == 0);
+const _: () = assert!(std::mem::size_of::<SaoUniforms>().is_multiple_of(16));
 const _: () = assert!(std::mem::align_of::<SaoUniforms>() == 4);
 
 impl SaoUniforms {

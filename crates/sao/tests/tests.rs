@@ -5,6 +5,7 @@ mod common;
 mod analytic;
 mod bad_input;
 mod depth_precision;
+mod fast_path;
 mod passes;
 mod properties;
 mod threads;

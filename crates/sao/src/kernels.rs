@@ -1,0 +1,1063 @@
+//! The fast path: the CSZ, obscurance and blur passes over 8 or 16 pixels at a time.
+//!
+//! Each kernel is written once over fixed-size lane arrays (`[f32; L]`) with exactly the
+//! operations, in exactly the order, of the scalar reference path in [`crate::csz`],
+//! [`crate::obscurance`] and [`crate::blur`], and is compiled three times: plain, with AVX2
+//! (L = 8) and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]). The compiler turns
+//! the lane loops into vector instructions (gathers for the taps' z); it never reassociates or
+//! fuses floating-point operations, so every path gives the reference's bits, which the
+//! tests check. Pixels a block cannot cover (image edges, odd tails) go through the scalar
+//! functions themselves.
+//!
+//! The only `unsafe` of the crate is here: calling a `#[target_feature]` function after
+//! detecting the feature, and the intrinsics' loads, stores and gathers, whose bounds the
+//! kernels establish.
+
+// Lane loops index several lane arrays in step by design.
+#![allow(clippy::needless_range_loop)]
+
+use crate::blur::{blur_pixel, Axis};
+use crate::constants::{
+    BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, KEY_MAX,
+    MAX_BLUR_RADIUS, QUAD_FILTER_MAX_DZ, Z_LEVELS,
+};
+use crate::depth::DepthFormat;
+use crate::key::{pack_key, pack_visibility, unpack_key, unpack_visibility};
+use crate::obscurance::{
+    cos_sin_turns, falloff_kernel, mip_level, quad_visibility, rotation_turns, tap_offset, SpiralTap,
+};
+use crate::pyramid::ZPyramid;
+use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
+
+/// An instruction set the kernels are compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Isa {
+    /// The plain scalar reference functions, one pixel at a time.
+    Reference,
+    /// Lane code compiled for the baseline target (SSE2 on x86-64), 8 lanes.
+    Portable,
+    /// AVX2, 8 lanes.
+    Avx2,
+    /// AVX-512 (F, BW, CD, DQ, VL), 16 lanes.
+    Avx512,
+}
+
+impl Isa {
+    /// The fastest instruction set this CPU has. `SAO_ISA=reference|portable|avx2|avx512`
+    /// overrides the choice (an unavailable one falls back to the best available).
+    pub fn best() -> Isa {
+        let detected = Isa::detect();
+        match std::env::var("SAO_ISA").ok().as_deref() {
+            Some("reference") => Isa::Reference,
+            Some("portable") => Isa::Portable,
+            Some("avx2") if Isa::Avx2.is_available() => Isa::Avx2,
+            _ => detected,
+        }
+    }
+
+    fn detect() -> Isa {
+        if Isa::Avx512.is_available() {
+            Isa::Avx512
+        } else if Isa::Avx2.is_available() {
+            Isa::Avx2
+        } else {
+            Isa::Portable
+        }
+    }
+
+    /// Whether this CPU can run the kernels compiled for `self`.
+    pub fn is_available(self) -> bool {
+        match self {
+            Isa::Reference | Isa::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx512cd")
+                    && std::arch::is_x86_feature_detected!("avx512dq")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// Every instruction set this CPU can run, slowest first.
+    pub fn available() -> Vec<Isa> {
+        [Isa::Reference, Isa::Portable, Isa::Avx2, Isa::Avx512]
+            .into_iter()
+            .filter(|i| i.is_available())
+            .collect()
+    }
+}
+
+/// Kernel flavours, the `K` parameter of the lane kernels.
+const PORTABLE: u8 = 0;
+const AVX2: u8 = 1;
+const AVX512: u8 = 2;
+
+/// Defines `$name(isa, args…)`, which runs the lane kernel `$kernel::<L>(args…)` compiled
+/// for `isa`: 8 lanes for the baseline and AVX2, 16 for AVX-512.
+macro_rules! dispatch {
+    ($(#[$doc:meta])* $name:ident => $kernel:ident($($arg:ident: $ty:ty),*)) => {
+        $(#[$doc])*
+        pub fn $name(isa: Isa, $($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            fn avx2($($arg: $ty),*) {
+                $kernel::<8, AVX2>($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+            fn avx512($($arg: $ty),*) {
+                $kernel::<16, AVX512>($($arg),*)
+            }
+            match isa {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `Isa::Avx2` is only chosen where `is_available` detected AVX2.
+                Isa::Avx2 => unsafe { avx2($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `Isa::Avx512` is only chosen where `is_available` detected it.
+                Isa::Avx512 => unsafe { avx512($($arg),*) },
+                _ => $kernel::<8, PORTABLE>($($arg),*),
+            }
+        }
+    };
+}
+
+// ---------------------------------------------------------------------------------------
+// Camera-space z.
+
+/// CSZ of row `y` into `out`, lanes over x. Returns false, leaving `out` partly written, if
+/// any value of the row is invalid: the caller then reports the first error through the
+/// scalar [`crate::csz::csz_value`].
+#[inline(always)]
+fn csz_row<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    format: DepthFormat,
+    y: usize,
+    src: &[f32],
+    out: &mut [f32],
+) -> bool {
+    let [c0, c1, c2, clear] = u.clip_info;
+    let pi = u.proj_info;
+    let ortho = u.is_orthographic();
+    let distance = format == DepthFormat::Distance && !ortho;
+    let b = (y as f32 + 0.5) * pi[1] + pi[3];
+    let mut bad = false;
+    for (i, (chunk, dst)) in src.chunks(L).zip(out.chunks_mut(L)).enumerate() {
+        let x0 = i * L;
+        for (l, (&v, o)) in chunk.iter().zip(dst.iter_mut()).enumerate() {
+            let (z, background) = if format == DepthFormat::Window {
+                bad |= !(0.0..=1.0).contains(&v);
+                let z = if ortho { v * c1 + c2 } else { c0 / (v * c1 + c2) };
+                (z, v == clear)
+            } else {
+                bad |= v < 0.0 || v == f32::INFINITY;
+                let z = if distance {
+                    let a = ((x0 + l) as f32 + 0.5) * pi[0] + pi[2];
+                    -v / (1.0 + a * a + b * b).sqrt()
+                } else {
+                    -v
+                };
+                (z, v.is_nan() || v == 0.0)
+            };
+            let background = background || !z.is_finite() || z >= 0.0 || z <= BACKGROUND_Z;
+            *o = if background { BACKGROUND_Z } else { z };
+        }
+    }
+    !bad
+}
+
+/// Result slot of [`csz_row_fast`].
+fn csz_row_ok<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    format: DepthFormat,
+    y: usize,
+    src: &[f32],
+    out: &mut [f32],
+    ok: &mut bool,
+) {
+    *ok = csz_row::<L, K>(u, format, y, src, out);
+}
+
+dispatch! {
+    /// Camera-space z of one row with the kernels of `isa`; `ok` is set to false if the row
+    /// holds an invalid value (then `out` is partly written).
+    csz_row_fast => csz_row_ok(u: &SaoUniforms, format: DepthFormat, y: usize, src: &[f32], out: &mut [f32], ok: &mut bool)
+}
+
+// ---------------------------------------------------------------------------------------
+// Raw obscurance.
+
+/// Per-level tables a tap needs, as lane-friendly arrays (8 entries, levels 0..=5 used).
+struct Levels {
+    offset: [u32; 8],
+    width: [i32; 8],
+    height: [i32; 8],
+    sources_base: u32,
+}
+
+impl Levels {
+    fn new(zs: &ZPyramid) -> Levels {
+        let mut l = Levels {
+            offset: [0; 8],
+            width: [1; 8],
+            height: [1; 8],
+            sources_base: zs.offset(1) as u32,
+        };
+        for m in 0..Z_LEVELS {
+            l.offset[m] = zs.offset(m) as u32;
+            l.width[m] = zs.size(m).0 as i32;
+            l.height[m] = zs.size(m).1 as i32;
+        }
+        l
+    }
+}
+
+/// What the tap loop needs of L pixels of one row (x = `x`..`x + L`).
+struct TapLanes<const L: usize> {
+    x: i32,
+    y: i32,
+    cos_phi: [f32; L],
+    sin_phi: [f32; L],
+    disk: [f32; L],
+    c: [[f32; L]; 3],
+    n: [[f32; L]; 3],
+}
+
+/// Σ falloff over the taps, per lane: [`crate::obscurance::pixel_visibility`]'s loop.
+#[inline(always)]
+fn tap_sums<const L: usize, const FALLOFF: u32>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    levels: &Levels,
+    p: &TapLanes<L>,
+) -> [f32; L] {
+    let pi = u.proj_info;
+    let ortho = u.is_orthographic();
+    let use_mip = u.flags & FLAG_USE_MIP != 0;
+    let all = zs.all_levels();
+    let sources = zs.sources();
+    let mut sum = [0.0f32; L];
+    for t in taps {
+        for l in 0..L {
+            let dir_x = t.cos * p.cos_phi[l] - t.sin * p.sin_phi[l];
+            let dir_y = t.sin * p.cos_phi[l] + t.cos * p.sin_phi[l];
+            let ss_r = t.alpha * p.disk[l];
+            let px = p.x + l as i32 + tap_offset(ss_r * dir_x);
+            let py = p.y + tap_offset(ss_r * dir_y);
+            let m = if use_mip { mip_level(ss_r) } else { 0 };
+            let (lw, lh) = (levels.width[m], levels.height[m]);
+            let mx = (px >> m).clamp(0, lw - 1);
+            let my = (py >> m).clamp(0, lh - 1);
+            let idx = levels.offset[m] as usize + (my * lw + mx) as usize;
+            let zq = all[idx];
+            let (sx, sy) = if m == 0 {
+                (mx, my)
+            } else {
+                let packed = sources[idx - levels.sources_base as usize];
+                ((packed & 0xFFFF) as i32, (packed >> 16) as i32)
+            };
+            let scale = if ortho { 1.0 } else { zq };
+            let qx = scale * ((sx as f32 + 0.5) * pi[0] + pi[2]);
+            let qy = scale * ((sy as f32 + 0.5) * pi[1] + pi[3]);
+            let vx = qx - p.c[0][l];
+            let vy = qy - p.c[1][l];
+            let vz = zq - p.c[2][l];
+            let vv = vx * vx + vy * vy + vz * vz;
+            let vn = vx * p.n[0][l] + vy * p.n[1][l] + vz * p.n[2][l];
+            sum[l] += falloff_kernel::<FALLOFF>(u, vv, vn);
+        }
+    }
+    sum
+}
+
+/// Visibility of the 2·L pixels (xb..xb+L) × (y0, y0+1), after the quad filter.
+/// Requires xb even, xb + L ≤ width and y0 + 1 < height.
+#[inline(always)]
+fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    levels: &Levels,
+    xb: usize,
+    y0: usize,
+) -> [[f32; L]; 2] {
+    let w = u.width();
+    let pi = u.proj_info;
+    let ortho = u.is_orthographic();
+    let z0 = zs.level(0);
+
+    // Positions of the quad rows' pixel centres.
+    let mut z = [[0.0f32; L]; 2];
+    let mut c = [[[0.0f32; L]; 3]; 2];
+    for r in 0..2 {
+        let row = &z0[(y0 + r) * w + xb..][..L];
+        let sy = (y0 + r) as f32 + 0.5;
+        for l in 0..L {
+            let zl = row[l];
+            let scale = if ortho { 1.0 } else { zl };
+            z[r][l] = zl;
+            c[r][0][l] = scale * (((xb + l) as f32 + 0.5) * pi[0] + pi[2]);
+            c[r][1][l] = scale * (sy * pi[1] + pi[3]);
+            c[r][2][l] = zl;
+        }
+    }
+    // Fine derivatives within each quad, and the normals.
+    let mut dx = [[[0.0f32; L]; 3]; 2];
+    let mut dy = [[0.0f32; L]; 3];
+    for k in 0..3 {
+        for l in 0..L {
+            dy[k][l] = c[1][k][l] - c[0][k][l];
+            for r in 0..2 {
+                dx[r][k][l] = c[r][k][l | 1] - c[r][k][l & !1];
+            }
+        }
+    }
+    let mut a = [[1.0f32; L]; 2];
+    for r in 0..2 {
+        let y = (y0 + r) as u32;
+        // Normal n = normalize(cross(dy, dx)).
+        let mut n = [[0.0f32; L]; 3];
+        let mut disk = [0.0f32; L];
+        let mut cos_phi = [0.0f32; L];
+        let mut sin_phi = [0.0f32; L];
+        let k_disk = -u.proj_scale * u.radius;
+        let ortho_disk = u.proj_scale * u.radius;
+        for l in 0..L {
+            let (ay, by, cy) = (dy[0][l], dy[1][l], dy[2][l]);
+            let (ax, bx, cx) = (dx[r][0][l], dx[r][1][l], dx[r][2][l]);
+            let n0 = by * cx - cy * bx;
+            let n1 = cy * ax - ay * cx;
+            let n2 = ay * bx - by * ax;
+            let len = (n0 * n0 + n1 * n1 + n2 * n2).sqrt();
+            let ok = len > 0.0;
+            n[0][l] = if ok { n0 / len } else { 0.0 };
+            n[1][l] = if ok { n1 / len } else { 0.0 };
+            n[2][l] = if ok { n2 / len } else { 1.0 };
+            disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] };
+            let (cp, sp) = cos_sin_turns(rotation_turns((xb + l) as u32, y));
+            cos_phi[l] = cp;
+            sin_phi[l] = sp;
+        }
+        let lanes = TapLanes::<L> {
+            x: xb as i32,
+            y: y as i32,
+            cos_phi,
+            sin_phi,
+            disk,
+            c: c[r],
+            n,
+        };
+        let sum = match K {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: K = AVX512 is only instantiated inside the AVX-512 wrapper of
+            // `dispatch!`, which runs only where the features were detected; L = 16 there.
+            AVX512 => unsafe { x86::tap_sums_avx512::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above, for AVX2 and L = 8.
+            AVX2 => unsafe { x86::tap_sums_avx2::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
+            _ => tap_sums::<L, FALLOFF>(u, taps, zs, levels, &lanes),
+        };
+        for l in 0..L {
+            let visible = (1.0f32 - sum[l] * u.obscurance_scale).max(0.0);
+            a[r][l] = if z[r][l] <= BACKGROUND_Z { 1.0 } else { visible };
+        }
+    }
+    if u.flags & FLAG_QUAD_FILTER != 0 {
+        for r in 0..2 {
+            let mut filtered = a[r];
+            for l in 0..L {
+                let (l0, l1) = (l & !1, l | 1);
+                let da = a[r][l1] - a[r][l0];
+                let step = if l & 1 == 0 { da * -0.5 } else { da * 0.5 };
+                if dx[r][2][l].abs() < QUAD_FILTER_MAX_DZ {
+                    filtered[l] = a[r][l] - step;
+                }
+            }
+            a[r] = filtered;
+        }
+        for l in 0..L {
+            if dy[2][l].abs() < QUAD_FILTER_MAX_DZ {
+                let da = a[1][l] - a[0][l];
+                a[0][l] -= da * -0.5;
+                a[1][l] -= da * 0.5;
+            }
+        }
+    }
+    for r in 0..2 {
+        for l in 0..L {
+            if z[r][l] <= BACKGROUND_Z {
+                a[r][l] = 1.0;
+            }
+        }
+    }
+    a
+}
+
+/// One quad row (two image rows) of raw obscurance into `vis`/`key` (the rows' slices).
+#[inline(always)]
+fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    y0: usize,
+    vis: &mut [u8],
+    key: &mut [u16],
+) {
+    let (w, h) = (u.width(), u.height());
+    let g = u.guard_band as usize;
+    let (x_lo, x_hi, y_lo, y_hi) = (g, w - g, g, h - g);
+    let rows = vis.len() / w;
+    let z0 = zs.level(0);
+    let levels = Levels::new(zs);
+    let mut store = |x: usize, dy: usize, a: f32| {
+        let y = y0 + dy;
+        if dy >= rows || x < x_lo || x >= x_hi || y < y_lo || y >= y_hi {
+            return;
+        }
+        let z = z0[y * w + x];
+        if z <= BACKGROUND_Z {
+            return;
+        }
+        vis[dy * w + x] = pack_visibility(a);
+        key[dy * w + x] = pack_key(z, u.key_far_z);
+    };
+    let mut x0 = x_lo & !1;
+    if rows == 2 {
+        while x0 + L <= w && x0 < x_hi {
+            let a = quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0);
+            for (dy, row) in a.iter().enumerate() {
+                for (l, &al) in row.iter().enumerate() {
+                    store(x0 + l, dy, al);
+                }
+            }
+            x0 += L;
+        }
+    }
+    while x0 < x_hi {
+        let a = quad_visibility(u, taps, zs, x0 as i32, y0 as i32);
+        for (i, &ai) in a.iter().enumerate() {
+            store(x0 + (i & 1), i >> 1, ai);
+        }
+        x0 += 2;
+    }
+}
+
+#[inline(always)]
+fn obscurance_rows<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    y0: usize,
+    vis: &mut [u8],
+    key: &mut [u16],
+) {
+    match u.falloff {
+        0 => obscurance_quad_row::<L, K, 0>(u, taps, zs, y0, vis, key),
+        1 => obscurance_quad_row::<L, K, 1>(u, taps, zs, y0, vis, key),
+        2 => obscurance_quad_row::<L, K, 2>(u, taps, zs, y0, vis, key),
+        _ => obscurance_quad_row::<L, K, 3>(u, taps, zs, y0, vis, key),
+    }
+}
+
+dispatch! {
+    /// Raw obscurance of one quad row (rows `y0` and `y0 + 1`, whose slices `vis` and `key`
+    /// are, already filled with the background values) with the kernels of `isa`.
+    obscurance_quad_row_fast => obscurance_rows(
+        u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, y0: usize, vis: &mut [u8], key: &mut [u16]
+    )
+}
+
+// ---------------------------------------------------------------------------------------
+// Bilateral blur.
+
+/// What a blur pass stores: 8-bit (pass 4) or f32 (pass 5).
+pub trait BlurOutput: Copy {
+    /// The stored form of a blurred visibility.
+    fn from_visibility(v: f32) -> Self;
+}
+
+impl BlurOutput for u8 {
+    #[inline(always)]
+    fn from_visibility(v: f32) -> u8 {
+        pack_visibility(v)
+    }
+}
+
+impl BlurOutput for f32 {
+    #[inline(always)]
+    fn from_visibility(v: f32) -> f32 {
+        v
+    }
+}
+
+/// Σ w·A and Σ w of the taps starting at `bases` (L pixels each), per lane.
+#[inline(always)]
+fn blur_sums<const L: usize>(
+    vis: &[u8],
+    keys: &[u16],
+    bases: &[usize],
+    weights: &[f32],
+    edge: f32,
+    key_c: &[f32; L],
+) -> ([f32; L], [f32; L]) {
+    let mut sum = [0.0f32; L];
+    let mut total = [0.0f32; L];
+    for (&base, &wk) in bases.iter().zip(weights) {
+        let tv = &vis[base..base + L];
+        let tk = &keys[base..base + L];
+        for l in 0..L {
+            let weight = wk * (1.0 - edge * (unpack_key(tk[l]) - key_c[l]).abs()).max(0.0);
+            sum[l] += weight * unpack_visibility(tv[l]);
+            total[l] += weight;
+        }
+    }
+    (sum, total)
+}
+
+/// Blur of row `y` into `out`, lanes over x; pixels whose taps would clamp take the scalar
+/// [`blur_pixel`].
+#[inline(always)]
+fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
+    u: &SaoUniforms,
+    vis: &[u8],
+    keys: &[u16],
+    axis: Axis,
+    y: usize,
+    out: &mut [O],
+) {
+    let (w, h) = (u.width(), u.height());
+    let radius = u.blur_radius as usize;
+    let stride = u.blur_stride as usize;
+    let edge = BLUR_EDGE_SCALE * u.sharpness;
+    let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
+    for (k, wk) in weights.iter_mut().enumerate().take(2 * radius + 1) {
+        *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[(k as isize - radius as isize).unsigned_abs()];
+    }
+    let row = y * w;
+    let reach = radius * stride;
+    // The x range whose taps all lie inside the row (horizontal); every x (vertical).
+    let (lo, hi) = match axis {
+        Axis::Horizontal => (reach.min(w), w.saturating_sub(reach)),
+        Axis::Vertical => (0, w),
+    };
+    let mut x = 0;
+    while x < lo {
+        out[x] = O::from_visibility(blur_pixel(u, vis, keys, axis, x, y));
+        x += 1;
+    }
+    while x + L <= hi {
+        let mut key_c = [0.0f32; L];
+        let mut centre = [0.0f32; L];
+        let mut pass = [false; L];
+        for l in 0..L {
+            let k = keys[row + x + l];
+            key_c[l] = unpack_key(k);
+            centre[l] = unpack_visibility(vis[row + x + l]);
+            pass[l] = k == KEY_MAX || radius == 0;
+        }
+        let mut bases = [0usize; 2 * MAX_BLUR_RADIUS as usize + 1];
+        for (k, base) in bases.iter_mut().enumerate().take(2 * radius + 1) {
+            *base = match axis {
+                Axis::Horizontal => row + x + k * stride - reach,
+                Axis::Vertical => {
+                    let t = (y as isize + (k as isize - radius as isize) * stride as isize)
+                        .clamp(0, h as isize - 1);
+                    t as usize * w + x
+                }
+            };
+        }
+        let taps = 2 * radius + 1;
+        let (sum, total) = match K {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16);
+            // every base + L lies inside the image.
+            AVX512 => unsafe {
+                x86::blur_sums_avx512::<L>(vis, keys, &bases[..taps], &weights[..taps], edge, &key_c)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above, for AVX2 and L = 8.
+            AVX2 => unsafe {
+                x86::blur_sums_avx2::<L>(vis, keys, &bases[..taps], &weights[..taps], edge, &key_c)
+            },
+            _ => blur_sums::<L>(vis, keys, &bases[..taps], &weights[..taps], edge, &key_c),
+        };
+        for l in 0..L {
+            let v = if pass[l] {
+                centre[l]
+            } else {
+                sum[l] / (total[l] + BLUR_WEIGHT_EPSILON)
+            };
+            out[x + l] = O::from_visibility(v);
+        }
+        x += L;
+    }
+    while x < w {
+        out[x] = O::from_visibility(blur_pixel(u, vis, keys, axis, x, y));
+        x += 1;
+    }
+}
+
+#[inline(always)]
+fn blur_row_u8<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    vis: &[u8],
+    keys: &[u16],
+    axis: Axis,
+    y: usize,
+    out: &mut [u8],
+) {
+    blur_row::<L, K, u8>(u, vis, keys, axis, y, out)
+}
+
+#[inline(always)]
+fn blur_row_f32<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    vis: &[u8],
+    keys: &[u16],
+    axis: Axis,
+    y: usize,
+    out: &mut [f32],
+) {
+    blur_row::<L, K, f32>(u, vis, keys, axis, y, out)
+}
+
+dispatch! {
+    /// One row of a blur pass to 8-bit visibility, with the kernels of `isa`.
+    blur_row_u8_fast => blur_row_u8(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [u8])
+}
+
+dispatch! {
+    /// One row of a blur pass to f32 visibility, with the kernels of `isa`.
+    blur_row_f32_fast => blur_row_f32(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [f32])
+}
+
+/// The tap loop with explicit AVX-512 and AVX2 intrinsics (gathers, variable shifts): the
+/// compiler does not vectorise [`tap_sums`]'s table lookups by itself. Same operations, same
+/// order, no fused multiply-add.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::*;
+
+    use super::{Levels, TapLanes};
+    use crate::constants::{EPSILON, LOG_MAX_OFFSET, MAX_MIP_LEVEL};
+    use crate::obscurance::SpiralTap;
+    use crate::pyramid::ZPyramid;
+    use crate::uniforms::{SaoUniforms, FLAG_USE_MIP};
+
+    /// AVX-512 version of [`super::tap_sums`] for L = 16.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, and `L` must be 16.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    pub(super) unsafe fn tap_sums_avx512<const L: usize, const F: u32>(
+        u: &SaoUniforms,
+        taps: &[SpiralTap],
+        zs: &ZPyramid,
+        levels: &Levels,
+        p: &TapLanes<L>,
+    ) -> [f32; L] {
+        assert_eq!(L, 16);
+        // SAFETY (loads and stores below): L = 16 f32 lanes, one __m512.
+        let ld = |a: &[f32; L]| unsafe { _mm512_loadu_ps(a.as_ptr()) };
+        let (cos_phi, sin_phi, disk) = (ld(&p.cos_phi), ld(&p.sin_phi), ld(&p.disk));
+        let (cx, cy, cz) = (ld(&p.c[0]), ld(&p.c[1]), ld(&p.c[2]));
+        let (nx, ny, nz) = (ld(&p.n[0]), ld(&p.n[1]), ld(&p.n[2]));
+        let lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let xi = _mm512_add_epi32(_mm512_set1_epi32(p.x), lane);
+        let yi = _mm512_set1_epi32(p.y);
+        // SAFETY: 8 i32 are one __m256i.
+        let tables = |t: &[i32; 8]| _mm512_castsi256_si512(unsafe { _mm256_loadu_si256(t.as_ptr().cast()) });
+        let widths = tables(&levels.width);
+        let heights = tables(&levels.height);
+        let offsets = tables(&levels.offset.map(|o| o as i32));
+        let base = _mm512_set1_epi32(levels.sources_base as i32);
+        let (pi0, pi1, pi2, pi3) = (
+            _mm512_set1_ps(u.proj_info[0]),
+            _mm512_set1_ps(u.proj_info[1]),
+            _mm512_set1_ps(u.proj_info[2]),
+            _mm512_set1_ps(u.proj_info[3]),
+        );
+        let ortho = u.is_orthographic();
+        let use_mip = u.flags & FLAG_USE_MIP != 0;
+        let bound = _mm512_set1_ps(16_777_216.0);
+        let neg_bound = _mm512_set1_ps(-16_777_216.0);
+        let (zero, half, one) = (_mm512_setzero_ps(), _mm512_set1_ps(0.5), _mm512_set1_ps(1.0));
+        let izero = _mm512_setzero_si512();
+        let ione = _mm512_set1_epi32(1);
+        let exp_mask = _mm512_set1_epi32(0xFF);
+        let exp_bias = _mm512_set1_epi32(127 + LOG_MAX_OFFSET);
+        let max_mip = _mm512_set1_epi32(MAX_MIP_LEVEL as i32);
+        let lo16 = _mm512_set1_epi32(0xFFFF);
+        let (r2, inv_r2, bias) = (
+            _mm512_set1_ps(u.radius_sq),
+            _mm512_set1_ps(u.inv_radius_sq),
+            _mm512_set1_ps(u.bias),
+        );
+        let eps = _mm512_set1_ps(EPSILON);
+        let all = zs.all_levels().as_ptr();
+        let sources = zs.sources().as_ptr();
+        // tap_offset: clamp to ±2²⁴ and truncate; NaN gives 0 as `as i32` does.
+        let offset = |v: __m512| {
+            let clamped = _mm512_min_ps(_mm512_max_ps(v, neg_bound), bound);
+            let t = _mm512_cvttps_epi32(clamped);
+            let nan = _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(v, v);
+            _mm512_mask_mov_epi32(t, nan, izero)
+        };
+        let mut sum = zero;
+        for t in taps {
+            let (tc, ts, ta) = (
+                _mm512_set1_ps(t.cos),
+                _mm512_set1_ps(t.sin),
+                _mm512_set1_ps(t.alpha),
+            );
+            let dir_x = _mm512_sub_ps(_mm512_mul_ps(tc, cos_phi), _mm512_mul_ps(ts, sin_phi));
+            let dir_y = _mm512_add_ps(_mm512_mul_ps(ts, cos_phi), _mm512_mul_ps(tc, sin_phi));
+            let ss_r = _mm512_mul_ps(ta, disk);
+            let px = _mm512_add_epi32(xi, offset(_mm512_mul_ps(ss_r, dir_x)));
+            let py = _mm512_add_epi32(yi, offset(_mm512_mul_ps(ss_r, dir_y)));
+            let m = if use_mip {
+                let e = _mm512_and_si512(_mm512_srli_epi32::<23>(_mm512_castps_si512(ss_r)), exp_mask);
+                _mm512_min_epi32(_mm512_max_epi32(_mm512_sub_epi32(e, exp_bias), izero), max_mip)
+            } else {
+                izero
+            };
+            let lw = _mm512_permutexvar_epi32(m, widths);
+            let lh = _mm512_permutexvar_epi32(m, heights);
+            let mx = _mm512_min_epi32(
+                _mm512_max_epi32(_mm512_srav_epi32(px, m), izero),
+                _mm512_sub_epi32(lw, ione),
+            );
+            let my = _mm512_min_epi32(
+                _mm512_max_epi32(_mm512_srav_epi32(py, m), izero),
+                _mm512_sub_epi32(lh, ione),
+            );
+            let idx = _mm512_add_epi32(
+                _mm512_permutexvar_epi32(m, offsets),
+                _mm512_add_epi32(_mm512_mullo_epi32(my, lw), mx),
+            );
+            // SAFETY: mx < lw and my < lh, so idx lies inside level m of `all`.
+            let zq = unsafe { _mm512_i32gather_ps::<4>(idx, all.cast()) };
+            // Level 0 positions are the clamped pixel itself; deeper levels look it up.
+            let own = _mm512_or_si512(mx, _mm512_slli_epi32::<16>(my));
+            let deep = _mm512_cmpgt_epi32_mask(m, izero);
+            // SAFETY: for m ≥ 1, idx − offset(1) indexes `sources` (levels 1..=5).
+            let packed = unsafe {
+                _mm512_mask_i32gather_epi32::<4>(own, deep, _mm512_sub_epi32(idx, base), sources.cast())
+            };
+            let sx = _mm512_cvtepi32_ps(_mm512_and_si512(packed, lo16));
+            let sy = _mm512_cvtepi32_ps(_mm512_srli_epi32::<16>(packed));
+            let scale = if ortho { one } else { zq };
+            let qx = _mm512_mul_ps(
+                scale,
+                _mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(sx, half), pi0), pi2),
+            );
+            let qy = _mm512_mul_ps(
+                scale,
+                _mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(sy, half), pi1), pi3),
+            );
+            let vx = _mm512_sub_ps(qx, cx);
+            let vy = _mm512_sub_ps(qy, cy);
+            let vz = _mm512_sub_ps(zq, cz);
+            let vv = _mm512_add_ps(
+                _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
+                _mm512_mul_ps(vz, vz),
+            );
+            let vn = _mm512_add_ps(
+                _mm512_add_ps(_mm512_mul_ps(vx, nx), _mm512_mul_ps(vy, ny)),
+                _mm512_mul_ps(vz, nz),
+            );
+            let vn_b = _mm512_sub_ps(vn, bias);
+            // max(x, 0) returns 0 for NaN, as f32::max(x, 0.0) does.
+            let f = match F {
+                0 => {
+                    let inside = _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
+                    let term = _mm512_max_ps(_mm512_div_ps(vn_b, _mm512_add_ps(eps, vv)), zero);
+                    _mm512_mul_ps(
+                        _mm512_mul_ps(_mm512_mul_ps(inside, term), r2),
+                        _mm512_set1_ps(0.6),
+                    )
+                }
+                1 => {
+                    let g = _mm512_max_ps(_mm512_sub_ps(r2, vv), zero);
+                    let term = _mm512_max_ps(_mm512_div_ps(vn_b, _mm512_add_ps(eps, vv)), zero);
+                    _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(g, g), g), term)
+                }
+                2 => {
+                    let g = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(vv, inv_r2)), zero);
+                    _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(4.0), g), _mm512_max_ps(vn_b, zero))
+                }
+                _ => {
+                    let inside = _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
+                    _mm512_mul_ps(
+                        _mm512_mul_ps(_mm512_set1_ps(2.0), inside),
+                        _mm512_max_ps(vn_b, zero),
+                    )
+                }
+            };
+            sum = _mm512_add_ps(sum, f);
+        }
+        let mut out = [0.0f32; L];
+        // SAFETY: `out` holds 16 f32.
+        unsafe { _mm512_storeu_ps(out.as_mut_ptr(), sum) };
+        out
+    }
+
+    /// AVX2 version of [`super::tap_sums`] for L = 8.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `L` must be 8.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32>(
+        u: &SaoUniforms,
+        taps: &[SpiralTap],
+        zs: &ZPyramid,
+        levels: &Levels,
+        p: &TapLanes<L>,
+    ) -> [f32; L] {
+        assert_eq!(L, 8);
+        // SAFETY (loads and stores below): L = 8 f32 lanes, one __m256.
+        let ld = |a: &[f32; L]| unsafe { _mm256_loadu_ps(a.as_ptr()) };
+        let (cos_phi, sin_phi, disk) = (ld(&p.cos_phi), ld(&p.sin_phi), ld(&p.disk));
+        let (cx, cy, cz) = (ld(&p.c[0]), ld(&p.c[1]), ld(&p.c[2]));
+        let (nx, ny, nz) = (ld(&p.n[0]), ld(&p.n[1]), ld(&p.n[2]));
+        let xi = _mm256_add_epi32(_mm256_set1_epi32(p.x), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+        let yi = _mm256_set1_epi32(p.y);
+        // SAFETY: 8 i32 are one __m256i.
+        let tables = |t: &[i32; 8]| unsafe { _mm256_loadu_si256(t.as_ptr().cast()) };
+        let widths = tables(&levels.width);
+        let heights = tables(&levels.height);
+        let offsets = tables(&levels.offset.map(|o| o as i32));
+        let base = _mm256_set1_epi32(levels.sources_base as i32);
+        let (pi0, pi1, pi2, pi3) = (
+            _mm256_set1_ps(u.proj_info[0]),
+            _mm256_set1_ps(u.proj_info[1]),
+            _mm256_set1_ps(u.proj_info[2]),
+            _mm256_set1_ps(u.proj_info[3]),
+        );
+        let ortho = u.is_orthographic();
+        let use_mip = u.flags & FLAG_USE_MIP != 0;
+        let bound = _mm256_set1_ps(16_777_216.0);
+        let neg_bound = _mm256_set1_ps(-16_777_216.0);
+        let (zero, half, one) = (_mm256_setzero_ps(), _mm256_set1_ps(0.5), _mm256_set1_ps(1.0));
+        let izero = _mm256_setzero_si256();
+        let ione = _mm256_set1_epi32(1);
+        let exp_mask = _mm256_set1_epi32(0xFF);
+        let exp_bias = _mm256_set1_epi32(127 + LOG_MAX_OFFSET);
+        let max_mip = _mm256_set1_epi32(MAX_MIP_LEVEL as i32);
+        let lo16 = _mm256_set1_epi32(0xFFFF);
+        let (r2, inv_r2, bias) = (
+            _mm256_set1_ps(u.radius_sq),
+            _mm256_set1_ps(u.inv_radius_sq),
+            _mm256_set1_ps(u.bias),
+        );
+        let eps = _mm256_set1_ps(EPSILON);
+        let all = zs.all_levels().as_ptr();
+        let sources = zs.sources().as_ptr();
+        let offset = |v: __m256| {
+            let clamped = _mm256_min_ps(_mm256_max_ps(v, neg_bound), bound);
+            let t = _mm256_cvttps_epi32(clamped);
+            let ordered = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_ORD_Q>(v, v));
+            _mm256_and_si256(t, ordered)
+        };
+        let mut sum = zero;
+        for t in taps {
+            let (tc, ts, ta) = (
+                _mm256_set1_ps(t.cos),
+                _mm256_set1_ps(t.sin),
+                _mm256_set1_ps(t.alpha),
+            );
+            let dir_x = _mm256_sub_ps(_mm256_mul_ps(tc, cos_phi), _mm256_mul_ps(ts, sin_phi));
+            let dir_y = _mm256_add_ps(_mm256_mul_ps(ts, cos_phi), _mm256_mul_ps(tc, sin_phi));
+            let ss_r = _mm256_mul_ps(ta, disk);
+            let px = _mm256_add_epi32(xi, offset(_mm256_mul_ps(ss_r, dir_x)));
+            let py = _mm256_add_epi32(yi, offset(_mm256_mul_ps(ss_r, dir_y)));
+            let m = if use_mip {
+                let e = _mm256_and_si256(_mm256_srli_epi32::<23>(_mm256_castps_si256(ss_r)), exp_mask);
+                _mm256_min_epi32(_mm256_max_epi32(_mm256_sub_epi32(e, exp_bias), izero), max_mip)
+            } else {
+                izero
+            };
+            let lw = _mm256_permutevar8x32_epi32(widths, m);
+            let lh = _mm256_permutevar8x32_epi32(heights, m);
+            let mx = _mm256_min_epi32(
+                _mm256_max_epi32(_mm256_srav_epi32(px, m), izero),
+                _mm256_sub_epi32(lw, ione),
+            );
+            let my = _mm256_min_epi32(
+                _mm256_max_epi32(_mm256_srav_epi32(py, m), izero),
+                _mm256_sub_epi32(lh, ione),
+            );
+            let idx = _mm256_add_epi32(
+                _mm256_permutevar8x32_epi32(offsets, m),
+                _mm256_add_epi32(_mm256_mullo_epi32(my, lw), mx),
+            );
+            // SAFETY: mx < lw and my < lh, so idx lies inside level m of `all`.
+            let zq = unsafe { _mm256_i32gather_ps::<4>(all, idx) };
+            let own = _mm256_or_si256(mx, _mm256_slli_epi32::<16>(my));
+            let deep = _mm256_cmpgt_epi32(m, izero);
+            // SAFETY: for m ≥ 1, idx − offset(1) indexes `sources` (levels 1..=5).
+            let packed = unsafe {
+                _mm256_mask_i32gather_epi32::<4>(own, sources.cast(), _mm256_sub_epi32(idx, base), deep)
+            };
+            let sx = _mm256_cvtepi32_ps(_mm256_and_si256(packed, lo16));
+            let sy = _mm256_cvtepi32_ps(_mm256_srli_epi32::<16>(packed));
+            let scale = if ortho { one } else { zq };
+            let qx = _mm256_mul_ps(
+                scale,
+                _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(sx, half), pi0), pi2),
+            );
+            let qy = _mm256_mul_ps(
+                scale,
+                _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(sy, half), pi1), pi3),
+            );
+            let vx = _mm256_sub_ps(qx, cx);
+            let vy = _mm256_sub_ps(qy, cy);
+            let vz = _mm256_sub_ps(zq, cz);
+            let vv = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(vx, vx), _mm256_mul_ps(vy, vy)),
+                _mm256_mul_ps(vz, vz),
+            );
+            let vn = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(vx, nx), _mm256_mul_ps(vy, ny)),
+                _mm256_mul_ps(vz, nz),
+            );
+            let vn_b = _mm256_sub_ps(vn, bias);
+            let f = match F {
+                0 => {
+                    let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
+                    let term = _mm256_max_ps(_mm256_div_ps(vn_b, _mm256_add_ps(eps, vv)), zero);
+                    _mm256_mul_ps(
+                        _mm256_mul_ps(_mm256_mul_ps(inside, term), r2),
+                        _mm256_set1_ps(0.6),
+                    )
+                }
+                1 => {
+                    let g = _mm256_max_ps(_mm256_sub_ps(r2, vv), zero);
+                    let term = _mm256_max_ps(_mm256_div_ps(vn_b, _mm256_add_ps(eps, vv)), zero);
+                    _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(g, g), g), term)
+                }
+                2 => {
+                    let g = _mm256_max_ps(_mm256_sub_ps(one, _mm256_mul_ps(vv, inv_r2)), zero);
+                    _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(4.0), g), _mm256_max_ps(vn_b, zero))
+                }
+                _ => {
+                    let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
+                    _mm256_mul_ps(
+                        _mm256_mul_ps(_mm256_set1_ps(2.0), inside),
+                        _mm256_max_ps(vn_b, zero),
+                    )
+                }
+            };
+            sum = _mm256_add_ps(sum, f);
+        }
+        let mut out = [0.0f32; L];
+        // SAFETY: `out` holds 8 f32.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), sum) };
+        out
+    }
+
+    /// AVX-512 version of [`super::blur_sums`] for L = 16.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, `L` must be 16, and every `base + 16` must
+    /// lie within `vis` and `keys`.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    pub(super) unsafe fn blur_sums_avx512<const L: usize>(
+        vis: &[u8],
+        keys: &[u16],
+        bases: &[usize],
+        weights: &[f32],
+        edge: f32,
+        key_c: &[f32; L],
+    ) -> ([f32; L], [f32; L]) {
+        assert_eq!(L, 16);
+        // SAFETY: L = 16 f32.
+        let kc = unsafe { _mm512_loadu_ps(key_c.as_ptr()) };
+        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
+        let (k_max, v_max) = (_mm512_set1_ps(65535.0), _mm512_set1_ps(255.0));
+        let edge = _mm512_set1_ps(edge);
+        let abs_mask = _mm512_set1_epi32(0x7FFF_FFFF);
+        let (mut sum, mut total) = (zero, zero);
+        for (&base, &wk) in bases.iter().zip(weights) {
+            assert!(base + 16 <= vis.len() && base + 16 <= keys.len());
+            // SAFETY: checked just above: 16 bytes and 16 u16 from `base`.
+            let (tv, tk) = unsafe {
+                (
+                    _mm_loadu_si128(vis.as_ptr().add(base).cast()),
+                    _mm256_loadu_si256(keys.as_ptr().add(base).cast()),
+                )
+            };
+            let a = _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(tv)), v_max);
+            let k = _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(tk)), k_max);
+            let diff = _mm512_castsi512_ps(_mm512_and_si512(
+                _mm512_castps_si512(_mm512_sub_ps(k, kc)),
+                abs_mask,
+            ));
+            let keep = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(edge, diff)), zero);
+            let weight = _mm512_mul_ps(_mm512_set1_ps(wk), keep);
+            sum = _mm512_add_ps(sum, _mm512_mul_ps(weight, a));
+            total = _mm512_add_ps(total, weight);
+        }
+        let (mut s, mut t) = ([0.0f32; L], [0.0f32; L]);
+        // SAFETY: both hold 16 f32.
+        unsafe {
+            _mm512_storeu_ps(s.as_mut_ptr(), sum);
+            _mm512_storeu_ps(t.as_mut_ptr(), total);
+        }
+        (s, t)
+    }
+
+    /// AVX2 version of [`super::blur_sums`] for L = 8.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, `L` must be 8, and every `base + 8` must lie within `vis` and
+    /// `keys`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn blur_sums_avx2<const L: usize>(
+        vis: &[u8],
+        keys: &[u16],
+        bases: &[usize],
+        weights: &[f32],
+        edge: f32,
+        key_c: &[f32; L],
+    ) -> ([f32; L], [f32; L]) {
+        assert_eq!(L, 8);
+        // SAFETY: L = 8 f32.
+        let kc = unsafe { _mm256_loadu_ps(key_c.as_ptr()) };
+        let (zero, one) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0));
+        let (k_max, v_max) = (_mm256_set1_ps(65535.0), _mm256_set1_ps(255.0));
+        let edge = _mm256_set1_ps(edge);
+        let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFF_FFFF));
+        let (mut sum, mut total) = (zero, zero);
+        for (&base, &wk) in bases.iter().zip(weights) {
+            assert!(base + 8 <= vis.len() && base + 8 <= keys.len());
+            // SAFETY: checked just above: 8 bytes and 8 u16 from `base`.
+            let (tv, tk) = unsafe {
+                (
+                    _mm_loadl_epi64(vis.as_ptr().add(base).cast()),
+                    _mm_loadu_si128(keys.as_ptr().add(base).cast()),
+                )
+            };
+            let a = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(tv)), v_max);
+            let k = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(tk)), k_max);
+            let diff = _mm256_and_ps(_mm256_sub_ps(k, kc), abs_mask);
+            let keep = _mm256_max_ps(_mm256_sub_ps(one, _mm256_mul_ps(edge, diff)), zero);
+            let weight = _mm256_mul_ps(_mm256_set1_ps(wk), keep);
+            sum = _mm256_add_ps(sum, _mm256_mul_ps(weight, a));
+            total = _mm256_add_ps(total, weight);
+        }
+        let (mut s, mut t) = ([0.0f32; L], [0.0f32; L]);
+        // SAFETY: both hold 8 f32.
+        unsafe {
+            _mm256_storeu_ps(s.as_mut_ptr(), sum);
+            _mm256_storeu_ps(t.as_mut_ptr(), total);
+        }
+        (s, t)
+    }
+}

@@ -1,0 +1,198 @@
+//! The SIMD kernels equal the scalar reference path bit for bit (CPU speed issue).
+
+use glam::DVec3;
+use sao::kernels::Isa;
+use sao::{DepthFormat, DepthImage, Falloff, Projection, Sao, Settings};
+
+use crate::common::{floor, perspective, render, Camera, Rng, Shape};
+
+type Frame = (Vec<u8>, Vec<u16>, Vec<u8>, Vec<u32>, Vec<u32>);
+
+fn frame(
+    isa: Isa,
+    depth: &[f32],
+    w: usize,
+    h: usize,
+    format: DepthFormat,
+    p: &Projection,
+    s: Settings,
+) -> Frame {
+    let mut sao = Sao::new(s).unwrap();
+    assert!(sao.set_isa(isa));
+    sao.compute(&DepthImage::new(depth, w, h, format).unwrap(), p)
+        .unwrap();
+    (
+        sao.raw_visibility().to_vec(),
+        sao.keys().to_vec(),
+        sao.blurred_h().to_vec(),
+        sao.visibility().iter().map(|v| v.to_bits()).collect(),
+        sao.pyramid().all_levels().iter().map(|v| v.to_bits()).collect(),
+    )
+}
+
+fn assert_all_paths_equal(
+    what: &str,
+    depth: &[f32],
+    w: usize,
+    h: usize,
+    format: DepthFormat,
+    p: &Projection,
+    s: Settings,
+) {
+    let reference = frame(Isa::Reference, depth, w, h, format, p, s);
+    for isa in Isa::available() {
+        let fast = frame(isa, depth, w, h, format, p, s);
+        if let Some(i) = (0..fast.0.len()).find(|&i| fast.0[i] != reference.0[i]) {
+            panic!(
+                "{what} {isa:?}: raw visibility differs first at ({}, {}): {} vs {}",
+                i % w,
+                i / w,
+                fast.0[i],
+                reference.0[i]
+            );
+        }
+        assert!(fast.1 == reference.1, "{what} {isa:?}: keys differ");
+        assert!(fast.2 == reference.2, "{what} {isa:?}: horizontal blur differs");
+        assert!(fast.3 == reference.3, "{what} {isa:?}: final visibility differs");
+        assert!(fast.4 == reference.4, "{what} {isa:?}: z pyramid differs");
+    }
+}
+
+fn scene(w: usize, h: usize, p: Projection) -> Vec<f32> {
+    let cam = Camera::look_at(DVec3::new(0.4, 1.5, 3.8), DVec3::new(0.0, 0.4, 0.0), p);
+    let shapes = [
+        floor(),
+        Shape::Aabb {
+            min: DVec3::new(-0.5, 0.0, -0.5),
+            max: DVec3::new(0.5, 1.0, 0.5),
+        },
+        Shape::Aabb {
+            min: DVec3::new(-2.0, 0.0, -2.5),
+            max: DVec3::new(2.0, 2.5, -2.0),
+        },
+        Shape::Sphere {
+            centre: DVec3::new(1.2, 0.4, 0.3),
+            radius: 0.4,
+        },
+    ];
+    render(&shapes, &cam, w, h)
+}
+
+#[test]
+fn kernels_equal_the_reference_on_a_scene_for_every_falloff_and_sample_count() {
+    let (w, h) = (131, 77); // odd: partial blocks, a last single row
+    let p = perspective(w, h);
+    let depth = scene(w, h, p);
+    for samples in 1..=99 {
+        let falloff = Falloff::ALL[samples as usize % 4];
+        let s = Settings {
+            samples,
+            falloff,
+            radius: 0.3 + samples as f32 * 0.04,
+            ..Settings::pc()
+        };
+        assert_all_paths_equal(
+            &format!("s={samples} {falloff:?}"),
+            &depth,
+            w,
+            h,
+            DepthFormat::Window,
+            &p,
+            s,
+        );
+    }
+}
+
+#[test]
+fn kernels_equal_the_reference_across_settings_and_projections() {
+    let (w, h) = (96, 64);
+    let projections = [
+        ("standard", perspective(w, h)),
+        (
+            "reversed",
+            Projection::perspective_reversed(1.0, 1.5, 0.1, 50.0).unwrap(),
+        ),
+        (
+            "infinite",
+            Projection::perspective_infinite(1.0, 1.5, 0.1).unwrap(),
+        ),
+        (
+            "ortho",
+            Projection::orthographic(5.0, 1.5, 0.1, 50.0, false).unwrap(),
+        ),
+    ];
+    for (name, p) in projections {
+        let depth = scene(w, h, p);
+        for falloff in Falloff::ALL {
+            for (guard_band, blur_radius, use_mip, quad_filter) in
+                [(0, 4, true, true), (5, 6, false, false), (1, 0, true, true)]
+            {
+                let s = Settings {
+                    falloff,
+                    guard_band,
+                    blur_radius,
+                    use_mip,
+                    quad_filter,
+                    blur_stride: 1 + guard_band % 3,
+                    ..Settings::pc()
+                };
+                assert_all_paths_equal(&format!("{name} {s:?}"), &depth, w, h, DepthFormat::Window, &p, s);
+            }
+        }
+    }
+}
+
+#[test]
+fn kernels_equal_the_reference_on_random_depth() {
+    let p = Projection::perspective(1.2, 1.0, 0.05, 80.0).unwrap();
+    for (w, h, seed) in [(64, 64, 1u64), (50, 33, 7), (17, 90, 99)] {
+        let mut rng = Rng(seed);
+        let depth: Vec<f32> = (0..w * h).map(|_| 0.5 + rng.next_f32() * 4.0).collect();
+        for (falloff, format) in Falloff::ALL
+            .into_iter()
+            .zip([DepthFormat::Linear, DepthFormat::Distance].into_iter().cycle())
+        {
+            let s = Settings {
+                falloff,
+                radius: 0.8,
+                ..Settings::high()
+            };
+            assert_all_paths_equal(
+                &format!("random {w}x{h} {falloff:?} {format:?}"),
+                &depth,
+                w,
+                h,
+                format,
+                &p,
+                s,
+            );
+        }
+    }
+}
+
+#[test]
+fn kernels_report_the_same_first_bad_pixel() {
+    let p = perspective(40, 30);
+    for (format, bad) in [
+        (DepthFormat::Window, f32::NAN),
+        (DepthFormat::Window, 1.5),
+        (DepthFormat::Linear, -2.0),
+        (DepthFormat::Distance, f32::INFINITY),
+    ] {
+        let mut depth = vec![0.7f32; 40 * 30];
+        depth[17 * 40 + 33] = bad;
+        depth[23 * 40 + 3] = bad;
+        let errors: Vec<String> = Isa::available()
+            .into_iter()
+            .map(|isa| {
+                let mut sao = Sao::new(Settings::pc()).unwrap();
+                sao.set_isa(isa);
+                sao.compute(&DepthImage::new(&depth, 40, 30, format).unwrap(), &p)
+                    .unwrap_err()
+                    .to_string()
+            })
+            .collect();
+        assert!(errors[0].contains("(33, 17)"), "{errors:?}");
+        assert!(errors.iter().all(|e| e == &errors[0]), "{errors:?}");
+    }
+}
