@@ -2,6 +2,17 @@
 use sao::kernels::Isa;
 use sao::{DepthFormat, DepthImage, Projection, Sao, Settings};
 
+/// CPU time of all of this process's threads, from /proc (Linux), in ns.
+fn cpu_ns() -> u64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return 0;
+    };
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .sum()
+}
+
 fn main() {
     let (w, h) = (1920usize, 1080usize);
     let p = Projection::perspective(1.0, w as f64 / h as f64, 0.1, 100.0).unwrap();
@@ -22,14 +33,17 @@ fn main() {
         let mut sao = Sao::new(Settings::pc()).unwrap();
         sao.set_isa(isa);
         let mut frames = Vec::new();
+        sao.compute(&image, &p).unwrap();
+        let cpu0 = cpu_ns();
         for _ in 0..7 {
             sao.compute(&image, &p).unwrap();
             frames.push(sao.timings());
         }
+        let cpu = (cpu_ns() - cpu0) as f64 / 7.0 / 1e6;
         frames.sort_by_key(|t| t.total());
         let t = frames[3];
         println!(
-            "{isa:?}: total {:.1} ms (csz {:.1}, pyramid {:.1}, ao {:.1}, blur h {:.1}, blur v {:.1})",
+            "{isa:?}: cpu {cpu:.1} ms/frame; wall total {:.1} ms (csz {:.1}, pyramid {:.1}, ao {:.1}, blur h {:.1}, blur v {:.1})",
             t.total().as_secs_f64() * 1e3,
             t.csz.as_secs_f64() * 1e3,
             t.pyramid.as_secs_f64() * 1e3,

@@ -10,7 +10,7 @@
 use rayon::prelude::*;
 
 use crate::constants::{BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
-use crate::kernels::{blur_row_f32_fast, blur_row_u8_fast, Isa};
+use crate::kernels::{blur_row_f32_fast, blur_row_u8_fast, pack_row_fast, Isa};
 use crate::key::{is_background_key, pack_visibility, unpack_key, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
@@ -65,7 +65,7 @@ pub fn blur_u8(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out
 /// One blur pass to f32 visibility (the final pass 5, which the 8-bit form rounds), scalar
 /// reference.
 pub fn blur_f32(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [f32]) {
-    blur_f32_with(Isa::Reference, u, visibility, keys, axis, out)
+    blur_f32_with(Isa::Reference, u, visibility, keys, axis, out, None)
 }
 
 fn check(u: &SaoUniforms, visibility: &[u8], keys: &[u16], out_len: usize) {
@@ -88,7 +88,8 @@ pub fn blur_u8_with(isa: Isa, u: &SaoUniforms, visibility: &[u8], keys: &[u16], 
     });
 }
 
-/// [`blur_f32`] with the kernels of `isa` (every choice gives the same bits).
+/// [`blur_f32`] with the kernels of `isa` (every choice gives the same bits); with
+/// `out_u8`, also the 8-bit form `round(255·v)` of each result, in the same pass.
 pub fn blur_f32_with(
     isa: Isa,
     u: &SaoUniforms,
@@ -96,9 +97,11 @@ pub fn blur_f32_with(
     keys: &[u16],
     axis: Axis,
     out: &mut [f32],
+    out_u8: Option<&mut [u8]>,
 ) {
     check(u, visibility, keys, out.len());
-    out.par_chunks_mut(u.width()).enumerate().for_each(|(y, row)| {
+    let w = u.width();
+    let row = |(y, row): (usize, &mut [f32])| {
         if isa == Isa::Reference {
             for (x, o) in row.iter_mut().enumerate() {
                 *o = blur_pixel(u, visibility, keys, axis, x, y);
@@ -106,5 +109,24 @@ pub fn blur_f32_with(
         } else {
             blur_row_f32_fast(isa, u, visibility, keys, axis, y, row);
         }
-    });
+    };
+    match out_u8 {
+        None => out.par_chunks_mut(w).enumerate().for_each(row),
+        Some(bytes) => {
+            assert_eq!(bytes.len(), out.len());
+            out.par_chunks_mut(w)
+                .zip(bytes.par_chunks_mut(w))
+                .enumerate()
+                .for_each(|(y, (values, packed))| {
+                    row((y, values));
+                    if isa == Isa::Reference {
+                        for (o, &v) in packed.iter_mut().zip(values.iter()) {
+                            *o = pack_visibility(v);
+                        }
+                    } else {
+                        pack_row_fast(isa, values, packed);
+                    }
+                })
+        }
+    }
 }

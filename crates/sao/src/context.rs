@@ -9,7 +9,6 @@ use crate::csz;
 use crate::depth::DepthImage;
 use crate::error::{DepthError, Error, SettingsError};
 use crate::kernels::Isa;
-use crate::key::pack_visibility;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
 use crate::settings::Settings;
@@ -172,10 +171,8 @@ impl Sao {
             &self.keys,
             Axis::Vertical,
             &mut self.visibility,
+            Some(&mut self.visibility_u8),
         );
-        for (o, &v) in self.visibility_u8.iter_mut().zip(&self.visibility) {
-            *o = pack_visibility(v);
-        }
         let t5 = Instant::now();
         self.timings = PassTimings {
             csz: t1 - t0,

@@ -415,7 +415,7 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
     let rows = vis.len() / w;
     let z0 = zs.level(0);
     let levels = Levels::new(zs);
-    let mut store = |x: usize, dy: usize, a: f32| {
+    let store = |vis: &mut [u8], key: &mut [u16], x: usize, dy: usize, a: f32| {
         let y = y0 + dy;
         if dy >= rows || x < x_lo || x >= x_hi || y < y_lo || y >= y_hi {
             return;
@@ -431,9 +431,24 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
     if rows == 2 {
         while x0 + L <= w && x0 < x_hi {
             let a = quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0);
+            let inside = x0 >= x_lo && x0 + L <= x_hi && y0 >= y_lo && y0 + 2 <= y_hi;
             for (dy, row) in a.iter().enumerate() {
-                for (l, &al) in row.iter().enumerate() {
-                    store(x0 + l, dy, al);
+                if inside {
+                    // The whole block is interior: store lane-wise (background keeps 255/65535).
+                    let at = dy * w + x0;
+                    let zs_row: &[f32; L] = z0[(y0 + dy) * w + x0..][..L].try_into().expect("L depths");
+                    let vis_row: &mut [u8; L] = (&mut vis[at..at + L]).try_into().expect("L values");
+                    let key_row: &mut [u16; L] = (&mut key[at..at + L]).try_into().expect("L keys");
+                    for l in 0..L {
+                        let background = zs_row[l] <= BACKGROUND_Z;
+                        let (v, k) = (pack_visibility(row[l]), pack_key(zs_row[l], u.key_far_z));
+                        vis_row[l] = if background { 255 } else { v };
+                        key_row[l] = if background { KEY_MAX } else { k };
+                    }
+                } else {
+                    for (l, &al) in row.iter().enumerate() {
+                        store(vis, key, x0 + l, dy, al);
+                    }
                 }
             }
             x0 += L;
@@ -442,7 +457,7 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
     while x0 < x_hi {
         let a = quad_visibility(u, taps, zs, x0 as i32, y0 as i32);
         for (i, &ai) in a.iter().enumerate() {
-            store(x0 + (i & 1), i >> 1, ai);
+            store(vis, key, x0 + (i & 1), i >> 1, ai);
         }
         x0 += 2;
     }
@@ -496,16 +511,23 @@ impl BlurOutput for f32 {
     }
 }
 
-/// Σ w·A and Σ w of the taps starting at `bases` (L pixels each), per lane.
+/// The blurred visibility of the L pixels from index `centre`, whose taps start at `bases`
+/// with `weights`: [`blur_pixel`] per lane (radius ≥ 1).
 #[inline(always)]
-fn blur_sums<const L: usize>(
+fn blur_block<const L: usize>(
     vis: &[u8],
     keys: &[u16],
+    centre: usize,
     bases: &[usize],
     weights: &[f32],
     edge: f32,
-    key_c: &[f32; L],
-) -> ([f32; L], [f32; L]) {
+) -> [f32; L] {
+    let key_src: &[u16; L] = keys[centre..centre + L].try_into().expect("L keys");
+    let vis_src: &[u8; L] = vis[centre..centre + L].try_into().expect("L values");
+    let mut key_c = [0.0f32; L];
+    for l in 0..L {
+        key_c[l] = unpack_key(key_src[l]);
+    }
     let mut sum = [0.0f32; L];
     let mut total = [0.0f32; L];
     for (&base, &wk) in bases.iter().zip(weights) {
@@ -517,7 +539,16 @@ fn blur_sums<const L: usize>(
             total[l] += weight;
         }
     }
-    (sum, total)
+    let mut out = [0.0f32; L];
+    for l in 0..L {
+        let blurred = sum[l] / (total[l] + BLUR_WEIGHT_EPSILON);
+        out[l] = if key_src[l] == KEY_MAX {
+            unpack_visibility(vis_src[l])
+        } else {
+            blurred
+        };
+    }
+    out
 }
 
 /// Blur of row `y` into `out`, lanes over x; pixels whose taps would clamp take the scalar
@@ -540,6 +571,12 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
         *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[(k as isize - radius as isize).unsigned_abs()];
     }
     let row = y * w;
+    if radius == 0 {
+        for (o, &v) in out.iter_mut().zip(&vis[row..row + w]) {
+            *o = O::from_visibility(unpack_visibility(v));
+        }
+        return;
+    }
     let reach = radius * stride;
     // The x range whose taps all lie inside the row (horizontal); every x (vertical).
     let (lo, hi) = match axis {
@@ -552,15 +589,6 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
         x += 1;
     }
     while x + L <= hi {
-        let mut key_c = [0.0f32; L];
-        let mut centre = [0.0f32; L];
-        let mut pass = [false; L];
-        for l in 0..L {
-            let k = keys[row + x + l];
-            key_c[l] = unpack_key(k);
-            centre[l] = unpack_visibility(vis[row + x + l]);
-            pass[l] = k == KEY_MAX || radius == 0;
-        }
         let mut bases = [0usize; 2 * MAX_BLUR_RADIUS as usize + 1];
         for (k, base) in bases.iter_mut().enumerate().take(2 * radius + 1) {
             *base = match axis {
@@ -573,27 +601,20 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
             };
         }
         let taps = 2 * radius + 1;
-        let (sum, total) = match K {
+        let (bases, weights, centre) = (&bases[..taps], &weights[..taps], row + x);
+        let blurred = match K {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16);
-            // every base + L lies inside the image.
-            AVX512 => unsafe {
-                x86::blur_sums_avx512::<L>(vis, keys, &bases[..taps], &weights[..taps], edge, &key_c)
-            },
+            // the centre and every base + L lie inside the image.
+            AVX512 => unsafe { x86::blur_block_avx512::<L>(vis, keys, centre, bases, weights, edge) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above, for AVX2 and L = 8.
-            AVX2 => unsafe {
-                x86::blur_sums_avx2::<L>(vis, keys, &bases[..taps], &weights[..taps], edge, &key_c)
-            },
-            _ => blur_sums::<L>(vis, keys, &bases[..taps], &weights[..taps], edge, &key_c),
+            AVX2 => unsafe { x86::blur_block_avx2::<L>(vis, keys, centre, bases, weights, edge) },
+            _ => blur_block::<L>(vis, keys, centre, bases, weights, edge),
         };
+        let dst: &mut [O; L] = (&mut out[x..x + L]).try_into().expect("L outputs");
         for l in 0..L {
-            let v = if pass[l] {
-                centre[l]
-            } else {
-                sum[l] / (total[l] + BLUR_WEIGHT_EPSILON)
-            };
-            out[x + l] = O::from_visibility(v);
+            dst[l] = O::from_visibility(blurred[l]);
         }
         x += L;
     }
@@ -632,6 +653,18 @@ dispatch! {
     blur_row_u8_fast => blur_row_u8(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [u8])
 }
 
+#[inline(always)]
+fn pack_row<const L: usize, const K: u8>(src: &[f32], dst: &mut [u8]) {
+    for (o, &v) in dst.iter_mut().zip(src) {
+        *o = pack_visibility(v);
+    }
+}
+
+dispatch! {
+    /// 8-bit unorm of a row of visibilities, with the kernels of `isa`.
+    pack_row_fast => pack_row(src: &[f32], dst: &mut [u8])
+}
+
 dispatch! {
     /// One row of a blur pass to f32 visibility, with the kernels of `isa`.
     blur_row_f32_fast => blur_row_f32(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [f32])
@@ -645,7 +678,7 @@ mod x86 {
     use std::arch::x86_64::*;
 
     use super::{Levels, TapLanes};
-    use crate::constants::{EPSILON, LOG_MAX_OFFSET, MAX_MIP_LEVEL};
+    use crate::constants::{BLUR_WEIGHT_EPSILON, EPSILON, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL};
     use crate::obscurance::SpiralTap;
     use crate::pyramid::ZPyramid;
     use crate::uniforms::{SaoUniforms, FLAG_USE_MIP};
@@ -962,102 +995,110 @@ mod x86 {
         out
     }
 
-    /// AVX-512 version of [`super::blur_sums`] for L = 16.
+    /// AVX-512 version of [`super::blur_block`] for L = 16.
     ///
     /// # Safety
-    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, `L` must be 16, and every `base + 16` must
-    /// lie within `vis` and `keys`.
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, `L` must be 16.
     #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
-    pub(super) unsafe fn blur_sums_avx512<const L: usize>(
+    pub(super) unsafe fn blur_block_avx512<const L: usize>(
         vis: &[u8],
         keys: &[u16],
+        centre: usize,
         bases: &[usize],
         weights: &[f32],
         edge: f32,
-        key_c: &[f32; L],
-    ) -> ([f32; L], [f32; L]) {
+    ) -> [f32; L] {
         assert_eq!(L, 16);
-        // SAFETY: L = 16 f32.
-        let kc = unsafe { _mm512_loadu_ps(key_c.as_ptr()) };
-        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
+        let load = |i: usize| {
+            assert!(i + 16 <= vis.len() && i + 16 <= keys.len());
+            // SAFETY: checked just above: 16 bytes and 16 u16 from `i`.
+            unsafe {
+                (
+                    _mm_loadu_si128(vis.as_ptr().add(i).cast()),
+                    _mm256_loadu_si256(keys.as_ptr().add(i).cast()),
+                )
+            }
+        };
         let (k_max, v_max) = (_mm512_set1_ps(65535.0), _mm512_set1_ps(255.0));
+        let unpack_v = |v: __m128i| _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(v)), v_max);
+        let unpack_k = |k: __m256i| _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(k)), k_max);
+        let (cv, ck) = load(centre);
+        let kc = unpack_k(ck);
+        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
         let edge = _mm512_set1_ps(edge);
         let abs_mask = _mm512_set1_epi32(0x7FFF_FFFF);
         let (mut sum, mut total) = (zero, zero);
         for (&base, &wk) in bases.iter().zip(weights) {
-            assert!(base + 16 <= vis.len() && base + 16 <= keys.len());
-            // SAFETY: checked just above: 16 bytes and 16 u16 from `base`.
-            let (tv, tk) = unsafe {
-                (
-                    _mm_loadu_si128(vis.as_ptr().add(base).cast()),
-                    _mm256_loadu_si256(keys.as_ptr().add(base).cast()),
-                )
-            };
-            let a = _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(tv)), v_max);
-            let k = _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(tk)), k_max);
+            let (tv, tk) = load(base);
             let diff = _mm512_castsi512_ps(_mm512_and_si512(
-                _mm512_castps_si512(_mm512_sub_ps(k, kc)),
+                _mm512_castps_si512(_mm512_sub_ps(unpack_k(tk), kc)),
                 abs_mask,
             ));
             let keep = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(edge, diff)), zero);
             let weight = _mm512_mul_ps(_mm512_set1_ps(wk), keep);
-            sum = _mm512_add_ps(sum, _mm512_mul_ps(weight, a));
+            sum = _mm512_add_ps(sum, _mm512_mul_ps(weight, unpack_v(tv)));
             total = _mm512_add_ps(total, weight);
         }
-        let (mut s, mut t) = ([0.0f32; L], [0.0f32; L]);
-        // SAFETY: both hold 16 f32.
-        unsafe {
-            _mm512_storeu_ps(s.as_mut_ptr(), sum);
-            _mm512_storeu_ps(t.as_mut_ptr(), total);
-        }
-        (s, t)
+        let blurred = _mm512_div_ps(sum, _mm512_add_ps(total, _mm512_set1_ps(BLUR_WEIGHT_EPSILON)));
+        let background =
+            _mm512_cmpeq_epi32_mask(_mm512_cvtepu16_epi32(ck), _mm512_set1_epi32(KEY_MAX as i32));
+        let result = _mm512_mask_blend_ps(background, blurred, unpack_v(cv));
+        let mut out = [0.0f32; L];
+        // SAFETY: `out` holds 16 f32.
+        unsafe { _mm512_storeu_ps(out.as_mut_ptr(), result) };
+        out
     }
 
-    /// AVX2 version of [`super::blur_sums`] for L = 8.
+    /// AVX2 version of [`super::blur_block`] for L = 8.
     ///
     /// # Safety
-    /// The CPU must have AVX2, `L` must be 8, and every `base + 8` must lie within `vis` and
-    /// `keys`.
+    /// The CPU must have AVX2, `L` must be 8.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn blur_sums_avx2<const L: usize>(
+    pub(super) unsafe fn blur_block_avx2<const L: usize>(
         vis: &[u8],
         keys: &[u16],
+        centre: usize,
         bases: &[usize],
         weights: &[f32],
         edge: f32,
-        key_c: &[f32; L],
-    ) -> ([f32; L], [f32; L]) {
+    ) -> [f32; L] {
         assert_eq!(L, 8);
-        // SAFETY: L = 8 f32.
-        let kc = unsafe { _mm256_loadu_ps(key_c.as_ptr()) };
-        let (zero, one) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0));
+        let load = |i: usize| {
+            assert!(i + 8 <= vis.len() && i + 8 <= keys.len());
+            // SAFETY: checked just above: 8 bytes and 8 u16 from `i`.
+            unsafe {
+                (
+                    _mm_loadl_epi64(vis.as_ptr().add(i).cast()),
+                    _mm_loadu_si128(keys.as_ptr().add(i).cast()),
+                )
+            }
+        };
         let (k_max, v_max) = (_mm256_set1_ps(65535.0), _mm256_set1_ps(255.0));
+        let unpack_v = |v: __m128i| _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(v)), v_max);
+        let unpack_k = |k: __m128i| _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(k)), k_max);
+        let (cv, ck) = load(centre);
+        let kc = unpack_k(ck);
+        let (zero, one) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0));
         let edge = _mm256_set1_ps(edge);
         let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFF_FFFF));
         let (mut sum, mut total) = (zero, zero);
         for (&base, &wk) in bases.iter().zip(weights) {
-            assert!(base + 8 <= vis.len() && base + 8 <= keys.len());
-            // SAFETY: checked just above: 8 bytes and 8 u16 from `base`.
-            let (tv, tk) = unsafe {
-                (
-                    _mm_loadl_epi64(vis.as_ptr().add(base).cast()),
-                    _mm_loadu_si128(keys.as_ptr().add(base).cast()),
-                )
-            };
-            let a = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(tv)), v_max);
-            let k = _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(tk)), k_max);
-            let diff = _mm256_and_ps(_mm256_sub_ps(k, kc), abs_mask);
+            let (tv, tk) = load(base);
+            let diff = _mm256_and_ps(_mm256_sub_ps(unpack_k(tk), kc), abs_mask);
             let keep = _mm256_max_ps(_mm256_sub_ps(one, _mm256_mul_ps(edge, diff)), zero);
             let weight = _mm256_mul_ps(_mm256_set1_ps(wk), keep);
-            sum = _mm256_add_ps(sum, _mm256_mul_ps(weight, a));
+            sum = _mm256_add_ps(sum, _mm256_mul_ps(weight, unpack_v(tv)));
             total = _mm256_add_ps(total, weight);
         }
-        let (mut s, mut t) = ([0.0f32; L], [0.0f32; L]);
-        // SAFETY: both hold 8 f32.
-        unsafe {
-            _mm256_storeu_ps(s.as_mut_ptr(), sum);
-            _mm256_storeu_ps(t.as_mut_ptr(), total);
-        }
-        (s, t)
+        let blurred = _mm256_div_ps(sum, _mm256_add_ps(total, _mm256_set1_ps(BLUR_WEIGHT_EPSILON)));
+        let background = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+            _mm256_cvtepu16_epi32(ck),
+            _mm256_set1_epi32(KEY_MAX as i32),
+        ));
+        let result = _mm256_blendv_ps(blurred, unpack_v(cv), background);
+        let mut out = [0.0f32; L];
+        // SAFETY: `out` holds 8 f32.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), result) };
+        out
     }
 }

@@ -47,3 +47,8 @@ pub use depth::{DepthFormat, DepthImage};
 pub use error::{DepthError, Error, ProjectionError, SettingsError};
 pub use settings::{Falloff, Preset, Settings};
 pub use uniforms::SaoUniforms;
+
+/// The README's library example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeExample;

@@ -1,0 +1,60 @@
+//! A frame after the first allocates nothing (its own test binary: it installs a counting
+//! global allocator, which must not see other tests' allocations).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use sao::{DepthFormat, DepthImage, Projection, Sao, Settings};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator, only counting calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as ours.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as ours.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as ours.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel() {
+    let (w, h) = (320, 200);
+    let p = Projection::perspective(1.0, 1.6, 0.1, 100.0).unwrap();
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| 0.9 + 0.09 * ((i % w) as f32 / w as f32) * ((i / w) as f32 / h as f32))
+        .collect();
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    pool.install(|| {
+        let mut sao = Sao::new(Settings {
+            guard_band: 4,
+            ..Settings::pc()
+        })
+        .unwrap();
+        sao.compute(&image, &p).unwrap();
+        sao.compute(&image, &p).unwrap();
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for _ in 0..5 {
+            sao.compute(&image, &p).unwrap();
+        }
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert_eq!(after - before, 0, "allocations in 5 frames");
+        let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
+        assert!(per_pixel <= 16.0, "{per_pixel} bytes of scratch per pixel");
+    });
+}
