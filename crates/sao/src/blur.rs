@@ -6,12 +6,18 @@
 //! guard-band pixels (key 1) pass through; taps outside the image clamp to its edge; the key
 //! travels with the value. A blur radius of 0 copies its input: DESIGN's sum at radius 0
 //! would darken every pixel by the factor w/(w + 0.0001), which "no blur" should not do.
+//!
+//! The sums are DESIGN's, rearranged to keep divisions out of the tap loop: the key test runs
+//! on the integer keys (`2000·sharpness/65535 · |K_r − K|`, exact differences) and the
+//! 8-bit values are summed as integers and divided by 255 once, `(Σ w·v / 255) / (Σ w +
+//! 0.0001)`. The result is the same number up to f32 rounding (a GPU evaluating DESIGN's form
+//! agrees within its ±1/255 tolerance), and every CPU path computes exactly this form.
 
 use rayon::prelude::*;
 
-use crate::constants::{BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
+use crate::constants::{BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
 use crate::kernels::{blur_row_f32_fast, blur_row_u8_fast, pack_row_fast, Isa};
-use crate::key::{is_background_key, pack_visibility, unpack_key, unpack_visibility};
+use crate::key::{is_background_key, pack_visibility, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
 /// The direction a blur pass runs.
@@ -33,8 +39,8 @@ pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, 
     if is_background_key(key) || u.blur_radius == 0 {
         return centre;
     }
-    let key_c = unpack_key(key);
-    let edge = BLUR_EDGE_SCALE * u.sharpness;
+    let key_c = key as f32;
+    let edge = u.blur_edge_per_key;
     let radius = u.blur_radius as i64;
     let stride = u.blur_stride as i64;
     let (pos, len) = match axis {
@@ -50,11 +56,11 @@ pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, 
             Axis::Vertical => t * w + x,
         };
         let weight = (BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[r.unsigned_abs() as usize])
-            * (1.0 - edge * (unpack_key(keys[j]) - key_c).abs()).max(0.0);
-        sum += weight * unpack_visibility(visibility[j]);
+            * (1.0 - edge * (keys[j] as f32 - key_c).abs()).max(0.0);
+        sum += weight * visibility[j] as f32;
         total += weight;
     }
-    sum / (total + BLUR_WEIGHT_EPSILON)
+    sum / 255.0 / (total + BLUR_WEIGHT_EPSILON)
 }
 
 /// One blur pass to 8-bit visibility (the RGBA8 intermediate of pass 4), scalar reference.

@@ -18,11 +18,11 @@
 
 use crate::blur::{blur_pixel, Axis};
 use crate::constants::{
-    BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, KEY_MAX,
-    MAX_BLUR_RADIUS, QUAD_FILTER_MAX_DZ, Z_LEVELS,
+    BACKGROUND_Z, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, KEY_MAX, MAX_BLUR_RADIUS,
+    QUAD_FILTER_MAX_DZ, Z_LEVELS,
 };
 use crate::depth::DepthFormat;
-use crate::key::{pack_key, pack_visibility, unpack_key, unpack_visibility};
+use crate::key::{pack_key, pack_visibility, unpack_visibility};
 use crate::obscurance::{
     cos_sin_turns, falloff_kernel, mip_level, quad_visibility, rotation_turns, tap_offset, SpiralTap,
 };
@@ -526,7 +526,7 @@ fn blur_block<const L: usize>(
     let vis_src: &[u8; L] = vis[centre..centre + L].try_into().expect("L values");
     let mut key_c = [0.0f32; L];
     for l in 0..L {
-        key_c[l] = unpack_key(key_src[l]);
+        key_c[l] = key_src[l] as f32;
     }
     let mut sum = [0.0f32; L];
     let mut total = [0.0f32; L];
@@ -534,14 +534,14 @@ fn blur_block<const L: usize>(
         let tv = &vis[base..base + L];
         let tk = &keys[base..base + L];
         for l in 0..L {
-            let weight = wk * (1.0 - edge * (unpack_key(tk[l]) - key_c[l]).abs()).max(0.0);
-            sum[l] += weight * unpack_visibility(tv[l]);
+            let weight = wk * (1.0 - edge * (tk[l] as f32 - key_c[l]).abs()).max(0.0);
+            sum[l] += weight * tv[l] as f32;
             total[l] += weight;
         }
     }
     let mut out = [0.0f32; L];
     for l in 0..L {
-        let blurred = sum[l] / (total[l] + BLUR_WEIGHT_EPSILON);
+        let blurred = sum[l] / 255.0 / (total[l] + BLUR_WEIGHT_EPSILON);
         out[l] = if key_src[l] == KEY_MAX {
             unpack_visibility(vis_src[l])
         } else {
@@ -565,7 +565,7 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
     let (w, h) = (u.width(), u.height());
     let radius = u.blur_radius as usize;
     let stride = u.blur_stride as usize;
-    let edge = BLUR_EDGE_SCALE * u.sharpness;
+    let edge = u.blur_edge_per_key;
     let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
     for (k, wk) in weights.iter_mut().enumerate().take(2 * radius + 1) {
         *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[(k as isize - radius as isize).unsigned_abs()];
@@ -1019,9 +1019,9 @@ mod x86 {
                 )
             }
         };
-        let (k_max, v_max) = (_mm512_set1_ps(65535.0), _mm512_set1_ps(255.0));
-        let unpack_v = |v: __m128i| _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(v)), v_max);
-        let unpack_k = |k: __m256i| _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(k)), k_max);
+        let v_max = _mm512_set1_ps(255.0);
+        let unpack_v = |v: __m128i| _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(v));
+        let unpack_k = |k: __m256i| _mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(k));
         let (cv, ck) = load(centre);
         let kc = unpack_k(ck);
         let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
@@ -1039,10 +1039,13 @@ mod x86 {
             sum = _mm512_add_ps(sum, _mm512_mul_ps(weight, unpack_v(tv)));
             total = _mm512_add_ps(total, weight);
         }
-        let blurred = _mm512_div_ps(sum, _mm512_add_ps(total, _mm512_set1_ps(BLUR_WEIGHT_EPSILON)));
+        let blurred = _mm512_div_ps(
+            _mm512_div_ps(sum, v_max),
+            _mm512_add_ps(total, _mm512_set1_ps(BLUR_WEIGHT_EPSILON)),
+        );
         let background =
             _mm512_cmpeq_epi32_mask(_mm512_cvtepu16_epi32(ck), _mm512_set1_epi32(KEY_MAX as i32));
-        let result = _mm512_mask_blend_ps(background, blurred, unpack_v(cv));
+        let result = _mm512_mask_blend_ps(background, blurred, _mm512_div_ps(unpack_v(cv), v_max));
         let mut out = [0.0f32; L];
         // SAFETY: `out` holds 16 f32.
         unsafe { _mm512_storeu_ps(out.as_mut_ptr(), result) };
@@ -1073,9 +1076,9 @@ mod x86 {
                 )
             }
         };
-        let (k_max, v_max) = (_mm256_set1_ps(65535.0), _mm256_set1_ps(255.0));
-        let unpack_v = |v: __m128i| _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(v)), v_max);
-        let unpack_k = |k: __m128i| _mm256_div_ps(_mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(k)), k_max);
+        let v_max = _mm256_set1_ps(255.0);
+        let unpack_v = |v: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(v));
+        let unpack_k = |k: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(k));
         let (cv, ck) = load(centre);
         let kc = unpack_k(ck);
         let (zero, one) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0));
@@ -1090,12 +1093,15 @@ mod x86 {
             sum = _mm256_add_ps(sum, _mm256_mul_ps(weight, unpack_v(tv)));
             total = _mm256_add_ps(total, weight);
         }
-        let blurred = _mm256_div_ps(sum, _mm256_add_ps(total, _mm256_set1_ps(BLUR_WEIGHT_EPSILON)));
+        let blurred = _mm256_div_ps(
+            _mm256_div_ps(sum, v_max),
+            _mm256_add_ps(total, _mm256_set1_ps(BLUR_WEIGHT_EPSILON)),
+        );
         let background = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
             _mm256_cvtepu16_epi32(ck),
             _mm256_set1_epi32(KEY_MAX as i32),
         ));
-        let result = _mm256_blendv_ps(blurred, unpack_v(cv), background);
+        let result = _mm256_blendv_ps(blurred, _mm256_div_ps(unpack_v(cv), v_max), background);
         let mut out = [0.0f32; L];
         // SAFETY: `out` holds 8 f32.
         unsafe { _mm256_storeu_ps(out.as_mut_ptr(), result) };

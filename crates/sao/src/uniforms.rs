@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::camera::{Projection, ProjectionKind};
-use crate::constants::TWO_SIGMA;
+use crate::constants::{BLUR_EDGE_SCALE, TWO_SIGMA};
 use crate::depth::DepthFormat;
 use crate::settings::{Falloff, Settings};
 
@@ -58,8 +58,11 @@ pub struct SaoUniforms {
     pub blur_stride: u32,
     /// [`DepthFormat::index`] of the input.
     pub depth_format: u32,
+    /// The blur's edge test per step of the 16-bit key: `2000·sharpness/65535`, so that
+    /// `2000·sharpness·|Δkey|` is `blur_edge_per_key·|ΔK|` on the integer keys.
+    pub blur_edge_per_key: f32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<SaoUniforms>() == 112);
@@ -117,7 +120,8 @@ impl SaoUniforms {
             blur_radius: settings.blur_radius,
             blur_stride: settings.blur_stride,
             depth_format: format.index(),
-            _pad: [0; 2],
+            blur_edge_per_key: (BLUR_EDGE_SCALE as f64 * settings.sharpness as f64 / 65535.0) as f32,
+            _pad: 0,
         }
     }
 
