@@ -159,31 +159,54 @@ pub fn render(tracer: &Tracer, view: &View) -> Frame {
     let rays = PrimaryRays::new(view);
     let (w, h) = (view.width as usize, view.height as usize);
     let clear = view.projection.clear_depth();
+    // Rays are cast in 16×16 tiles (neighbouring rays traverse the same nodes, which stay in
+    // cache), a band of 16 rows per task.
+    const TILE: usize = 16;
+    let bands: Vec<Frame> = (0..h.div_ceil(TILE))
+        .into_par_iter()
+        .map(|band| {
+            let y0 = band * TILE;
+            let rows = TILE.min(h - y0);
+            let n = rows * w;
+            let mut f = Frame {
+                width: view.width,
+                height: rows as u32,
+                depth: vec![clear; n],
+                normals: vec![[0.0f32; 3]; n],
+                linear_depth: vec![0.0f32; n],
+                triangle: vec![u32::MAX; n],
+            };
+            for x0 in (0..w).step_by(TILE) {
+                for dy in 0..rows {
+                    for x in x0..(x0 + TILE).min(w) {
+                        let s = [x as f64 + 0.5, (y0 + dy) as f64 + 0.5];
+                        if let Some(hit) = rays.cast(tracer, s) {
+                            let i = dy * w + x;
+                            f.depth[i] = view.projection.depth_from_z(hit.z) as f32;
+                            f.normals[i] = hit.view_normal.to_array();
+                            f.linear_depth[i] = (-hit.z) as f32;
+                            f.triangle[i] = hit.triangle;
+                        }
+                    }
+                }
+            }
+            f
+        })
+        .collect();
     let mut frame = Frame {
         width: view.width,
         height: view.height,
-        depth: vec![clear; w * h],
-        normals: vec![[0.0; 3]; w * h],
-        linear_depth: vec![0.0; w * h],
-        triangle: vec![u32::MAX; w * h],
+        depth: Vec::with_capacity(w * h),
+        normals: Vec::with_capacity(w * h),
+        linear_depth: Vec::with_capacity(w * h),
+        triangle: Vec::with_capacity(w * h),
     };
-    frame
-        .depth
-        .par_chunks_mut(w)
-        .zip(frame.normals.par_chunks_mut(w))
-        .zip(frame.linear_depth.par_chunks_mut(w))
-        .zip(frame.triangle.par_chunks_mut(w))
-        .enumerate()
-        .for_each(|(y, (((depth, normals), linear), triangle))| {
-            for x in 0..w {
-                if let Some(hit) = rays.cast(tracer, [x as f64 + 0.5, y as f64 + 0.5]) {
-                    depth[x] = view.projection.depth_from_z(hit.z) as f32;
-                    normals[x] = hit.view_normal.to_array();
-                    linear[x] = (-hit.z) as f32;
-                    triangle[x] = hit.triangle;
-                }
-            }
-        });
+    for band in bands {
+        frame.depth.extend(band.depth);
+        frame.normals.extend(band.normals);
+        frame.linear_depth.extend(band.linear_depth);
+        frame.triangle.extend(band.triangle);
+    }
     frame
 }
 

@@ -76,7 +76,7 @@ impl Tracer {
         }
         let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
             &kept,
-            obvhs::BvhBuildParams::fast_build(),
+            obvhs::BvhBuildParams::medium_build(),
             &mut Duration::default(),
         );
         // Lay the triangles out in BVH order so a leaf's primitive id indexes them directly.

@@ -220,13 +220,9 @@ fn gltf_parts() -> (String, Vec<u8>) {
 
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
-    while j.len() % 4 != 0 {
-        j.push(b' ');
-    }
+    j.resize(j.len().div_ceil(4) * 4, b' ');
     let mut b = bin.to_vec();
-    while b.len() % 4 != 0 {
-        b.push(0);
-    }
+    b.resize(b.len().div_ceil(4) * 4, 0);
     let total = 12 + 8 + j.len() + 8 + b.len();
     let mut out = Vec::new();
     out.extend(b"glTF");
