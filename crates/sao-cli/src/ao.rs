@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use sao_scene::formats::{self, DepthMap, Format, Limits, Mask, PngDepth, WriteOptions};
 
 use crate::args::{DepthKind, SettingsArgs};
-use crate::backend::{Backend, Engine};
+use crate::backend::{Backend, Engine, Factory};
 use crate::camera::{self, CameraArgs, CameraSpec, Resolved};
 use crate::{usage, UsageError};
 
@@ -110,7 +110,6 @@ struct Job {
 /// What every job shares.
 struct Shared {
     settings: sao::Settings,
-    backend: Backend,
     camera_file: CameraSpec,
     flags: CameraSpec,
     mask: Option<Mask>,
@@ -290,6 +289,7 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
     let settings = a.settings.settings()?;
     a.backend.resolve()?;
     let (jobs, batch) = plan(&a)?;
+    let factory = Factory::new(a.backend)?;
     let mut camera_file = CameraSpec::default();
     if let Some(calib) = &a.camera.calib {
         camera_file = CameraSpec::from_calib(calib)?;
@@ -310,7 +310,6 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
     };
     let shared = Shared {
         settings,
-        backend: a.backend,
         camera_file,
         flags: CameraSpec::from_flags(&a.camera),
         mask,
@@ -325,7 +324,7 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
         },
     };
     if !batch {
-        let mut engine = Engine::new(shared.backend, shared.settings)?;
+        let mut engine = factory.engine(shared.settings)?;
         process(&jobs[0], &shared, &mut engine)?;
         return Ok(ExitCode::SUCCESS);
     }
@@ -346,7 +345,7 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
         .par_iter()
         .enumerate()
         .map_init(
-            || Engine::new(shared.backend, shared.settings),
+            || factory.engine(shared.settings),
             |engine, (i, job)| {
                 let r = match engine {
                     Ok(engine) => process(job, &shared, engine),

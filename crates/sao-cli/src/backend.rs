@@ -1,8 +1,9 @@
 //! `--backend`: which implementation runs the passes. Everything that knows about
 //! backends is in this module, so adding one touches nothing else.
 //!
-//! `cpu` is the `sao` crate, the reference. `gpu` is `sao-wgpu`, not built into this binary
-//! yet. `auto` picks the best one built in: the CPU for now.
+//! `cpu` is the `sao` crate, the reference. `gpu` is `sao-wgpu` (built in with the default
+//! cargo feature `gpu`): its adapter comes from `WGPU_BACKEND` (e.g. `vulkan`). `auto` is
+//! the CPU for now, which is always there and is what the numbers in the docs measure.
 
 use clap::ValueEnum;
 
@@ -11,12 +12,12 @@ use crate::usage;
 /// The `--backend` flag.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, ValueEnum)]
 pub enum Backend {
-    /// The best backend built in (today the CPU).
+    /// The CPU for now (always available).
     #[default]
     Auto,
     /// The `sao` crate on the CPU, the reference implementation.
     Cpu,
-    /// The wgpu compute backend.
+    /// The wgpu compute backend (`sao-wgpu`); the adapter is chosen by `WGPU_BACKEND`.
     Gpu,
 }
 
@@ -30,12 +31,13 @@ impl std::str::FromStr for Backend {
 }
 
 impl Backend {
-    /// The backend `auto` stands for, or an error if this one is not available.
+    /// The backend `auto` stands for, or a usage error if this one is not built in.
     pub fn resolve(self) -> anyhow::Result<Backend> {
         match self {
             Backend::Auto | Backend::Cpu => Ok(Backend::Cpu),
+            Backend::Gpu if cfg!(feature = "gpu") => Ok(Backend::Gpu),
             Backend::Gpu => Err(usage(
-                "GPU backend not built in yet: use --backend cpu (the sao-wgpu crate is not wired into the CLI)",
+                "GPU backend not built in: rebuild with the `gpu` feature or use --backend cpu",
             )),
         }
     }
@@ -50,38 +52,132 @@ impl Backend {
     }
 }
 
+/// What engines of one backend share: for the GPU, the device and its pipelines, which are
+/// slow to create. Make one per command, then one [`Engine`] per thread of work.
+#[derive(Debug)]
+pub struct Factory {
+    #[cfg(feature = "gpu")]
+    gpu: Option<sao_wgpu::GpuSao>,
+}
+
+impl Factory {
+    /// Resolves `backend` and opens its device, if it has one.
+    pub fn new(backend: Backend) -> anyhow::Result<Factory> {
+        let backend = backend.resolve()?;
+        #[cfg(not(feature = "gpu"))]
+        let _ = backend;
+        #[cfg(feature = "gpu")]
+        let gpu = match backend {
+            Backend::Gpu => Some(sao_wgpu::GpuSao::new().map_err(|e| anyhow::anyhow!("GPU backend: {e}"))?),
+            _ => None,
+        };
+        Ok(Factory {
+            #[cfg(feature = "gpu")]
+            gpu,
+        })
+    }
+
+    /// One line describing the device: "cpu (N threads)" or the GPU adapter.
+    pub fn describe(&self) -> String {
+        #[cfg(feature = "gpu")]
+        if let Some(g) = &self.gpu {
+            return format!("gpu: {}", g.describe_adapter());
+        }
+        format!("cpu ({} threads)", rayon::current_num_threads())
+    }
+
+    /// An engine with `settings` (validated: a bad value is a usage error).
+    pub fn engine(&self, settings: sao::Settings) -> anyhow::Result<Engine> {
+        settings
+            .validate()
+            .map_err(|e| usage(format!("invalid settings: {e}")))?;
+        #[cfg(feature = "gpu")]
+        if let Some(g) = &self.gpu {
+            return Ok(Engine {
+                inner: Inner::Gpu {
+                    gpu: Box::new(g.share()),
+                    settings,
+                    visibility: Vec::new(),
+                    timings: sao::PassTimings::default(),
+                },
+            });
+        }
+        let cpu = sao::Sao::new(settings).map_err(|e| usage(format!("invalid settings: {e}")))?;
+        Ok(Engine {
+            inner: Inner::Cpu(Box::new(cpu)),
+        })
+    }
+}
+
+#[derive(Debug)]
+enum Inner {
+    Cpu(Box<sao::Sao>),
+    #[cfg(feature = "gpu")]
+    Gpu {
+        gpu: Box<sao_wgpu::GpuSao>,
+        settings: sao::Settings,
+        visibility: Vec<f32>,
+        timings: sao::PassTimings,
+    },
+}
+
 /// A running backend with its reusable storage: one per thread of work.
 #[derive(Debug)]
 pub struct Engine {
-    backend: Backend,
-    cpu: sao::Sao,
+    inner: Inner,
 }
 
 impl Engine {
-    /// Starts `backend` (resolved) with `settings`.
+    /// Shorthand for a one-engine [`Factory`].
+    #[cfg(test)]
     pub fn new(backend: Backend, settings: sao::Settings) -> anyhow::Result<Engine> {
-        let backend = backend.resolve()?;
-        let cpu = sao::Sao::new(settings).map_err(|e| usage(format!("invalid settings: {e}")))?;
-        Ok(Engine { backend, cpu })
+        Factory::new(backend)?.engine(settings)
     }
 
-    /// The backend actually running (never `Auto`).
+    /// The backend running.
     pub fn backend(&self) -> Backend {
-        self.backend
+        match self.inner {
+            Inner::Cpu(_) => Backend::Cpu,
+            #[cfg(feature = "gpu")]
+            Inner::Gpu { .. } => Backend::Gpu,
+        }
     }
 
-    /// Runs all passes; returns the visibility (1 = unoccluded), row-major.
+    /// Runs all passes; returns the visibility (1 = unoccluded), row-major. The GPU's is
+    /// its 8-bit target read back, `v/255`.
     pub fn compute(
         &mut self,
         depth: &sao::DepthImage<'_>,
         projection: &sao::Projection,
-    ) -> Result<&[f32], sao::Error> {
-        self.cpu.compute(depth, projection)
+    ) -> anyhow::Result<&[f32]> {
+        match &mut self.inner {
+            Inner::Cpu(sao) => Ok(sao.compute(depth, projection)?),
+            #[cfg(feature = "gpu")]
+            Inner::Gpu {
+                gpu,
+                settings,
+                visibility,
+                timings,
+            } => {
+                let frame = gpu.compute(depth, projection, settings).map_err(|e| match e {
+                    sao_wgpu::Error::Sao(e) => anyhow::Error::new(e),
+                    other => anyhow::anyhow!("GPU backend: {other}"),
+                })?;
+                *timings = frame.timings.unwrap_or_default();
+                *visibility = frame.visibility_f32();
+                Ok(visibility)
+            }
+        }
     }
 
-    /// Per-pass times of the last frame.
+    /// Per-pass times of the last frame (GPU: timestamp queries; zero where the adapter has
+    /// none).
     pub fn timings(&self) -> sao::PassTimings {
-        self.cpu.timings()
+        match &self.inner {
+            Inner::Cpu(sao) => sao.timings(),
+            #[cfg(feature = "gpu")]
+            Inner::Gpu { timings, .. } => *timings,
+        }
     }
 }
 
@@ -90,12 +186,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn auto_is_cpu_and_gpu_says_why_not() {
+    fn auto_is_cpu() {
         assert_eq!(Backend::Auto.resolve().unwrap(), Backend::Cpu);
         assert_eq!(Backend::Cpu.resolve().unwrap(), Backend::Cpu);
-        let e = Backend::Gpu.resolve().unwrap_err();
-        assert!(e.to_string().starts_with("GPU backend not built in yet"), "{e}");
+        assert_eq!("GPU".parse::<Backend>().unwrap(), Backend::Gpu);
+        assert!("tpu".parse::<Backend>().is_err());
         let engine = Engine::new(Backend::Auto, sao::Settings::pc()).unwrap();
         assert_eq!(engine.backend().name(), "cpu");
+        let bad = sao::Settings {
+            radius: -1.0,
+            ..sao::Settings::pc()
+        };
+        assert!(Engine::new(Backend::Cpu, bad).is_err());
     }
 }

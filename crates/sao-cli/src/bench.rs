@@ -12,7 +12,7 @@ use clap::Args;
 use serde::Serialize;
 
 use crate::args::{List, Size};
-use crate::backend::{Backend, Engine};
+use crate::backend::{Backend, Engine, Factory};
 use crate::output::{median, Table};
 use crate::{scenes, usage};
 
@@ -108,23 +108,25 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
     if a.frames == 0 {
         return Err(usage("--frames must be >= 1"));
     }
-    for b in a.backend.iter() {
-        b.resolve()?;
-    }
+    let factories = a
+        .backend
+        .iter()
+        .map(|&b| Factory::new(b))
+        .collect::<anyhow::Result<Vec<Factory>>>()?;
     let mut base = sao::Settings::pc();
     base.use_mip = !a.no_mip;
     let mut rows = Vec::new();
     for &size in a.sizes.iter() {
-        let frame = scenes::builtin_frame(size)?;
+        let (frame, view) = scenes::builtin_frame(size)?;
         let depth = frame.depth_image();
         for &radius in a.radii.iter() {
             let settings = sao::Settings { radius, ..base };
             settings
                 .validate()
                 .map_err(|e| usage(format!("invalid settings: {e}")))?;
-            for &backend in a.backend.iter() {
-                let mut engine = Engine::new(backend, settings)?;
-                let m = measure(&mut engine, &depth, &frame.projection, a.frames)?;
+            for factory in &factories {
+                let mut engine = factory.engine(settings)?;
+                let m = measure(&mut engine, &depth, &view.projection, a.frames)?;
                 rows.push(BenchRow {
                     size: size.to_string(),
                     radius,
@@ -149,11 +151,12 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         writeln!(out)?;
     } else {
         table(&rows).write(&mut out)?;
+        let devices: Vec<String> = factories.iter().map(Factory::describe).collect();
         writeln!(
             out,
-            "\nmedian of {} frames after a warm-up; worst = slowest frame's total; {} threads",
+            "\nmedian of {} frames after a warm-up; worst = the slowest frame's total; {}",
             a.frames,
-            rayon::current_num_threads()
+            devices.join("; ")
         )?;
     }
     out.flush()?;

@@ -1,25 +1,353 @@
-//! `sao compare`: SAO variants against ray-traced truth.
+//! `sao compare`: SAO variants against ray-traced truth, one truth per scene.
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::Args;
+use sao_scene::ground_truth::{self, TruthSettings};
+use sao_scene::shared::SharedScene;
+use sao_scene::{quality, Camera, Scene, Tracer};
+use serde::Serialize;
+
+use crate::args::{FalloffArg, List, PresetArg, Size};
+use crate::backend::{Backend, Factory};
+use crate::bench::measure;
+use crate::output::Table;
+use crate::scenes::progress_bar;
+use crate::usage;
 
 /// `sao compare`.
 #[derive(Debug, Clone, Args)]
+#[command(after_long_help = "\
+SCENE is \"builtin\", a scene of the shared data folder by name (sponza, van-gogh, cornell,
+bunny; needs SAO_DATA_DIR), or a .gltf/.glb/.obj file with a camera JSON beside it
+(SCENE.json: {\"eye\": [x,y,z], \"target\": [x,y,z], \"fov_y_degrees\": 60, \"near\": 0.1,
+\"far\": 100}). Each variant is a sample count (from --presets and --samples) with a falloff;
+all are compared with one truth per scene at the same radius. MAE, RMSE and SSIM are of the
+visibility (1 = unoccluded) over the pixels that show a surface.
+
+Exit codes: 0 done, 1 a variant's MAE is over --max-mae (or a file was at fault), 2 usage.")]
 pub struct CompareArgs {
     /// Scenes: "builtin", a shared scene name, or a .gltf/.glb/.obj file.
     #[arg(required = true, value_name = "SCENE")]
     pub scenes: Vec<String>,
+    /// Presets to compare, comma-separated (console, pc, high, future). Default pc, or none
+    /// when --samples is given.
+    #[arg(long, value_name = "NAME,...")]
+    pub presets: Option<List<String>>,
+    /// Sample counts to compare as well, comma-separated (1..=99).
+    #[arg(long, value_name = "N,...")]
+    pub samples: Option<List<u32>>,
+    /// Falloff kernels, comma-separated (a, b, c, d).
+    #[arg(long, value_name = "K,...", default_value = "b")]
+    pub falloffs: List<String>,
+    /// Sampling radius in metres (scene units). Default: the shared scene's suggestion, 1
+    /// otherwise.
+    #[arg(long, value_name = "M")]
+    pub radius: Option<f32>,
+    /// Frame size; the truth is traced at every 2nd pixel of it.
+    #[arg(long, value_name = "WxH", default_value = "480x270")]
+    pub size: Size,
+    /// Truth rays per pixel.
+    #[arg(long, value_name = "N", default_value_t = 256)]
+    pub rays: u32,
+    /// Which implementation runs the passes.
+    #[arg(long, value_enum, default_value_t, value_name = "NAME")]
+    pub backend: Backend,
     /// Write the results as CSV to FILE.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Write the results as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Exit with 1 if any variant's MAE is above X.
+    #[arg(long, value_name = "X")]
+    pub max_mae: Option<f64>,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// One result row; field names are the CSV header and the JSON keys.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompareRow {
+    /// Scene name.
+    pub scene: String,
+    /// Variant name, e.g. "pc/b" or "16/c".
+    pub variant: String,
+    /// Taps per pixel.
+    pub samples: u32,
+    /// Falloff kernel.
+    pub falloff: String,
+    /// Median SAO frame time, ms.
+    pub ms: f64,
+    /// Mean absolute error of visibility.
+    pub mae: f64,
+    /// Root mean square error.
+    pub rmse: f64,
+    /// Structural similarity.
+    pub ssim: f64,
+}
+
+struct Variant {
+    name: String,
+    samples: u32,
+    falloff: FalloffArg,
+}
+
+fn variants(a: &CompareArgs) -> anyhow::Result<Vec<Variant>> {
+    use clap::ValueEnum;
+    let mut counts: Vec<(String, u32)> = Vec::new();
+    let presets: Vec<String> = match (&a.presets, &a.samples) {
+        (Some(p), _) => p.0.clone(),
+        (None, Some(_)) => Vec::new(),
+        (None, None) => vec!["pc".into()],
+    };
+    for p in presets {
+        let preset = PresetArg::from_str(&p, true)
+            .map_err(|_| usage(format!("unknown preset {p:?} (console, pc, high, future)")))?;
+        counts.push((preset.name().to_string(), preset.preset().samples()));
+    }
+    for &n in a.samples.iter().flat_map(|s| s.0.iter()) {
+        if !(1..=99).contains(&n) {
+            return Err(usage(format!("--samples must be in 1..=99, got {n}")));
+        }
+        counts.push((n.to_string(), n));
+    }
+    let mut out = Vec::new();
+    for (name, samples) in counts {
+        for f in a.falloffs.iter() {
+            let falloff = FalloffArg::from_str(f, true)
+                .map_err(|_| usage(format!("unknown falloff {f:?} (a, b, c, d)")))?;
+            out.push(Variant {
+                name: format!("{name}/{}", f.to_ascii_lowercase()),
+                samples,
+                falloff,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Loads a scene spec: (name, scene, camera, default radius).
+fn load(spec: &str) -> anyhow::Result<(String, Scene, Camera, f32)> {
+    if spec == "builtin" {
+        let (scene, camera) = Scene::builtin();
+        return Ok(("builtin".into(), scene, camera, 1.0));
+    }
+    if let Some(shared) = SharedScene::from_name(spec) {
+        let dir = sao_scene::shared::data_dir().ok_or_else(|| {
+            usage(format!(
+                "scene {spec} is in the shared data folder: set SAO_DATA_DIR"
+            ))
+        })?;
+        let camera = shared
+            .camera()
+            .ok_or_else(|| usage(format!("scene {spec} has no documented camera")))?;
+        let scene = shared
+            .load(&dir)
+            .with_context(|| format!("loading scene {spec}"))?;
+        return Ok((spec.into(), scene, camera, shared.suggested_radius()));
+    }
+    let path = Path::new(spec);
+    if !path.is_file() {
+        return Err(usage(format!(
+            "scene {spec:?} is not \"builtin\", a shared scene (sponza, van-gogh, cornell, bunny) or a file"
+        )));
+    }
+    let camera_path = path.with_extension("json");
+    let text = std::fs::read_to_string(&camera_path).map_err(|e| {
+        usage(format!(
+            "scene {spec} needs a camera: {} ({e})",
+            camera_path.display()
+        ))
+    })?;
+    let camera =
+        Camera::from_json(&text).with_context(|| format!("reading camera {}", camera_path.display()))?;
+    let scene = Scene::load(path, &Default::default()).with_context(|| format!("loading scene {spec}"))?;
+    let name = path
+        .file_stem()
+        .map_or(spec.into(), |s| s.to_string_lossy().into_owned());
+    Ok((name, scene, camera, 1.0))
 }
 
 /// Runs `sao compare`.
-pub fn run(_a: CompareArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("sao compare is not available yet: it needs the scene API of sao-scene")
+pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
+    let variants = variants(&a)?;
+    if a.rays == 0 {
+        return Err(usage("--rays must be >= 1"));
+    }
+    let factory = Factory::new(a.backend)?;
+    let mut rows = Vec::new();
+    for spec in &a.scenes {
+        let (name, scene, camera, default_radius) = load(spec)?;
+        let radius = a.radius.unwrap_or(default_radius);
+        let tracer = Tracer::new(&scene);
+        let view = camera.view(a.size.width, a.size.height)?;
+        let frame = sao_scene::render(&tracer, &view);
+        let truth_settings = TruthSettings {
+            radius,
+            rays: a.rays,
+            stride: 2,
+            ..TruthSettings::default()
+        };
+        let (_, gh) = ground_truth::grid_size(view.width, view.height, truth_settings.stride);
+        let bar = progress_bar(gh as u64, a.quiet, &format!("truth of {name}"));
+        let report = |p: ground_truth::Progress| bar.set_position(p.done as u64);
+        let truth = ground_truth::obscurance(&tracer, &view, &truth_settings, Some(&report))?;
+        bar.finish_and_clear();
+        for v in &variants {
+            let settings = sao::Settings {
+                radius,
+                samples: v.samples,
+                falloff: v.falloff.falloff(),
+                ..sao::Settings::pc()
+            };
+            let mut engine = factory.engine(settings)?;
+            let depth = frame.depth_image();
+            let m = measure(&mut engine, &depth, &view.projection, 3)?;
+            let visibility = engine.compute(&depth, &view.projection)?;
+            let cmp = quality::compare(visibility, &truth)?;
+            rows.push(CompareRow {
+                scene: name.clone(),
+                variant: v.name.clone(),
+                samples: v.samples,
+                falloff: format!("{:?}", v.falloff).to_ascii_lowercase(),
+                ms: m[5],
+                mae: cmp.metrics.mae,
+                rmse: cmp.metrics.rmse,
+                ssim: cmp.metrics.ssim,
+            });
+        }
+    }
+    let mut t = Table::new(&["scene", "variant", ">ms", ">MAE", ">RMSE", ">SSIM"]);
+    for r in &rows {
+        t.row(vec![
+            r.scene.clone(),
+            r.variant.clone(),
+            format!("{:.2}", r.ms),
+            format!("{:.4}", r.mae),
+            format!("{:.4}", r.rmse),
+            format!("{:.3}", r.ssim),
+        ]);
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    t.write(&mut out)?;
+    out.flush()?;
+    if let Some(path) = &a.csv {
+        sao_scene::formats::write_atomic(path, |w| {
+            writeln!(w, "scene,variant,samples,falloff,ms,mae,rmse,ssim")?;
+            for r in &rows {
+                writeln!(
+                    w,
+                    "{},{},{},{},{:.4},{:.6},{:.6},{:.6}",
+                    csv_field(&r.scene),
+                    csv_field(&r.variant),
+                    r.samples,
+                    r.falloff,
+                    r.ms,
+                    r.mae,
+                    r.rmse,
+                    r.ssim
+                )?;
+            }
+            Ok(())
+        })
+        .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &a.json {
+        sao_scene::formats::write_atomic(path, |w| {
+            serde_json::to_writer_pretty(&mut *w, &rows).map_err(std::io::Error::other)?;
+            writeln!(w)?;
+            Ok(())
+        })
+        .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(max) = a.max_mae {
+        let over: Vec<String> = rows
+            .iter()
+            .filter(|r| r.mae > max)
+            .map(|r| format!("{} {} (MAE {:.4})", r.scene, r.variant, r.mae))
+            .collect();
+        if !over.is_empty() {
+            eprintln!("sao: over --max-mae {max}: {}", over.join(", "));
+            return Ok(ExitCode::from(1));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Quotes a CSV field when it needs it.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct T {
+        #[command(flatten)]
+        a: CompareArgs,
+    }
+
+    fn parse(args: &[&str]) -> Result<CompareArgs, clap::Error> {
+        let mut all = vec!["sao-compare"];
+        all.extend_from_slice(args);
+        Ok(T::try_parse_from(all)?.a)
+    }
+
+    #[test]
+    fn compare_flags_and_variants() {
+        let a = parse(&["builtin"]).unwrap();
+        let v = variants(&a).unwrap();
+        assert_eq!(v.len(), 1);
+        assert_eq!((v[0].name.as_str(), v[0].samples), ("pc/b", 11));
+        let a = parse(&[
+            "builtin",
+            "x.glb",
+            "--presets",
+            "console,future",
+            "--samples",
+            "16",
+            "--falloffs",
+            "a,D",
+            "--radius",
+            "0.5",
+            "--size",
+            "64x36",
+            "--rays",
+            "8",
+            "--csv",
+            "o.csv",
+            "--json",
+            "o.json",
+            "--max-mae",
+            "0.1",
+            "-q",
+        ])
+        .unwrap();
+        assert_eq!(a.scenes, ["builtin", "x.glb"]);
+        let names: Vec<String> = variants(&a).unwrap().into_iter().map(|v| v.name).collect();
+        assert_eq!(
+            names,
+            ["console/a", "console/d", "future/a", "future/d", "16/a", "16/d"]
+        );
+        let only = parse(&["builtin", "--samples", "4,8"]).unwrap();
+        assert_eq!(variants(&only).unwrap().len(), 2);
+        assert!(variants(&parse(&["builtin", "--presets", "ultra"]).unwrap()).is_err());
+        assert!(variants(&parse(&["builtin", "--falloffs", "e"]).unwrap()).is_err());
+        assert!(variants(&parse(&["builtin", "--samples", "0"]).unwrap()).is_err());
+        assert!(parse(&[]).is_err());
+        assert_eq!(csv_field("a,b"), "\"a,b\"");
+    }
 }

@@ -286,6 +286,62 @@ fn batch_of_files_and_directories() {
     assert_eq!(std::fs::read_dir(s.join("out2")).unwrap().count(), 2);
 }
 
+#[test]
+fn gpu_backend_matches_the_cpu() {
+    let s = setup("ao-gpu");
+    write_depth(&s.join("box.pfm"), W, H, box_scene(W, H));
+    s.sao(&[
+        "ao",
+        "box.pfm",
+        "-o",
+        "cpu.pfm",
+        "--depth",
+        "linear",
+        "--fovy",
+        "60",
+        "--backend",
+        "cpu",
+    ])
+    .assert()
+    .success();
+    let out = s
+        .sao(&[
+            "ao",
+            "box.pfm",
+            "-o",
+            "gpu.pfm",
+            "--depth",
+            "linear",
+            "--fovy",
+            "60",
+            "--backend",
+            "gpu",
+        ])
+        .env("XDG_RUNTIME_DIR", s.path())
+        .output()
+        .unwrap();
+    if !out.status.success() {
+        let err = stderr(&out);
+        assert!(
+            std::env::var("SAO_REQUIRE_GPU").as_deref() != Ok("1"),
+            "SAO_REQUIRE_GPU=1 but the GPU backend failed: {err}"
+        );
+        assert!(err.starts_with("sao: GPU backend"), "{err}");
+        eprintln!("skipping: no GPU adapter here ({})", err.trim());
+        return;
+    }
+    let cpu = read_visibility(&s.join("cpu.pfm"), W, H);
+    let gpu = read_visibility(&s.join("gpu.pfm"), W, H);
+    let diffs: Vec<f32> = cpu.iter().zip(&gpu).map(|(a, b)| (a - b).abs()).collect();
+    let max = diffs.iter().copied().fold(0.0, f32::max);
+    let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
+    // DESIGN §5: max 2/255, mean 0.25/255 (the CPU's f32 output vs the GPU's 8-bit target).
+    assert!(
+        max <= 2.0 / 255.0 + 1e-6 && mean <= 0.25 / 255.0 + 1e-6,
+        "max {max}, mean {mean}"
+    );
+}
+
 /// The real depth maps of `$SAO_DATA_DIR` (skipped, saying so, when it is unset).
 mod real_data {
     use super::*;

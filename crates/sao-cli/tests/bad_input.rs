@@ -209,8 +209,9 @@ fn bad_flags_are_usage_errors() {
         &["invalid settings: radius must be > 0 and finite, got -1"],
     );
     let mut args = ao("d.pfm", "v.png", &CAM);
-    args.extend_from_slice(&["--backend", "gpu"]);
-    fails(&s, &args, 2, &["GPU backend not built in yet"]);
+    args.extend_from_slice(&["--backend", "tpu"]);
+    let out = s.sao(&args).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
     let out = s
         .sao(&["ao", "d.pfm", "-o", "v.png", "--frobnicate"])
         .output()
