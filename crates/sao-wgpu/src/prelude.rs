@@ -69,7 +69,7 @@ impl FieldType {
 /// The fields of [`SaoUniforms`] in declaration order, with their Rust offsets. The WGSL
 /// struct is written from this table, and [`check_layouts`] proves that WGSL's layout rules
 /// place every field at the offset `#[repr(C)]` gives it.
-fn uniform_fields() -> [(&'static str, FieldType, usize); 21] {
+fn uniform_fields() -> [(&'static str, FieldType, usize); 22] {
     use FieldType::*;
     macro_rules! field {
         ($name:ident, $ty:expr) => {
@@ -96,7 +96,8 @@ fn uniform_fields() -> [(&'static str, FieldType, usize); 21] {
         field!(blur_radius, U32),
         field!(blur_stride, U32),
         field!(depth_format, U32),
-        field!(_pad, Vec2U32),
+        field!(blur_edge_per_key, F32),
+        field!(_pad, U32),
         // Sentinel: the struct's end, checked against its size.
         ("", F32, size_of::<SaoUniforms>()),
     ]

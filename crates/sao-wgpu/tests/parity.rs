@@ -325,6 +325,36 @@ fn analytic_planes_and_crease() {
 }
 
 #[test]
+fn builtin_scene_640x360() {
+    let Some(mut g) = gpu() else { return };
+    let (scene, camera) = sao_scene::Scene::builtin();
+    let tracer = sao_scene::Tracer::new(&scene);
+    let view = camera.view(640, 360).unwrap();
+    let frame = sao_scene::render(&tracer, &view);
+    let image = DepthImage::new(&frame.depth, 640, 360, DepthFormat::Window).unwrap();
+    check(
+        &mut g,
+        "builtin scene 640x360",
+        &image,
+        &view.projection,
+        &Settings::pc(),
+    );
+    let image = DepthImage::new(&frame.linear_depth, 640, 360, DepthFormat::Linear).unwrap();
+    let s = Settings {
+        radius: 0.5,
+        falloff: Falloff::C,
+        ..Settings::pc()
+    };
+    check(
+        &mut g,
+        "builtin scene 640x360, linear, r 0.5, falloff C",
+        &image,
+        &view.projection,
+        &s,
+    );
+}
+
+#[test]
 fn every_projection() {
     let Some(mut g) = gpu() else { return };
     let (w, h) = (80, 56);

@@ -31,24 +31,22 @@ fn load_texel(p: vec2<i32>) -> Texel {
     return Texel(byte_of(t.x), byte_of(t.y) * 256u + byte_of(t.z));
 }
 
-// sao::key::unpack_visibility and unpack_key.
+// sao::key::unpack_visibility.
 fn unpack_visibility(v: u32) -> f32 {
     return f32(v) / 255.0;
 }
 
-fn unpack_key(k: u32) -> f32 {
-    return f32(k) / 65535.0;
-}
-
-// The blurred visibility of pixel p along `axis` ((1, 0) or (0, 1)), before rounding.
+// The blurred visibility of pixel p along `axis` ((1, 0) or (0, 1)), before rounding, in the
+// core's arrangement of DESIGN's sums (sao::blur::blur_pixel): the edge test on the integer
+// keys, `blur_edge_per_key·|K_r − K|`, and the 8-bit values summed as integers and divided by
+// 255 once: (Σ w·v / 255) / (Σ w + BLUR_WEIGHT_EPSILON).
 fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
     let c = load_texel(p);
-    let centre = unpack_visibility(c.visibility);
     if c.key == KEY_MAX || u.blur_radius == 0u {
-        return centre;
+        return unpack_visibility(c.visibility);
     }
-    let key_c = unpack_key(c.key);
-    let edge = BLUR_EDGE_SCALE * u.sharpness;
+    let key_c = f32(c.key);
+    let edge = u.blur_edge_per_key;
     let radius = i32(u.blur_radius);
     let stride = i32(u.blur_stride);
     let last = vec2<i32>(u.size) - 1;
@@ -58,12 +56,11 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
     for (var r = -radius; r <= radius; r++) {
         let t = clamp(p + axis * (r * stride), vec2<i32>(0), last);
         let tap = load_texel(t);
-        let weight = (BLUR_WEIGHT_FLOOR + gauss[abs(r)])
-            * max(1.0 - edge * abs(unpack_key(tap.key) - key_c), 0.0);
-        sum += weight * unpack_visibility(tap.visibility);
+        let weight = (BLUR_WEIGHT_FLOOR + gauss[abs(r)]) * max(1.0 - edge * abs(f32(tap.key) - key_c), 0.0);
+        sum += weight * f32(tap.visibility);
         total += weight;
     }
-    return sum / (total + BLUR_WEIGHT_EPSILON);
+    return sum / 255.0 / (total + BLUR_WEIGHT_EPSILON);
 }
 
 // round(255·a) with ties away from zero, as sao::key::pack_visibility.

@@ -24,8 +24,6 @@ override FALLOFF: u32 = FALLOFF_B;
 @group(0) @binding(2) var z_pyramid: texture_2d<f32>;
 @group(0) @binding(3) var ao_key: texture_storage_2d<rgba8unorm, write>;
 
-const I32_MAX: i32 = 2147483647i;
-
 // Size of pyramid level m: max(1, size >> m) per axis, as sao::pyramid sizes its levels.
 fn level_size(m: u32) -> vec2<i32> {
     return max(vec2<i32>(1), vec2<i32>(u.size >> vec2<u32>(m)));
@@ -134,12 +132,10 @@ fn falloff(vv: f32, vn: f32) -> f32 {
     }
 }
 
-// x + offset, saturating at i32::MAX as Rust's saturating_add (x ≥ 0 here).
-fn saturating_add(x: i32, offset: i32) -> i32 {
-    if offset > 0 && x > I32_MAX - offset {
-        return I32_MAX;
-    }
-    return x + offset;
+// A tap's pixel offset trunc(ssR·unit), toward zero, bounded to ±2²⁴ so that adding it to a
+// pixel coordinate cannot overflow (sao::obscurance::tap_offset).
+fn tap_offset(offset: f32) -> i32 {
+    return i32(clamp(offset, -16777216.0, 16777216.0));
 }
 
 // Unfiltered visibility of pixel (x, y) with position c and normal n (pixel_visibility).
@@ -164,9 +160,8 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         let dir_x = t.cos * cos_phi - t.sin * sin_phi;
         let dir_y = t.sin * cos_phi + t.cos * sin_phi;
         let ss_r = t.alpha * disk;
-        // Truncation toward zero, saturating, as Rust's `as i32`.
-        let px = saturating_add(x, i32(ss_r * dir_x));
-        let py = saturating_add(y, i32(ss_r * dir_y));
+        let px = x + tap_offset(ss_r * dir_x);
+        let py = y + tap_offset(ss_r * dir_y);
         var m = 0u;
         if use_mip {
             m = mip_level(ss_r);
