@@ -16,6 +16,10 @@ pub const LOG_MAX_OFFSET: i32 = 3;
 /// f32, and so far away that every falloff is 0 (DESIGN §3.1).
 pub const BACKGROUND_Z: f32 = -1.0e6;
 
+/// Largest screen-space disk radius in pixels (2²⁴): far past any image, small enough that
+/// tap offsets stay finite and exact in i32.
+pub const MAX_DISK_RADIUS: f32 = 16_777_216.0;
+
 /// ε of the falloff kernels A and B, in square metres (the paper's 1 cm, DESIGN §3.3).
 pub const EPSILON: f32 = 0.01;
 

@@ -19,7 +19,7 @@
 use crate::blur::{blur_pixel, Axis};
 use crate::constants::{
     BACKGROUND_Z, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, KEY_MAX, MAX_BLUR_RADIUS,
-    QUAD_FILTER_MAX_DZ, Z_LEVELS,
+    MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ, Z_LEVELS,
 };
 use crate::depth::DepthFormat;
 use crate::key::{pack_key, pack_visibility, unpack_visibility};
@@ -339,7 +339,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             n[0][l] = if ok { n0 / len } else { 0.0 };
             n[1][l] = if ok { n1 / len } else { 0.0 };
             n[2][l] = if ok { n2 / len } else { 1.0 };
-            disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] };
+            disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] }.min(MAX_DISK_RADIUS);
             let (cp, sp) = cos_sin_turns(rotation_turns((xb + l) as u32, y));
             cos_phi[l] = cp;
             sin_phi[l] = sp;
@@ -718,8 +718,6 @@ mod x86 {
         );
         let ortho = u.is_orthographic();
         let use_mip = u.flags & FLAG_USE_MIP != 0;
-        let bound = _mm512_set1_ps(16_777_216.0);
-        let neg_bound = _mm512_set1_ps(-16_777_216.0);
         let (zero, half, one) = (_mm512_setzero_ps(), _mm512_set1_ps(0.5), _mm512_set1_ps(1.0));
         let izero = _mm512_setzero_si512();
         let ione = _mm512_set1_epi32(1);
@@ -735,13 +733,9 @@ mod x86 {
         let eps = _mm512_set1_ps(EPSILON);
         let all = zs.all_levels().as_ptr();
         let sources = zs.sources().as_ptr();
-        // tap_offset: clamp to ±2²⁴ and truncate; NaN gives 0 as `as i32` does.
-        let offset = |v: __m512| {
-            let clamped = _mm512_min_ps(_mm512_max_ps(v, neg_bound), bound);
-            let t = _mm512_cvttps_epi32(clamped);
-            let nan = _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(v, v);
-            _mm512_mask_mov_epi32(t, nan, izero)
-        };
+        // tap_offset: |ssR·unit| ≤ MAX_DISK_RADIUS·(1 + ε) and is never NaN, so its clamp is
+        // a no-op here and truncation alone gives the same integer.
+        let offset = |v: __m512| _mm512_cvttps_epi32(v);
         let mut sum = zero;
         for t in taps {
             let (tc, ts, ta) = (
@@ -875,8 +869,6 @@ mod x86 {
         );
         let ortho = u.is_orthographic();
         let use_mip = u.flags & FLAG_USE_MIP != 0;
-        let bound = _mm256_set1_ps(16_777_216.0);
-        let neg_bound = _mm256_set1_ps(-16_777_216.0);
         let (zero, half, one) = (_mm256_setzero_ps(), _mm256_set1_ps(0.5), _mm256_set1_ps(1.0));
         let izero = _mm256_setzero_si256();
         let ione = _mm256_set1_epi32(1);
@@ -892,12 +884,8 @@ mod x86 {
         let eps = _mm256_set1_ps(EPSILON);
         let all = zs.all_levels().as_ptr();
         let sources = zs.sources().as_ptr();
-        let offset = |v: __m256| {
-            let clamped = _mm256_min_ps(_mm256_max_ps(v, neg_bound), bound);
-            let t = _mm256_cvttps_epi32(clamped);
-            let ordered = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_ORD_Q>(v, v));
-            _mm256_and_si256(t, ordered)
-        };
+        // As in the AVX-512 version: truncation alone equals tap_offset here.
+        let offset = |v: __m256| _mm256_cvttps_epi32(v);
         let mut sum = zero;
         for t in taps {
             let (tc, ts, ta) = (

@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::camera::{Projection, ProjectionKind};
-use crate::constants::{BLUR_EDGE_SCALE, TWO_SIGMA};
+use crate::constants::{BLUR_EDGE_SCALE, MAX_DISK_RADIUS, TWO_SIGMA};
 use crate::depth::DepthFormat;
 use crate::settings::{Falloff, Settings};
 
@@ -153,13 +153,16 @@ impl SaoUniforms {
         }
     }
 
-    /// Screen radius in pixels of the world radius at camera-space z (`ssDiskRadius`).
+    /// Screen radius in pixels of the world radius at camera-space z (`ssDiskRadius`), at most
+    /// [`MAX_DISK_RADIUS`] (a point closer than that to the eye reads clamped texels with
+    /// any larger disk, and the bound keeps tap offsets finite and exact in i32).
     #[inline(always)]
     pub fn disk_radius(&self, z: f32) -> f32 {
-        if self.is_orthographic() {
+        let disk = if self.is_orthographic() {
             self.proj_scale * self.radius
         } else {
             -self.proj_scale * self.radius / z
-        }
+        };
+        disk.min(MAX_DISK_RADIUS)
     }
 }

@@ -196,3 +196,29 @@ fn kernels_report_the_same_first_bad_pixel() {
         assert!(errors.iter().all(|e| e == &errors[0]), "{errors:?}");
     }
 }
+
+#[test]
+fn kernels_equal_the_reference_on_absurd_disks() {
+    // Points a hair from the eye make disks of millions of pixels (bounded to 2^24).
+    let (w, h) = (48, 40);
+    let p = Projection::perspective(1.0, 1.2, 1e-35, 10.0).unwrap();
+    let mut rng = Rng(3);
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| if i % 7 == 0 { 1e-30 } else { 0.5 + rng.next_f32() })
+        .collect();
+    for radius in [1.0, 1e6] {
+        let s = Settings {
+            radius,
+            ..Settings::pc()
+        };
+        assert_all_paths_equal(
+            &format!("absurd r={radius}"),
+            &depth,
+            w,
+            h,
+            DepthFormat::Linear,
+            &p,
+            s,
+        );
+    }
+}
