@@ -97,7 +97,7 @@ fn check_near_far(near: f64, far: f64, allow_infinite_far: bool) -> Result<(), P
     Ok(())
 }
 
-/// Depth rows (P[2][2], P[2][3]) of a [0, 1] perspective projection; far may be +inf.
+/// Depth rows (`P[2][2]`, `P[2][3]`) of a [0, 1] perspective projection; far may be +inf.
 fn perspective_depth_rows(near: f64, far: f64, reversed: bool) -> (f64, f64) {
     match (far.is_infinite(), reversed) {
         (false, false) => (far / (near - far), near * far / (near - far)),
@@ -123,8 +123,8 @@ impl Projection {
     ///
     /// Accepts a perspective matrix (last row (0, 0, −k, 0), k > 0) or an orthographic one
     /// (last row (0, 0, 0, k), k > 0), aligned with the view axes: x and y must not mix, depth
-    /// must depend on z alone, and P[0][0], P[1][1] must be positive (row 0 of the image at the
-    /// top). Off-centre principal points (P[0][2], P[1][2]) are fine. Anything else is
+    /// must depend on z alone, and `P[0][0]`, `P[1][1]` must be positive (row 0 of the image at the
+    /// top). Off-centre principal points (`P[0][2]`, `P[1][2]`) are fine. Anything else is
     /// [`ProjectionError::NotPerspectiveOrOrthographic`].
     pub fn from_matrix_f64(matrix: DMat4, clip: ClipDepth) -> Result<Projection, ProjectionError> {
         let at = |m: &DMat4, r: usize, c: usize| m.col(c)[r];
