@@ -33,6 +33,14 @@ pub const QUAD_FILTER_MAX_DZ: f32 = 0.02;
 /// `2π · (h · HASH_MULTIPLIER mod 2³²) / 2³²` equals `10·h mod 2π` (DESIGN §3.3).
 pub const HASH_MULTIPLIER: u32 = 0x976F_C894;
 
+/// Taylor coefficients of sin on [−π/4, π/4] used for the per-pixel rotation
+/// (`sao::obscurance::cos_sin_turns`): a³, a⁵, a⁷, a⁹ terms.
+pub const ROTATION_SIN_COEFFICIENTS: [f32; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0];
+
+/// Taylor coefficients of cos on [−π/4, π/4] used for the per-pixel rotation: a², a⁴, a⁶, a⁸
+/// terms.
+pub const ROTATION_COS_COEFFICIENTS: [f32; 4] = [-0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0];
+
 /// Largest supported sample count (the length of [`SPIRAL_TURNS`]).
 pub const MAX_SAMPLES: u32 = 99;
 

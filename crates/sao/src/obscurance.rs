@@ -24,6 +24,7 @@ use rayon::prelude::*;
 
 use crate::constants::{
     BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
+    ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS,
 };
 use crate::kernels::{obscurance_quad_row_fast, Isa};
 use crate::key::{pack_key, pack_visibility};
@@ -91,8 +92,10 @@ pub fn cos_sin_turns(turns: u32) -> (f32, f32) {
     let offset = (shifted & 0x3FFF_FFFF) as i32 - (1 << 29);
     let a = offset as f32 * (std::f32::consts::TAU / 4_294_967_296.0);
     let a2 = a * a;
-    let s = a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362880.0)))));
-    let c = 1.0 + a2 * (-0.5 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40320.0))));
+    let [s3, s5, s7, s9] = ROTATION_SIN_COEFFICIENTS;
+    let [c2, c4, c6, c8] = ROTATION_COS_COEFFICIENTS;
+    let s = a * (1.0 + a2 * (s3 + a2 * (s5 + a2 * (s7 + a2 * s9))));
+    let c = 1.0 + a2 * (c2 + a2 * (c4 + a2 * (c6 + a2 * c8)));
     // Quadrant q rotates (c, s) by q·90°: (c, s), (−s, c), (−c, −s), (s, −c); written as
     // selects and sign flips so that the SIMD kernels compute the very same bits.
     let odd = quadrant & 1 != 0;
