@@ -3,6 +3,7 @@
 //! the visibility back, with per-pass GPU times.
 
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use sao::constants::Z_LEVELS;
 use sao::{DepthImage, PassTimings, Projection, SaoUniforms, Settings};
@@ -77,6 +78,10 @@ pub struct GpuFrame {
     pub timings: Option<PassTimings>,
     /// Intermediates, when asked for with [`GpuSao::compute_with_intermediates`].
     pub intermediates: Option<Intermediates>,
+    /// Wall-clock time from submitting the frame to the device finishing it and its
+    /// readback copies. On software adapters (lavapipe) this, not [`GpuFrame::timings`], is
+    /// the time to quote: lavapipe's timestamps do not bracket its compute work.
+    pub submit_to_done: Duration,
 }
 
 impl GpuFrame {
@@ -262,7 +267,7 @@ impl GpuSao {
         let scoped = scopes.pop();
         self.health.check()?;
         scoped?;
-        let (visibility, timings, inter) = result?;
+        let (visibility, timings, inter, submit_to_done) = result?;
         debug_assert_eq!(visibility.len(), w * h);
         Ok(GpuFrame {
             width: w,
@@ -270,6 +275,7 @@ impl GpuSao {
             visibility,
             timings,
             intermediates: inter,
+            submit_to_done,
         })
     }
 
@@ -316,7 +322,7 @@ impl GpuSao {
         projection: &Projection,
         settings: &Settings,
         intermediates: bool,
-    ) -> Result<(Vec<u8>, Option<PassTimings>, Option<Intermediates>)> {
+    ) -> Result<(Vec<u8>, Option<PassTimings>, Option<Intermediates>, Duration)> {
         let device = self.device.clone();
         let queue = self.queue.clone();
         let frame = self.ensure_frame(depth, settings)?;
@@ -347,8 +353,10 @@ impl GpuSao {
             let blurred = readback.copy(&device, &mut encoder, targets.blurred_ao_key(), 0)?;
             extra = Some((levels, raw, blurred));
         }
+        let submitted = Instant::now();
         queue.submit([encoder.finish()]);
         let mut bytes = readback.finish(&device)?;
+        let submit_to_done = submitted.elapsed();
         let timings = frame.pass.read_timings()?;
         let visibility = std::mem::take(&mut bytes[vis]);
         let inter = extra.map(|(levels, raw, blurred)| {
@@ -372,7 +380,7 @@ impl GpuSao {
                 blurred_h: bytes[blurred].chunks_exact(4).map(|t| t[0]).collect(),
             }
         });
-        Ok((visibility, timings, inter))
+        Ok((visibility, timings, inter, submit_to_done))
     }
 }
 

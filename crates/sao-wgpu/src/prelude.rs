@@ -9,7 +9,7 @@ use std::mem::{offset_of, size_of};
 
 use sao::constants::{
     BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, EPSILON,
-    HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES,
+    HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES,
     QUAD_FILTER_MAX_DZ, WORKGROUP_SIZE,
 };
 use sao::obscurance::SpiralTap;
@@ -179,6 +179,10 @@ pub fn wgsl_prelude() -> String {
     line(format!(
         "const BACKGROUND_Z: f32 = {}; // {BACKGROUND_Z:e}",
         wgsl_f32(BACKGROUND_Z)
+    ));
+    line(format!(
+        "const MAX_DISK_RADIUS: f32 = {}; // {MAX_DISK_RADIUS:e} px",
+        wgsl_f32(MAX_DISK_RADIUS)
     ));
     line(format!(
         "const EPSILON: f32 = {}; // {EPSILON}",

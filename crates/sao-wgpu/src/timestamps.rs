@@ -2,6 +2,11 @@
 //! five passes writes a timestamp at its start and end; [`crate::SaoPass::read_timings`]
 //! turns them into [`sao::PassTimings`], the type the CPU path reports, so `sao bench` can
 //! print both alike.
+//!
+//! On Mesa's lavapipe (a CPU "GPU") the timestamps are written when the commands are queued,
+//! not when llvmpipe has run the compute work, so the per-pass split and even the total are
+//! far too small there: quote the wall-clock time ([`crate::GpuFrame::submit_to_done`]) on
+//! lavapipe, and the timestamps on real GPUs.
 
 use std::sync::mpsc;
 use std::time::Duration;

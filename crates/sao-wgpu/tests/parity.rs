@@ -522,6 +522,19 @@ fn random_depth_images() {
         ..Settings::pc()
     };
     check(&mut g, "random, falloff A, 20 samples", &image, &p, &s);
+    // Surfaces a micrometre from the eye: disks far beyond MAX_DISK_RADIUS pixels.
+    let near: Vec<f32> = depth
+        .iter()
+        .map(|&d| if d > 8.0 { 1e-6 * d } else { d })
+        .collect();
+    let image = DepthImage::new(&near, w, h, DepthFormat::Linear).unwrap();
+    check(
+        &mut g,
+        "random with micrometre-near pixels",
+        &image,
+        &p,
+        &Settings::pc(),
+    );
 }
 
 #[test]

@@ -140,12 +140,14 @@ fn tap_offset(offset: f32) -> i32 {
 
 // Unfiltered visibility of pixel (x, y) with position c and normal n (pixel_visibility).
 fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32) -> f32 {
+    // ssDiskRadius, at most MAX_DISK_RADIUS (SaoUniforms::disk_radius).
     var disk: f32;
     if (u.flags & FLAG_ORTHOGRAPHIC) != 0u {
         disk = u.proj_scale * u.radius;
     } else {
         disk = -u.proj_scale * u.radius / c.z;
     }
+    disk = min(disk, MAX_DISK_RADIUS);
     // The HPG12 hash (3x) XOR (y + x·y), wrapping, and φ = 2π·(h·HASH_MULTIPLIER mod 2³²)/2³².
     let ux = u32(x);
     let uy = u32(y);
