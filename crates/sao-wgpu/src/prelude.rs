@@ -10,7 +10,7 @@ use std::mem::{offset_of, size_of};
 use sao::constants::{
     BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, EPSILON,
     HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES,
-    QUAD_FILTER_MAX_DZ, WORKGROUP_SIZE,
+    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, WORKGROUP_SIZE,
 };
 use sao::obscurance::SpiralTap;
 use sao::uniforms::{FLAG_ORTHOGRAPHIC, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -20,20 +20,21 @@ use sao::{DepthFormat, Falloff, SaoUniforms};
 /// in `sao::obscurance::rotation_angle` (an f32 division by a power of two, so exact).
 pub const TURN_TO_RADIANS: f32 = std::f32::consts::TAU / 4_294_967_296.0;
 
-/// Coefficients of the rotation's cos/sin polynomial, as `sao::obscurance::cos_sin_turns`
-/// writes them (f32 divisions, each rounded once): (name, value).
-///
-/// The core keeps them inline in that function; they are rebuilt here by the same
-/// expressions, and the parity tests check every pixel's rotation through the taps it picks.
-pub fn cos_sin_coefficients() -> [(&'static str, f32); 7] {
+/// Coefficients of the rotation's cos/sin polynomial (`sao::obscurance::cos_sin_turns`),
+/// named for the WGSL prelude: (name, value), from [`ROTATION_SIN_COEFFICIENTS`] and
+/// [`ROTATION_COS_COEFFICIENTS`].
+pub fn cos_sin_coefficients() -> [(&'static str, f32); 8] {
+    let [s3, s5, s7, s9] = ROTATION_SIN_COEFFICIENTS;
+    let [c2, c4, c6, c8] = ROTATION_COS_COEFFICIENTS;
     [
-        ("SIN_C3", -1.0 / 6.0),
-        ("SIN_C5", 1.0 / 120.0),
-        ("SIN_C7", -1.0 / 5040.0),
-        ("SIN_C9", 1.0 / 362880.0),
-        ("COS_C4", 1.0 / 24.0),
-        ("COS_C6", -1.0 / 720.0),
-        ("COS_C8", 1.0 / 40320.0),
+        ("SIN_C3", s3),
+        ("SIN_C5", s5),
+        ("SIN_C7", s7),
+        ("SIN_C9", s9),
+        ("COS_C2", c2),
+        ("COS_C4", c4),
+        ("COS_C6", c6),
+        ("COS_C8", c8),
     ]
 }
 

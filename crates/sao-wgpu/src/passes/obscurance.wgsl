@@ -95,7 +95,7 @@ fn mip_level(ss_r: f32) -> u32 {
 // (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn: the core's branch-free
 // polynomial (sao::obscurance::cos_sin_turns), not the GPU's sin/cos, so both sides agree
 // to the bit. Quadrant from the top bits, offset in [−π/4, π/4), degree-8/9 Taylor terms
-// with the coefficients the prelude carries.
+// with sao::constants::ROTATION_{SIN,COS}_COEFFICIENTS from the prelude.
 fn cos_sin_turns(turns: u32) -> vec2<f32> {
     let shifted = turns + (1u << 29u);
     let quadrant = shifted >> 30u;
@@ -103,7 +103,7 @@ fn cos_sin_turns(turns: u32) -> vec2<f32> {
     let a = f32(offset) * TURN_TO_RADIANS;
     let a2 = a * a;
     let s = a * (1.0 + a2 * (SIN_C3 + a2 * (SIN_C5 + a2 * (SIN_C7 + a2 * SIN_C9))));
-    let c = 1.0 + a2 * (-0.5 + a2 * (COS_C4 + a2 * (COS_C6 + a2 * COS_C8)));
+    let c = 1.0 + a2 * (COS_C2 + a2 * (COS_C4 + a2 * (COS_C6 + a2 * COS_C8)));
     switch quadrant {
         case 0u: { return vec2<f32>(c, s); }
         case 1u: { return vec2<f32>(-s, c); }
