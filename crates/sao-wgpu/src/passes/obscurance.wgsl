@@ -135,7 +135,7 @@ fn falloff(vv: f32, vn: f32) -> f32 {
 // A tap's pixel offset trunc(ssR·unit), toward zero, bounded to ±2²⁴ so that adding it to a
 // pixel coordinate cannot overflow (sao::obscurance::tap_offset).
 fn tap_offset(offset: f32) -> i32 {
-    return i32(clamp(offset, -16777216.0, 16777216.0));
+    return i32(clamp(offset, -MAX_DISK_RADIUS, MAX_DISK_RADIUS));
 }
 
 // Unfiltered visibility of pixel (x, y) with position c and normal n (pixel_visibility).
