@@ -93,8 +93,10 @@ fn shade(tracer: &Tracer, view: &View, frame: &Frame, visibility: &[f32]) -> Vec
     let sun_world = DVec3::new(0.45, 0.8, 0.35).normalize();
     let view_to_world = view.view.inverse();
     let sun_view = view.view.transform_vector3(sun_world).normalize().as_vec3();
-    let (sun, sky) = (Vec3::new(1.0, 0.93, 0.8) * 1.6, Vec3::new(0.55, 0.65, 0.8));
-    let albedo = 0.75;
+    // Exposed so that sunlit floor stays below white and the sky term, which visibility
+    // darkens, carries a good part of every pixel.
+    let (sun, sky) = (Vec3::new(1.0, 0.95, 0.85) * 0.85, Vec3::new(0.5, 0.58, 0.7));
+    let albedo = 0.7;
     let encode = |c: Vec3| -> [u8; 3] {
         let g = |x: f32| (x.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0).round() as u8;
         [g(c.x), g(c.y), g(c.z)]
