@@ -99,6 +99,7 @@ impl Factory {
                     settings,
                     visibility: Vec::new(),
                     timings: sao::PassTimings::default(),
+                    wall: std::time::Duration::ZERO,
                 },
             });
         }
@@ -118,6 +119,7 @@ enum Inner {
         settings: sao::Settings,
         visibility: Vec<f32>,
         timings: sao::PassTimings,
+        wall: std::time::Duration,
     },
 }
 
@@ -158,12 +160,14 @@ impl Engine {
                 settings,
                 visibility,
                 timings,
+                wall,
             } => {
                 let frame = gpu.compute(depth, projection, settings).map_err(|e| match e {
                     sao_wgpu::Error::Sao(e) => anyhow::Error::new(e),
                     other => anyhow::anyhow!("GPU backend: {other}"),
                 })?;
                 *timings = frame.timings.unwrap_or_default();
+                *wall = frame.submit_to_done;
                 *visibility = frame.visibility_f32();
                 Ok(visibility)
             }
@@ -177,6 +181,18 @@ impl Engine {
             Inner::Cpu(sao) => sao.timings(),
             #[cfg(feature = "gpu")]
             Inner::Gpu { timings, .. } => *timings,
+        }
+    }
+}
+
+impl Engine {
+    /// The last frame's time: the sum of the passes on the CPU; on the GPU the wall clock
+    /// from submit to done (software adapters' timestamps do not bracket their work).
+    pub fn frame_time(&self) -> std::time::Duration {
+        match &self.inner {
+            Inner::Cpu(sao) => sao.timings().total(),
+            #[cfg(feature = "gpu")]
+            Inner::Gpu { wall, .. } => *wall,
         }
     }
 }

@@ -64,7 +64,7 @@ pub struct BenchRow {
     pub blur_h_ms: f64,
     /// Median of pass 5, ms.
     pub blur_v_ms: f64,
-    /// Median of the frame total, ms.
+    /// Median of the frame total, ms (CPU: the sum of the passes; GPU: submit to done).
     pub total_ms: f64,
     /// The worst frame's total, ms.
     pub total_max_ms: f64,
@@ -84,10 +84,14 @@ pub fn measure(
     for _ in 0..frames {
         engine.compute(depth, projection)?;
         let t = engine.timings();
-        for (v, d) in passes
-            .iter_mut()
-            .zip([t.csz, t.pyramid, t.obscurance, t.blur_h, t.blur_v, t.total()])
-        {
+        for (v, d) in passes.iter_mut().zip([
+            t.csz,
+            t.pyramid,
+            t.obscurance,
+            t.blur_h,
+            t.blur_v,
+            engine.frame_time(),
+        ]) {
             v.push(d.as_secs_f64() * 1e3);
         }
     }
@@ -154,7 +158,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         let devices: Vec<String> = factories.iter().map(Factory::describe).collect();
         writeln!(
             out,
-            "\nmedian of {} frames after a warm-up; worst = the slowest frame's total; {}",
+            "\nmedian of {} frames after a warm-up; worst = the slowest frame's total; GPU totals are submit to done, its passes timestamps; {}",
             a.frames,
             devices.join("; ")
         )?;

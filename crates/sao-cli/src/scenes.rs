@@ -221,7 +221,7 @@ pub fn run_scene(job: &SceneJob<'_>, stdout: &mut impl Write) -> anyhow::Result<
             "SAO total ({b}, {} samples, r = {} m)",
             job.settings.samples, job.settings.radius
         ),
-        timings.total(),
+        engine.frame_time(),
     );
     row(
         &mut table,
