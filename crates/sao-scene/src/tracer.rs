@@ -14,6 +14,37 @@ use obvhs::ray::{Ray, RayHit};
 
 use crate::scene::Scene;
 
+/// Builds the BVH on a thread with a stack sized to the input: obvhs converts its binary
+/// tree to the wide one recursively, and degenerate input (100,000 copies of one triangle)
+/// makes that tree a chain deep enough to overflow an 8 MiB stack. Only the pages touched are
+/// committed, so the large reservation costs nothing in the usual case.
+fn build_with_deep_stack(triangles: &[obvhs::triangle::Triangle]) -> CwBvh {
+    let build = || {
+        obvhs::cwbvh::builder::build_cwbvh_from_tris(
+            triangles,
+            obvhs::BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        )
+    };
+    let stack = (16usize << 20)
+        .saturating_add(triangles.len().saturating_mul(1024))
+        .min(4 << 30);
+    std::thread::scope(|scope| {
+        match std::thread::Builder::new()
+            .name("sao-scene bvh build".into())
+            .stack_size(stack)
+            .spawn_scoped(scope, build)
+        {
+            Ok(handle) => match handle.join() {
+                Ok(bvh) => bvh,
+                Err(panic) => std::panic::resume_unwind(panic),
+            },
+            // No thread to be had: build here, as the caller's stack allows.
+            Err(_) => build(),
+        }
+    })
+}
+
 /// `direction` with −0.0 components made +0.0: obvhs 0.4's wide-BVH traversal misses
 /// every hit of a ray whose direction has a −0.0 component (a pinhole ray through the
 /// principal point has one), so no ray reaches it with one.
@@ -74,11 +105,7 @@ impl Tracer {
                 build_time: start.elapsed(),
             };
         }
-        let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
-            &kept,
-            obvhs::BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
+        let bvh = build_with_deep_stack(&kept);
         // Lay the triangles out in BVH order so a leaf's primitive id indexes them directly.
         let triangles = bvh.primitive_indices.iter().map(|&i| kept[i as usize]).collect();
         let original = bvh
