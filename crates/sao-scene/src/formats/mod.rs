@@ -517,6 +517,39 @@ mod tests {
     }
 
     #[test]
+    fn mutated_files_never_panic() {
+        // A cheap, deterministic stand-in for fuzzing: flip bytes all over valid files.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for format in Format::ALL {
+            let mut buf = Cursor::new(Vec::new());
+            let options = WriteOptions {
+                png_depth: PngDepth::Sixteen,
+                ..WriteOptions::default()
+            };
+            encode(format, &mut buf, &sample(12, 9), &options).unwrap();
+            let good = buf.into_inner();
+            for _ in 0..150 {
+                let mut bad = good.clone();
+                for _ in 0..1 + next() % 4 {
+                    let at = (next() % bad.len() as u64) as usize;
+                    bad[at] = next() as u8;
+                }
+                let limits = Limits {
+                    max_bytes: Some(1 << 20),
+                };
+                // Ok or a typed error; the point is that it returns.
+                let _ = decode(format, &mut Cursor::new(&bad), &limits);
+            }
+        }
+    }
+
+    #[test]
     fn atomic_writes_leave_nothing_on_failure() {
         let dir = tempfile::tempdir().unwrap();
         let target = dir.path().join("out.pfm");
