@@ -16,9 +16,7 @@ use sao::obscurance::SpiralTap;
 use sao::uniforms::{FLAG_ORTHOGRAPHIC, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 use sao::{DepthFormat, Falloff, SaoUniforms};
 
-/// Radians per unit of the 32-bit rotation turns: `2π / 2³²` as the CPU reference computes it
-/// in `sao::obscurance::rotation_angle` (an f32 division by a power of two, so exact).
-pub const TURN_TO_RADIANS: f32 = std::f32::consts::TAU / 4_294_967_296.0;
+pub use sao::constants::TURN_TO_RADIANS;
 
 /// Coefficients of the rotation's cos/sin polynomial (`sao::obscurance::cos_sin_turns`),
 /// named for the WGSL prelude: (name, value), from [`ROTATION_SIN_COEFFICIENTS`] and

@@ -41,6 +41,10 @@ pub const ROTATION_SIN_COEFFICIENTS: [f32; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 /
 /// terms.
 pub const ROTATION_COS_COEFFICIENTS: [f32; 4] = [-0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0];
 
+/// Radians per unit of a 32-bit fraction of a turn: `2π / 2³²` (an f32 division by a power
+/// of two, so exact).
+pub const TURN_TO_RADIANS: f32 = std::f32::consts::TAU / 4_294_967_296.0;
+
 /// Largest supported sample count (the length of [`SPIRAL_TURNS`]).
 pub const MAX_SAMPLES: u32 = 99;
 

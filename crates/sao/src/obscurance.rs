@@ -23,8 +23,8 @@
 use rayon::prelude::*;
 
 use crate::constants::{
-    BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
-    ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS,
+    BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL,
+    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
 };
 use crate::kernels::{obscurance_quad_row_fast, Isa};
 use crate::key::{pack_key, pack_visibility};
@@ -77,7 +77,7 @@ pub fn rotation_turns(x: u32, y: u32) -> u32 {
 /// The per-pixel rotation φ = 10·h mod 2π in radians.
 #[inline(always)]
 pub fn rotation_angle(x: u32, y: u32) -> f32 {
-    rotation_turns(x, y) as f32 * (std::f32::consts::TAU / 4_294_967_296.0)
+    rotation_turns(x, y) as f32 * TURN_TO_RADIANS
 }
 
 /// (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn.
@@ -90,7 +90,7 @@ pub fn cos_sin_turns(turns: u32) -> (f32, f32) {
     let shifted = turns.wrapping_add(1 << 29);
     let quadrant = shifted >> 30;
     let offset = (shifted & 0x3FFF_FFFF) as i32 - (1 << 29);
-    let a = offset as f32 * (std::f32::consts::TAU / 4_294_967_296.0);
+    let a = offset as f32 * TURN_TO_RADIANS;
     let a2 = a * a;
     let [s3, s5, s7, s9] = ROTATION_SIN_COEFFICIENTS;
     let [c2, c4, c6, c8] = ROTATION_COS_COEFFICIENTS;
@@ -116,11 +116,11 @@ pub fn mip_level(ss_r: f32) -> usize {
     (exponent - LOG_MAX_OFFSET).clamp(0, MAX_MIP_LEVEL as i32) as usize
 }
 
-/// A tap's pixel offset: `trunc(ssR·unit)`, toward zero, bounded to ±2²⁴ so that adding it
+/// A tap's pixel offset: `trunc(ssR·unit)`, toward zero, bounded to ±[`MAX_DISK_RADIUS`] so that adding it
 /// to a pixel coordinate cannot overflow (a disk that large reads clamped texels anyway).
 #[inline(always)]
 pub fn tap_offset(offset: f32) -> i32 {
-    offset.clamp(-16_777_216.0, 16_777_216.0) as i32
+    offset.clamp(-MAX_DISK_RADIUS, MAX_DISK_RADIUS) as i32
 }
 
 /// The falloff kernel `u.falloff` (0 = A … 3 = D) of one tap, before normalisation.
