@@ -356,10 +356,17 @@ where
         _ => Path::new("."),
     };
     let name = path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(".tmp")
-        .tempfile_in(dir)?;
+    let prefix = format!(".{name}.");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    // A temporary file is private (0600); the output should get the mode any new file gets
+    // (0666 less the umask), so create it that way.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir)?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         fill(&mut w)?;
@@ -564,5 +571,24 @@ mod tests {
         write(&target, &sample(3, 3), &WriteOptions::default()).unwrap();
         assert_eq!(read(&target, &Limits::default()).unwrap(), sample(3, 3));
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn outputs_get_the_mode_of_any_new_file_not_the_temporary_files() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        let target = dir.path().join("out.pfm");
+        write(&target, &sample(2, 2), &WriteOptions::default()).unwrap();
+        let probe = dir.path().join("probe");
+        std::fs::write(&probe, b"").unwrap(); // 0666 less this process's umask
+        assert_eq!(
+            mode(&target),
+            mode(&probe),
+            "{:o} vs {:o}",
+            mode(&target),
+            mode(&probe)
+        );
     }
 }
