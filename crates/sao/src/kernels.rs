@@ -24,7 +24,7 @@ use crate::constants::{
 use crate::depth::DepthFormat;
 use crate::key::{pack_key, pack_visibility, unpack_visibility};
 use crate::obscurance::{
-    cos_sin_turns, falloff_kernel, mip_level, quad_visibility, rotation_turns, tap_offset, SpiralTap,
+    cos_sin_turns, falloff_kernel, mip_level, quads_from, rotation_turns, store_pixel, tap_offset, SpiralTap,
 };
 use crate::pyramid::ZPyramid;
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -415,18 +415,6 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
     let rows = vis.len() / w;
     let z0 = zs.level(0);
     let levels = Levels::new(zs);
-    let store = |vis: &mut [u8], key: &mut [u16], x: usize, dy: usize, a: f32| {
-        let y = y0 + dy;
-        if dy >= rows || x < x_lo || x >= x_hi || y < y_lo || y >= y_hi {
-            return;
-        }
-        let z = z0[y * w + x];
-        if z <= BACKGROUND_Z {
-            return;
-        }
-        vis[dy * w + x] = pack_visibility(a);
-        key[dy * w + x] = pack_key(z, u.key_far_z);
-    };
     let mut x0 = x_lo & !1;
     if rows == 2 {
         while x0 + L <= w && x0 < x_hi {
@@ -447,20 +435,14 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
                     }
                 } else {
                     for (l, &al) in row.iter().enumerate() {
-                        store(vis, key, x0 + l, dy, al);
+                        store_pixel(u, zs, y0, (x0 + l, dy), al, vis, key);
                     }
                 }
             }
             x0 += L;
         }
     }
-    while x0 < x_hi {
-        let a = quad_visibility(u, taps, zs, x0 as i32, y0 as i32);
-        for (i, &ai) in a.iter().enumerate() {
-            store(vis, key, x0 + (i & 1), i >> 1, ai);
-        }
-        x0 += 2;
-    }
+    quads_from(u, taps, zs, y0, x0, vis, key);
 }
 
 #[inline(always)]

@@ -272,6 +272,53 @@ pub fn quad_visibility(u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, x0: i
     a
 }
 
+/// Stores pixel (x, y0 + dy)'s visibility `a` and key into one quad row's slices `vis`/`key`,
+/// unless it lies in the guard band, past the image or on background (those keep 255/65535).
+#[inline]
+pub fn store_pixel(
+    u: &SaoUniforms,
+    zs: &ZPyramid,
+    y0: usize,
+    (x, dy): (usize, usize),
+    a: f32,
+    vis: &mut [u8],
+    key: &mut [u16],
+) {
+    let (w, h) = (u.width(), u.height());
+    let g = u.guard_band as usize;
+    let y = y0 + dy;
+    if dy >= vis.len() / w || x < g || x >= w - g || y < g || y >= h - g {
+        return;
+    }
+    let z = zs.level(0)[y * w + x];
+    if z <= BACKGROUND_Z {
+        return;
+    }
+    vis[dy * w + x] = pack_visibility(a);
+    key[dy * w + x] = pack_key(z, u.key_far_z);
+}
+
+/// Computes and stores the quads of one quad row from `x0` (even) to the interior's right
+/// edge, one [`quad_visibility`] at a time: the whole row on the reference path, the tail
+/// a SIMD block cannot cover on the fast path.
+pub fn quads_from(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    y0: usize,
+    x0: usize,
+    vis: &mut [u8],
+    key: &mut [u16],
+) {
+    let x_hi = u.width() - u.guard_band as usize;
+    for x0 in (x0..x_hi).step_by(2) {
+        let a = quad_visibility(u, taps, zs, x0 as i32, y0 as i32);
+        for (i, &ai) in a.iter().enumerate() {
+            store_pixel(u, zs, y0, (x0 + (i & 1), i >> 1), ai, vis, key);
+        }
+    }
+}
+
 /// Raw obscurance of the whole image with the scalar reference path: 8-bit visibility and
 /// 16-bit key per pixel (`width·height` each). Background and the guard band get visibility
 /// 255 and key 65535.
@@ -301,9 +348,7 @@ pub fn raw_obscurance_with(
     assert_eq!(taps.len(), u.samples as usize);
     let g = u.guard_band as usize;
     assert!(2 * g < w && 2 * g < h, "guard band leaves no interior");
-    let (x_lo, x_hi) = (g, w - g);
     let (y_lo, y_hi) = (g, h - g);
-    let z0 = zs.level(0);
     visibility
         .par_chunks_mut(2 * w)
         .zip(keys.par_chunks_mut(2 * w))
@@ -319,25 +364,7 @@ pub fn raw_obscurance_with(
             if isa != Isa::Reference {
                 return obscurance_quad_row_fast(isa, u, taps, zs, y0, vis, key);
             }
-            // Quads that meet the interior [x_lo, x_hi).
-            let mut x0 = x_lo & !1;
-            while x0 < x_hi {
-                let a = quad_visibility(u, taps, zs, x0 as i32, y0 as i32);
-                for (i, &ai) in a.iter().enumerate() {
-                    let (x, dy) = (x0 + (i & 1), i >> 1);
-                    let y = y0 + dy;
-                    if dy >= rows || x < x_lo || x >= x_hi || y < y_lo || y >= y_hi {
-                        continue;
-                    }
-                    let z = z0[y * w + x];
-                    if z <= BACKGROUND_Z {
-                        continue;
-                    }
-                    vis[dy * w + x] = pack_visibility(ai);
-                    key[dy * w + x] = pack_key(z, u.key_far_z);
-                }
-                x0 += 2;
-            }
+            quads_from(u, taps, zs, y0, g & !1, vis, key);
         });
 }
 
