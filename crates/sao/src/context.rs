@@ -118,6 +118,17 @@ impl Sao {
         self.visibility_u8 = vec![0; n];
     }
 
+    /// Zeroes every scratch image (no allocation): after a failed frame none of them holds a
+    /// partial result that could pass for one.
+    fn clear(&mut self) {
+        self.pyramid.clear();
+        self.raw_visibility.fill(0);
+        self.keys.fill(0);
+        self.blurred_h.fill(0);
+        self.visibility.fill(0.0);
+        self.visibility_u8.fill(0);
+    }
+
     /// Runs all five passes on `depth` seen through `projection`; returns the visibility
     /// (1 = unoccluded), row-major. Invalid input is an error and leaves no partial result
     /// that the accessors would present as valid.
@@ -139,8 +150,7 @@ impl Sao {
 
         let t0 = Instant::now();
         if let Err(e) = csz::reconstruct_with(self.isa, depth, &u, self.pyramid.level0_mut()) {
-            self.size = (0, 0); // the scratch images no longer describe a frame
-            self.resize(w, h);
+            self.clear();
             return Err(e.into());
         }
         let t1 = Instant::now();

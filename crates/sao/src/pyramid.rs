@@ -73,6 +73,12 @@ impl ZPyramid {
         self.sources = vec![0; total - self.offsets[1]];
     }
 
+    /// Zeroes every level and source pixel, keeping the storage.
+    pub fn clear(&mut self) {
+        self.z.fill(0.0);
+        self.sources.fill(0);
+    }
+
     /// `(width, height)` of level `i`.
     pub fn size(&self, i: usize) -> (usize, usize) {
         self.sizes[i]

@@ -78,6 +78,9 @@ fn a_failed_frame_is_not_presented_as_a_result() {
         .compute(&DepthImage::new(&bad, 4, 4, DepthFormat::Window).unwrap(), &p)
         .is_err());
     assert_eq!(sao.size(), (4, 4));
+    // Nothing half-computed is left to read: level 0 was partly written before the bad pixel.
+    assert!(sao.pyramid().level(0).iter().all(|&z| z == 0.0));
+    assert!(sao.visibility().iter().all(|&v| v == 0.0));
     // The context still works afterwards.
     sao.compute(&DepthImage::new(&good, 4, 4, DepthFormat::Window).unwrap(), &p)
         .unwrap();
