@@ -197,6 +197,9 @@ struct Levels {
     offset: [u32; 8],
     width: [i32; 8],
     height: [i32; 8],
+    /// `width − 1` and `height − 1`: the clamp's bounds.
+    last_x: [i32; 8],
+    last_y: [i32; 8],
     sources_base: u32,
 }
 
@@ -206,12 +209,16 @@ impl Levels {
             offset: [0; 8],
             width: [1; 8],
             height: [1; 8],
+            last_x: [0; 8],
+            last_y: [0; 8],
             sources_base: zs.offset(1) as u32,
         };
         for m in 0..Z_LEVELS {
             l.offset[m] = zs.offset(m) as u32;
             l.width[m] = zs.size(m).0 as i32;
             l.height[m] = zs.size(m).1 as i32;
+            l.last_x[m] = l.width[m] - 1;
+            l.last_y[m] = l.height[m] - 1;
         }
         l
     }
@@ -418,7 +425,13 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
     let mut x0 = x_lo & !1;
     if rows == 2 {
         while x0 + L <= w && x0 < x_hi {
-            let a = quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0);
+            let a = match K {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected, L = 16);
+                // the block lies inside the image (x0 + L ≤ w, y0 + 1 < h).
+                AVX512 => unsafe { x86::quad_rows_avx512::<L, FALLOFF>(u, taps, zs, &levels, x0, y0) },
+                _ => quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0),
+            };
             let inside = x0 >= x_lo && x0 + L <= x_hi && y0 >= y_lo && y0 + 2 <= y_hi;
             for (dy, row) in a.iter().enumerate() {
                 if inside {
@@ -427,6 +440,12 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
                     let zs_row: &[f32; L] = z0[(y0 + dy) * w + x0..][..L].try_into().expect("L depths");
                     let vis_row: &mut [u8; L] = (&mut vis[at..at + L]).try_into().expect("L values");
                     let key_row: &mut [u16; L] = (&mut key[at..at + L]).try_into().expect("L keys");
+                    #[cfg(target_arch = "x86_64")]
+                    if K == AVX512 {
+                        // SAFETY: as above; the rows hold L values each.
+                        unsafe { x86::store_block_avx512::<L>(row, zs_row, u.key_far_z, vis_row, key_row) };
+                        continue;
+                    }
                     for l in 0..L {
                         let background = zs_row[l] <= BACKGROUND_Z;
                         let (v, k) = (pack_visibility(row[l]), pack_key(zs_row[l], u.key_far_z));
@@ -474,12 +493,15 @@ dispatch! {
 // Bilateral blur.
 
 /// What a blur pass stores: 8-bit (pass 4) or f32 (pass 5).
-pub trait BlurOutput: Copy {
+pub trait BlurOutput: Copy + bytemuck::Pod {
+    /// True for `u8` (stored as `pack_visibility`), false for `f32` (stored as is).
+    const PACKED: bool;
     /// The stored form of a blurred visibility.
     fn from_visibility(v: f32) -> Self;
 }
 
 impl BlurOutput for u8 {
+    const PACKED: bool = true;
     #[inline(always)]
     fn from_visibility(v: f32) -> u8 {
         pack_visibility(v)
@@ -487,6 +509,7 @@ impl BlurOutput for u8 {
 }
 
 impl BlurOutput for f32 {
+    const PACKED: bool = false;
     #[inline(always)]
     fn from_visibility(v: f32) -> f32 {
         v
@@ -570,27 +593,41 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
         out[x] = O::from_visibility(blur_pixel(u, vis, keys, axis, x, y));
         x += 1;
     }
+    // Tap k of the pixel at x reads from starts[k] + x − back (x ≥ back here).
+    let back = match axis {
+        Axis::Horizontal => reach,
+        Axis::Vertical => 0,
+    };
+    let taps = 2 * radius + 1;
+    let mut starts = [0usize; 2 * MAX_BLUR_RADIUS as usize + 1];
+    for (k, start) in starts.iter_mut().enumerate().take(taps) {
+        *start = match axis {
+            Axis::Horizontal => row + k * stride,
+            Axis::Vertical => {
+                let t =
+                    (y as isize + (k as isize - radius as isize) * stride as isize).clamp(0, h as isize - 1);
+                t as usize * w
+            }
+        };
+    }
+    let (starts, weights) = (&starts[..taps], &weights[..taps]);
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX512 {
+        // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16).
+        x = unsafe {
+            x86::blur_blocks_avx512::<O>(vis, keys, row, (starts, back), weights, edge, x, hi, out)
+        };
+    }
     while x + L <= hi {
         let mut bases = [0usize; 2 * MAX_BLUR_RADIUS as usize + 1];
-        for (k, base) in bases.iter_mut().enumerate().take(2 * radius + 1) {
-            *base = match axis {
-                Axis::Horizontal => row + x + k * stride - reach,
-                Axis::Vertical => {
-                    let t = (y as isize + (k as isize - radius as isize) * stride as isize)
-                        .clamp(0, h as isize - 1);
-                    t as usize * w + x
-                }
-            };
+        for (base, &start) in bases.iter_mut().zip(starts) {
+            *base = start + x - back;
         }
-        let taps = 2 * radius + 1;
-        let (bases, weights, centre) = (&bases[..taps], &weights[..taps], row + x);
+        let (bases, centre) = (&bases[..taps], row + x);
         let blurred = match K {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16);
+            // SAFETY: instantiated only inside the AVX2 wrapper (features detected, L = 8);
             // the centre and every base + L lie inside the image.
-            AVX512 => unsafe { x86::blur_block_avx512::<L>(vis, keys, centre, bases, weights, edge) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above, for AVX2 and L = 8.
             AVX2 => unsafe { x86::blur_block_avx2::<L>(vis, keys, centre, bases, weights, edge) },
             _ => blur_block::<L>(vis, keys, centre, bases, weights, edge),
         };
@@ -637,7 +674,13 @@ dispatch! {
 
 #[inline(always)]
 fn pack_row<const L: usize, const K: u8>(src: &[f32], dst: &mut [u8]) {
-    for (o, &v) in dst.iter_mut().zip(src) {
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX512 {
+        // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected).
+        done = unsafe { x86::pack_row_avx512(src, dst) };
+    }
+    for (o, &v) in dst[done..].iter_mut().zip(&src[done..]) {
         *o = pack_visibility(v);
     }
 }
@@ -659,11 +702,229 @@ dispatch! {
 mod x86 {
     use std::arch::x86_64::*;
 
-    use super::{Levels, TapLanes};
-    use crate::constants::{BLUR_WEIGHT_EPSILON, EPSILON, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL};
+    use super::{BlurOutput, Levels, TapLanes};
+    use crate::constants::{
+        BACKGROUND_Z, BLUR_WEIGHT_EPSILON, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET,
+        MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS,
+        ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
+    };
     use crate::obscurance::SpiralTap;
     use crate::pyramid::ZPyramid;
-    use crate::uniforms::{SaoUniforms, FLAG_USE_MIP};
+    use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
+
+    /// AVX-512 version of [`super::quad_rows`] for L = 16: the same operations in the same
+    /// order (positions, fine derivatives, normals, disk, rotation, taps, quad filter).
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, and `L` must be 16.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    pub(super) unsafe fn quad_rows_avx512<const L: usize, const F: u32>(
+        u: &SaoUniforms,
+        taps: &[SpiralTap],
+        zs: &ZPyramid,
+        levels: &Levels,
+        xb: usize,
+        y0: usize,
+    ) -> [[f32; L]; 2] {
+        assert_eq!(L, 16);
+        let w = u.width();
+        let z0 = zs.level(0);
+        let pi = u.proj_info;
+        let ortho = u.is_orthographic();
+        let (zero, half, one) = (_mm512_setzero_ps(), _mm512_set1_ps(0.5), _mm512_set1_ps(1.0));
+        let lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let xs = _mm512_add_epi32(_mm512_set1_epi32(xb as i32), lane);
+        let ax = _mm512_add_ps(
+            _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(xs), half), _mm512_set1_ps(pi[0])),
+            _mm512_set1_ps(pi[2]),
+        );
+        // Lane l's quad partners: l | 1 and l & !1 (within each group of four lanes).
+        let odd = |v: __m512| _mm512_permute_ps::<0xF5>(v);
+        let even = |v: __m512| _mm512_permute_ps::<0xA0>(v);
+
+        let mut z = [zero; 2];
+        let mut c = [[zero; 3]; 2];
+        for r in 0..2 {
+            let row = &z0[(y0 + r) * w + xb..][..L];
+            // SAFETY: `row` holds 16 f32.
+            z[r] = unsafe { _mm512_loadu_ps(row.as_ptr()) };
+            let sy = (y0 + r) as f32 + 0.5;
+            let ay = _mm512_set1_ps(sy * pi[1] + pi[3]);
+            let scale = if ortho { one } else { z[r] };
+            c[r] = [_mm512_mul_ps(scale, ax), _mm512_mul_ps(scale, ay), z[r]];
+        }
+        let dy: [__m512; 3] = std::array::from_fn(|k| _mm512_sub_ps(c[1][k], c[0][k]));
+        let dx: [[__m512; 3]; 2] =
+            std::array::from_fn(|r| std::array::from_fn(|k| _mm512_sub_ps(odd(c[r][k]), even(c[r][k]))));
+
+        let [s3, s5, s7, s9] = ROTATION_SIN_COEFFICIENTS.map(|v| _mm512_set1_ps(v));
+        let [c2, c4, c6, c8] = ROTATION_COS_COEFFICIENTS.map(|v| _mm512_set1_ps(v));
+        let turn = _mm512_set1_ps(TURN_TO_RADIANS);
+        let sign = _mm512_set1_epi32(i32::MIN);
+        let bg_z = _mm512_set1_ps(BACKGROUND_Z);
+        let mut a = [one; 2];
+        for r in 0..2 {
+            let y = (y0 + r) as u32;
+            let ([ay, by, cy], [ax, bx, cx]) = (dy, dx[r]);
+            let n0 = _mm512_sub_ps(_mm512_mul_ps(by, cx), _mm512_mul_ps(cy, bx));
+            let n1 = _mm512_sub_ps(_mm512_mul_ps(cy, ax), _mm512_mul_ps(ay, cx));
+            let n2 = _mm512_sub_ps(_mm512_mul_ps(ay, bx), _mm512_mul_ps(by, ax));
+            let len = _mm512_sqrt_ps(_mm512_add_ps(
+                _mm512_add_ps(_mm512_mul_ps(n0, n0), _mm512_mul_ps(n1, n1)),
+                _mm512_mul_ps(n2, n2),
+            ));
+            let ok = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(len, zero);
+            let n = [
+                _mm512_mask_blend_ps(ok, zero, _mm512_div_ps(n0, len)),
+                _mm512_mask_blend_ps(ok, zero, _mm512_div_ps(n1, len)),
+                _mm512_mask_blend_ps(ok, one, _mm512_div_ps(n2, len)),
+            ];
+            let disk = if ortho {
+                _mm512_set1_ps(u.proj_scale * u.radius)
+            } else {
+                _mm512_div_ps(_mm512_set1_ps(-u.proj_scale * u.radius), z[r])
+            };
+            let disk = _mm512_min_ps(disk, _mm512_set1_ps(MAX_DISK_RADIUS));
+
+            // cos_sin_turns(rotation_turns(x, y)), lane-wise.
+            let yv = _mm512_set1_epi32(y as i32);
+            let hash = _mm512_xor_si512(
+                _mm512_add_epi32(xs, _mm512_add_epi32(xs, xs)),
+                _mm512_add_epi32(yv, _mm512_mullo_epi32(xs, yv)),
+            );
+            let turns = _mm512_mullo_epi32(hash, _mm512_set1_epi32(HASH_MULTIPLIER as i32));
+            let shifted = _mm512_add_epi32(turns, _mm512_set1_epi32(1 << 29));
+            let quadrant = _mm512_srli_epi32::<30>(shifted);
+            let offset = _mm512_sub_epi32(
+                _mm512_and_si512(shifted, _mm512_set1_epi32(0x3FFF_FFFF)),
+                _mm512_set1_epi32(1 << 29),
+            );
+            let t = _mm512_mul_ps(_mm512_cvtepi32_ps(offset), turn);
+            let t2 = _mm512_mul_ps(t, t);
+            let horner = |k: [__m512; 4]| {
+                let p = _mm512_add_ps(k[2], _mm512_mul_ps(t2, k[3]));
+                let p = _mm512_add_ps(k[1], _mm512_mul_ps(t2, p));
+                let p = _mm512_add_ps(k[0], _mm512_mul_ps(t2, p));
+                _mm512_add_ps(one, _mm512_mul_ps(t2, p))
+            };
+            let sin_t = _mm512_mul_ps(t, horner([s3, s5, s7, s9]));
+            let cos_t = horner([c2, c4, c6, c8]);
+            let odd_q = _mm512_test_epi32_mask(quadrant, _mm512_set1_epi32(1));
+            let neg_cos = _mm512_test_epi32_mask(
+                _mm512_add_epi32(quadrant, _mm512_set1_epi32(1)),
+                _mm512_set1_epi32(2),
+            );
+            let neg_sin = _mm512_test_epi32_mask(quadrant, _mm512_set1_epi32(2));
+            let flip = |v: __m512, k: __mmask16| {
+                _mm512_castsi512_ps(_mm512_mask_xor_epi32(
+                    _mm512_castps_si512(v),
+                    k,
+                    _mm512_castps_si512(v),
+                    sign,
+                ))
+            };
+            let cos_phi = flip(_mm512_mask_blend_ps(odd_q, cos_t, sin_t), neg_cos);
+            let sin_phi = flip(_mm512_mask_blend_ps(odd_q, sin_t, cos_t), neg_sin);
+
+            let mut lanes = TapLanes::<L> {
+                x: xb as i32,
+                y: y as i32,
+                cos_phi: [0.0; L],
+                sin_phi: [0.0; L],
+                disk: [0.0; L],
+                c: [[0.0; L]; 3],
+                n: [[0.0; L]; 3],
+            };
+            // SAFETY: each destination holds 16 f32.
+            unsafe {
+                _mm512_storeu_ps(lanes.cos_phi.as_mut_ptr(), cos_phi);
+                _mm512_storeu_ps(lanes.sin_phi.as_mut_ptr(), sin_phi);
+                _mm512_storeu_ps(lanes.disk.as_mut_ptr(), disk);
+                for k in 0..3 {
+                    _mm512_storeu_ps(lanes.c[k].as_mut_ptr(), c[r][k]);
+                    _mm512_storeu_ps(lanes.n[k].as_mut_ptr(), n[k]);
+                }
+            }
+            // SAFETY: the caller's contract (AVX-512, L = 16).
+            let sum = unsafe { tap_sums_avx512::<L, F>(u, taps, zs, levels, &lanes) };
+            // SAFETY: `sum` holds 16 f32.
+            let sum = unsafe { _mm512_loadu_ps(sum.as_ptr()) };
+            let visible = _mm512_max_ps(
+                _mm512_sub_ps(one, _mm512_mul_ps(sum, _mm512_set1_ps(u.obscurance_scale))),
+                zero,
+            );
+            let background = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z[r], bg_z);
+            a[r] = _mm512_mask_blend_ps(background, visible, one);
+        }
+        if u.flags & FLAG_QUAD_FILTER != 0 {
+            let max_dz = _mm512_set1_ps(QUAD_FILTER_MAX_DZ);
+            let steps = _mm512_setr_ps(
+                -0.5, 0.5, -0.5, 0.5, -0.5, 0.5, -0.5, 0.5, -0.5, 0.5, -0.5, 0.5, -0.5, 0.5, -0.5, 0.5,
+            );
+            for r in 0..2 {
+                let da = _mm512_sub_ps(odd(a[r]), even(a[r]));
+                let flat = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(dx[r][2]), max_dz);
+                a[r] = _mm512_mask_blend_ps(flat, a[r], _mm512_sub_ps(a[r], _mm512_mul_ps(da, steps)));
+            }
+            let flat = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(dy[2]), max_dz);
+            let da = _mm512_sub_ps(a[1], a[0]);
+            let a0 = _mm512_sub_ps(a[0], _mm512_mul_ps(da, _mm512_set1_ps(-0.5)));
+            let a1 = _mm512_sub_ps(a[1], _mm512_mul_ps(da, half));
+            a = [
+                _mm512_mask_blend_ps(flat, a[0], a0),
+                _mm512_mask_blend_ps(flat, a[1], a1),
+            ];
+        }
+        let mut out = [[0.0f32; L]; 2];
+        for r in 0..2 {
+            let background = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z[r], bg_z);
+            // SAFETY: `out[r]` holds 16 f32.
+            unsafe { _mm512_storeu_ps(out[r].as_mut_ptr(), _mm512_mask_blend_ps(background, a[r], one)) };
+        }
+        out
+    }
+
+    /// `round_unit_range` of 16 lanes in [0, 2²³].
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    fn round_unit_range_avx512(v: __m512) -> __m512i {
+        let whole = _mm512_cvttps_epu32(v);
+        let fraction = _mm512_sub_ps(v, _mm512_cvtepu32_ps(whole));
+        let up = _mm512_cmp_ps_mask::<_CMP_GE_OQ>(fraction, _mm512_set1_ps(0.5));
+        _mm512_mask_add_epi32(whole, up, whole, _mm512_set1_epi32(1))
+    }
+
+    /// The interior store of [`super::obscurance_quad_row`] for L = 16: `pack_visibility` and
+    /// `pack_key` lane-wise, background pixels keep 255 and 65535.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, and `L` must be 16.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    pub(super) unsafe fn store_block_avx512<const L: usize>(
+        a: &[f32; L],
+        z: &[f32; L],
+        key_far_z: f32,
+        vis: &mut [u8; L],
+        key: &mut [u16; L],
+    ) {
+        assert_eq!(L, 16);
+        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
+        let clamp01 = |v: __m512| _mm512_min_ps(_mm512_max_ps(v, zero), one);
+        // SAFETY: both hold 16 f32.
+        let (a, z) = unsafe { (_mm512_loadu_ps(a.as_ptr()), _mm512_loadu_ps(z.as_ptr())) };
+        let background = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z, _mm512_set1_ps(BACKGROUND_Z));
+        let v = round_unit_range_avx512(_mm512_mul_ps(clamp01(a), _mm512_set1_ps(255.0)));
+        let k = round_unit_range_avx512(_mm512_mul_ps(
+            clamp01(_mm512_div_ps(z, _mm512_set1_ps(key_far_z))),
+            _mm512_set1_ps(65535.0),
+        ));
+        let v = _mm512_mask_blend_epi32(background, v, _mm512_set1_epi32(255));
+        let k = _mm512_mask_blend_epi32(background, k, _mm512_set1_epi32(KEY_MAX as i32));
+        // SAFETY: `vis` holds 16 bytes and `key` 16 u16.
+        unsafe {
+            _mm_storeu_si128(vis.as_mut_ptr().cast(), _mm512_cvtepi32_epi8(v));
+            _mm256_storeu_si256(key.as_mut_ptr().cast(), _mm512_cvtepi32_epi16(k));
+        }
+    }
 
     /// AVX-512 version of [`super::tap_sums`] for L = 16.
     ///
@@ -689,7 +950,8 @@ mod x86 {
         // SAFETY: 8 i32 are one __m256i.
         let tables = |t: &[i32; 8]| _mm512_castsi256_si512(unsafe { _mm256_loadu_si256(t.as_ptr().cast()) });
         let widths = tables(&levels.width);
-        let heights = tables(&levels.height);
+        let last_xs = tables(&levels.last_x);
+        let last_ys = tables(&levels.last_y);
         let offsets = tables(&levels.offset.map(|o| o as i32));
         let base = _mm512_set1_epi32(levels.sources_base as i32);
         let (pi0, pi1, pi2, pi3) = (
@@ -702,7 +964,6 @@ mod x86 {
         let use_mip = u.flags & FLAG_USE_MIP != 0;
         let (zero, half, one) = (_mm512_setzero_ps(), _mm512_set1_ps(0.5), _mm512_set1_ps(1.0));
         let izero = _mm512_setzero_si512();
-        let ione = _mm512_set1_epi32(1);
         let exp_mask = _mm512_set1_epi32(0xFF);
         let exp_bias = _mm512_set1_epi32(127 + LOG_MAX_OFFSET);
         let max_mip = _mm512_set1_epi32(MAX_MIP_LEVEL as i32);
@@ -737,14 +998,13 @@ mod x86 {
                 izero
             };
             let lw = _mm512_permutexvar_epi32(m, widths);
-            let lh = _mm512_permutexvar_epi32(m, heights);
             let mx = _mm512_min_epi32(
                 _mm512_max_epi32(_mm512_srav_epi32(px, m), izero),
-                _mm512_sub_epi32(lw, ione),
+                _mm512_permutexvar_epi32(m, last_xs),
             );
             let my = _mm512_min_epi32(
                 _mm512_max_epi32(_mm512_srav_epi32(py, m), izero),
-                _mm512_sub_epi32(lh, ione),
+                _mm512_permutexvar_epi32(m, last_ys),
             );
             let idx = _mm512_add_epi32(
                 _mm512_permutexvar_epi32(m, offsets),
@@ -965,61 +1225,123 @@ mod x86 {
         out
     }
 
-    /// AVX-512 version of [`super::blur_block`] for L = 16.
+    /// The 16-pixel blocks of one blur row from `x` while `x + 16 ≤ hi`, each
+    /// [`super::blur_block`] lane-wise, stored as `O`; returns the first x not done.
+    /// Tap k of the block at x reads from `starts[k] + x − back`; the centre is `row + x`.
+    /// Does nothing where `x < back`.
     ///
     /// # Safety
-    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, `L` must be 16.
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL.
+    #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
-    pub(super) unsafe fn blur_block_avx512<const L: usize>(
+    pub(super) unsafe fn blur_blocks_avx512<O: BlurOutput>(
         vis: &[u8],
         keys: &[u16],
-        centre: usize,
-        bases: &[usize],
+        row: usize,
+        (starts, back): (&[usize], usize),
         weights: &[f32],
         edge: f32,
-    ) -> [f32; L] {
-        assert_eq!(L, 16);
-        let load = |i: usize| {
-            assert!(i + 16 <= vis.len() && i + 16 <= keys.len());
-            // SAFETY: checked just above: 16 bytes and 16 u16 from `i`.
-            unsafe {
-                (
-                    _mm_loadu_si128(vis.as_ptr().add(i).cast()),
-                    _mm256_loadu_si256(keys.as_ptr().add(i).cast()),
-                )
-            }
+        mut x: usize,
+        hi: usize,
+        out: &mut [O],
+    ) -> usize {
+        assert_eq!(starts.len(), weights.len());
+        assert!(starts.len() <= 2 * MAX_BLUR_RADIUS as usize + 1);
+        let n = vis.len().min(keys.len());
+        // Every load below reads 16 values from start + x − back or row + x, x + 16 ≤ hi.
+        let last = hi.saturating_sub(16);
+        if x < back
+            || hi < 16
+            || row + last + 16 > n
+            || starts.iter().any(|&s| s + last + 16 > n + back)
+            || hi > out.len()
+        {
+            return x;
+        }
+        let mut wk = [_mm512_setzero_ps(); 2 * MAX_BLUR_RADIUS as usize + 1];
+        for (w, &v) in wk.iter_mut().zip(weights) {
+            *w = _mm512_set1_ps(v);
+        }
+        let wk = &wk[..weights.len()];
+        let (vp, kp) = (vis.as_ptr(), keys.as_ptr());
+        // SAFETY (loads): i + 16 ≤ n for every i = start + x or row + x used, checked above.
+        let load = |i: usize| unsafe {
+            (
+                _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm_loadu_si128(vp.add(i).cast()))),
+                _mm256_loadu_si256(kp.add(i).cast()),
+            )
         };
-        let v_max = _mm512_set1_ps(255.0);
-        let unpack_v = |v: __m128i| _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(v));
         let unpack_k = |k: __m256i| _mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(k));
-        let (cv, ck) = load(centre);
-        let kc = unpack_k(ck);
+        let v_max = _mm512_set1_ps(255.0);
         let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
         let edge = _mm512_set1_ps(edge);
         let abs_mask = _mm512_set1_epi32(0x7FFF_FFFF);
-        let (mut sum, mut total) = (zero, zero);
-        for (&base, &wk) in bases.iter().zip(weights) {
-            let (tv, tk) = load(base);
-            let diff = _mm512_castsi512_ps(_mm512_and_si512(
-                _mm512_castps_si512(_mm512_sub_ps(unpack_k(tk), kc)),
-                abs_mask,
-            ));
-            let keep = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(edge, diff)), zero);
-            let weight = _mm512_mul_ps(_mm512_set1_ps(wk), keep);
-            sum = _mm512_add_ps(sum, _mm512_mul_ps(weight, unpack_v(tv)));
-            total = _mm512_add_ps(total, weight);
+        let eps = _mm512_set1_ps(BLUR_WEIGHT_EPSILON);
+        let key_max = _mm256_set1_epi16(KEY_MAX as i16);
+        while x + 16 <= hi {
+            let (cv, ck) = load(row + x);
+            let kc = unpack_k(ck);
+            let (mut sum, mut total) = (zero, zero);
+            for (&start, &w) in starts.iter().zip(wk) {
+                let (tv, tk) = load(start + x - back);
+                let diff = _mm512_castsi512_ps(_mm512_and_si512(
+                    _mm512_castps_si512(_mm512_sub_ps(unpack_k(tk), kc)),
+                    abs_mask,
+                ));
+                let keep = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(edge, diff)), zero);
+                let weight = _mm512_mul_ps(w, keep);
+                sum = _mm512_add_ps(sum, _mm512_mul_ps(weight, tv));
+                total = _mm512_add_ps(total, weight);
+            }
+            let mut result = _mm512_div_ps(_mm512_div_ps(sum, v_max), _mm512_add_ps(total, eps));
+            let background = _mm256_cmpeq_epi16_mask(ck, key_max) as __mmask16;
+            if background != 0 {
+                result = _mm512_mask_div_ps(result, background, cv, v_max);
+            }
+            let dst = &mut out[x..x + 16];
+            if O::PACKED {
+                let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
+                // SAFETY: `bytes` holds 16 bytes.
+                unsafe { _mm_storeu_si128(bytes.as_mut_ptr().cast(), pack_visibility_avx512(result)) };
+            } else {
+                let values: &mut [f32] = bytemuck::cast_slice_mut(dst);
+                // SAFETY: `values` holds 16 f32.
+                unsafe { _mm512_storeu_ps(values.as_mut_ptr(), result) };
+            }
+            x += 16;
         }
-        let blurred = _mm512_div_ps(
-            _mm512_div_ps(sum, v_max),
-            _mm512_add_ps(total, _mm512_set1_ps(BLUR_WEIGHT_EPSILON)),
-        );
-        let background =
-            _mm512_cmpeq_epi32_mask(_mm512_cvtepu16_epi32(ck), _mm512_set1_epi32(KEY_MAX as i32));
-        let result = _mm512_mask_blend_ps(background, blurred, _mm512_div_ps(unpack_v(cv), v_max));
-        let mut out = [0.0f32; L];
-        // SAFETY: `out` holds 16 f32.
-        unsafe { _mm512_storeu_ps(out.as_mut_ptr(), result) };
-        out
+        x
+    }
+
+    /// `pack_visibility` of the leading multiple of 16 values of `src` into `dst`; returns
+    /// how many were done.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    pub(super) unsafe fn pack_row_avx512(src: &[f32], dst: &mut [u8]) -> usize {
+        let mut done = 0;
+        for (o, v) in dst.chunks_exact_mut(16).zip(src.chunks_exact(16)) {
+            // SAFETY: both chunks hold 16 values.
+            unsafe {
+                _mm_storeu_si128(
+                    o.as_mut_ptr().cast(),
+                    pack_visibility_avx512(_mm512_loadu_ps(v.as_ptr())),
+                )
+            };
+            done += 16;
+        }
+        done
+    }
+
+    /// `pack_visibility` of 16 lanes, as 16 bytes.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    fn pack_visibility_avx512(a: __m512) -> __m128i {
+        let clamped = _mm512_min_ps(_mm512_max_ps(a, _mm512_setzero_ps()), _mm512_set1_ps(1.0));
+        _mm512_cvtepi32_epi8(round_unit_range_avx512(_mm512_mul_ps(
+            clamped,
+            _mm512_set1_ps(255.0),
+        )))
     }
 
     /// AVX2 version of [`super::blur_block`] for L = 8.
