@@ -950,6 +950,10 @@ mod x86 {
         // SAFETY: 8 i32 are one __m256i.
         let tables = |t: &[i32; 8]| _mm512_castsi256_si512(unsafe { _mm256_loadu_si256(t.as_ptr().cast()) });
         let widths = tables(&levels.width);
+        // (1, width) as 16-bit halves, for `madd_epi16` where every coordinate and width
+        // fits in 15 bits.
+        let narrow = levels.width[0] < 1 << 15 && levels.height[0] < 1 << 15;
+        let row_steps = tables(&levels.width.map(|w| 1 | (w << 16)));
         let last_xs = tables(&levels.last_x);
         let last_ys = tables(&levels.last_y);
         let offsets = tables(&levels.offset.map(|o| o as i32));
@@ -993,11 +997,11 @@ mod x86 {
             let py = _mm512_add_epi32(yi, offset(_mm512_mul_ps(ss_r, dir_y)));
             let m = if use_mip {
                 let e = _mm512_and_si512(_mm512_srli_epi32::<23>(_mm512_castps_si512(ss_r)), exp_mask);
-                _mm512_min_epi32(_mm512_max_epi32(_mm512_sub_epi32(e, exp_bias), izero), max_mip)
+                // max(e − bias, 0) as a saturating 16-bit subtraction (e < 256, high halves 0).
+                _mm512_min_epu32(_mm512_subs_epu16(e, exp_bias), max_mip)
             } else {
                 izero
             };
-            let lw = _mm512_permutexvar_epi32(m, widths);
             let mx = _mm512_min_epi32(
                 _mm512_max_epi32(_mm512_srav_epi32(px, m), izero),
                 _mm512_permutexvar_epi32(m, last_xs),
@@ -1006,14 +1010,17 @@ mod x86 {
                 _mm512_max_epi32(_mm512_srav_epi32(py, m), izero),
                 _mm512_permutexvar_epi32(m, last_ys),
             );
-            let idx = _mm512_add_epi32(
-                _mm512_permutexvar_epi32(m, offsets),
-                _mm512_add_epi32(_mm512_mullo_epi32(my, lw), mx),
-            );
-            // SAFETY: mx < lw and my < lh, so idx lies inside level m of `all`.
-            let zq = unsafe { _mm512_i32gather_ps::<4>(idx, all.cast()) };
             // Level 0 positions are the clamped pixel itself; deeper levels look it up.
             let own = _mm512_or_si512(mx, _mm512_slli_epi32::<16>(my));
+            let row_major = if narrow {
+                // mx·1 + my·width on the packed pair: one multiply-add of 16-bit halves.
+                _mm512_madd_epi16(own, _mm512_permutexvar_epi32(m, row_steps))
+            } else {
+                _mm512_add_epi32(_mm512_mullo_epi32(my, _mm512_permutexvar_epi32(m, widths)), mx)
+            };
+            let idx = _mm512_add_epi32(_mm512_permutexvar_epi32(m, offsets), row_major);
+            // SAFETY: mx < lw and my < lh, so idx lies inside level m of `all`.
+            let zq = unsafe { _mm512_i32gather_ps::<4>(idx, all.cast()) };
             let deep = _mm512_cmpgt_epi32_mask(m, izero);
             // SAFETY: for m ≥ 1, idx − offset(1) indexes `sources` (levels 1..=5).
             let packed = unsafe {

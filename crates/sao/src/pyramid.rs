@@ -20,11 +20,16 @@ pub fn downsample(src: &[f32], sw: usize, sh: usize, dst: &mut [f32], dw: usize,
     assert_eq!(dst.len(), dw * dh);
     dst.par_chunks_mut(dw).enumerate().for_each(|(py, row)| {
         for (px, out) in row.iter_mut().enumerate() {
-            let sx = (2 * px + (py & 1)).min(sw - 1);
-            let sy = (2 * py + (px & 1)).min(sh - 1);
+            let (sx, sy) = sample_of(px, py, sw, sh);
             *out = src[sy * sw + sx];
         }
     });
+}
+
+/// The texel of an `sw`×`sh` level that texel (px, py) of the next level point-samples.
+#[inline(always)]
+fn sample_of(px: usize, py: usize, sw: usize, sh: usize) -> (usize, usize) {
+    ((2 * px + (py & 1)).min(sw - 1), (2 * py + (px & 1)).min(sh - 1))
 }
 
 /// Packs a level-0 pixel for [`ZPyramid::sources`]: `x | y << 16`.
@@ -117,27 +122,27 @@ impl ZPyramid {
         for i in 1..Z_LEVELS {
             let (sw, sh) = self.sizes[i - 1];
             let (dw, dh) = self.sizes[i];
-            let (lower, upper) = self.z.split_at_mut(self.offsets[i]);
-            let src = &lower[self.offsets[i - 1]..];
-            downsample(src, sw, sh, &mut upper[..dw * dh], dw, dh);
-            let (lower, upper) = self.sources.split_at_mut(self.offsets[i] - base);
-            let dst = &mut upper[..dw * dh];
-            if i == 1 {
-                dst.par_chunks_mut(dw).enumerate().for_each(|(py, row)| {
-                    for (px, out) in row.iter_mut().enumerate() {
-                        *out = pack_source((2 * px + (py & 1)).min(sw - 1), (2 * py + (px & 1)).min(sh - 1));
+            let (z_lower, z_upper) = self.z.split_at_mut(self.offsets[i]);
+            let src = &z_lower[self.offsets[i - 1]..];
+            let (s_lower, s_upper) = self.sources.split_at_mut(self.offsets[i] - base);
+            // Level 1's sources are the level-0 texels sampled; deeper levels inherit theirs.
+            let inherited = (i > 1).then(|| &s_lower[self.offsets[i - 1] - base..]);
+            z_upper[..dw * dh]
+                .par_chunks_mut(dw)
+                .zip(s_upper[..dw * dh].par_chunks_mut(dw))
+                .enumerate()
+                .with_min_len((1 << 14) / dw + 1)
+                .for_each(|(py, (z_row, source_row))| {
+                    for (px, (z, source)) in z_row.iter_mut().zip(source_row).enumerate() {
+                        let (sx, sy) = sample_of(px, py, sw, sh);
+                        let j = sy * sw + sx;
+                        *z = src[j];
+                        *source = match inherited {
+                            Some(sources) => sources[j],
+                            None => pack_source(sx, sy),
+                        };
                     }
                 });
-            } else {
-                let prev = &lower[self.offsets[i - 1] - base..];
-                dst.par_chunks_mut(dw).enumerate().for_each(|(py, row)| {
-                    for (px, out) in row.iter_mut().enumerate() {
-                        let sx = (2 * px + (py & 1)).min(sw - 1);
-                        let sy = (2 * py + (px & 1)).min(sh - 1);
-                        *out = prev[sy * sw + sx];
-                    }
-                });
-            }
         }
     }
 
