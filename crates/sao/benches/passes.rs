@@ -1,12 +1,15 @@
 //! Criterion benchmarks of each pass and the whole frame (DESIGN.md §3) at 1280×720 and
 //! 1920×1080 with r = 0.15, 1 and 4 m, on a seeded analytic scene (floor, boxes, spheres).
+//! Passes run with the fastest kernels of this CPU (`Isa::best()`); `obscurance_reference`
+//! is the scalar oracle, for the ratio.
 //! These are benchmarks, not timed tests; `sao bench` times whole frames on the built-in
 //! scene and is what docs/PERFORMANCE.md quotes.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use glam::DVec3;
-use sao::blur::{blur_f32, blur_u8, Axis};
-use sao::obscurance::{raw_obscurance, spiral_taps};
+use sao::blur::{blur_f32_with, blur_u8_with, Axis};
+use sao::kernels::Isa;
+use sao::obscurance::{raw_obscurance, raw_obscurance_with, spiral_taps};
 use sao::pyramid::ZPyramid;
 use sao::{csz, DepthFormat, DepthImage, Sao, SaoUniforms, Settings};
 
@@ -39,6 +42,7 @@ fn scene(w: usize, h: usize) -> (Vec<f32>, sao::Projection) {
 }
 
 fn passes(c: &mut Criterion) {
+    let isa = Isa::best();
     for (w, h) in [(1280, 720), (1920, 1080)] {
         let (depth, projection) = scene(w, h);
         let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
@@ -61,20 +65,23 @@ fn passes(c: &mut Criterion) {
             let r = format!("r={radius}");
             if radius == 1.0 {
                 group.bench_function("csz", |b| {
-                    b.iter(|| csz::reconstruct(&image, &u, zs.level0_mut()).unwrap())
+                    b.iter(|| csz::reconstruct_with(isa, &image, &u, zs.level0_mut()).unwrap())
                 });
                 group.bench_function("pyramid", |b| b.iter(|| zs.build()));
                 let mut out = vec![0u8; w * h];
                 group.bench_function("blur_h", |b| {
-                    b.iter(|| blur_u8(&u, &vis, &keys, Axis::Horizontal, &mut out))
+                    b.iter(|| blur_u8_with(isa, &u, &vis, &keys, Axis::Horizontal, &mut out))
                 });
                 let mut out = vec![0f32; w * h];
                 group.bench_function("blur_v", |b| {
-                    b.iter(|| blur_f32(&u, &vis, &keys, Axis::Vertical, &mut out))
+                    b.iter(|| blur_f32_with(isa, &u, &vis, &keys, Axis::Vertical, &mut out, None))
+                });
+                group.bench_function("obscurance_reference", |b| {
+                    b.iter(|| raw_obscurance(&u, &taps, &zs, &mut vis, &mut keys))
                 });
             }
             group.bench_function(BenchmarkId::new("obscurance", &r), |b| {
-                b.iter(|| raw_obscurance(&u, &taps, &zs, &mut vis, &mut keys))
+                b.iter(|| raw_obscurance_with(isa, &u, &taps, &zs, &mut vis, &mut keys))
             });
             let mut sao = Sao::new(settings).unwrap();
             group.bench_function(BenchmarkId::new("frame", &r), |b| {

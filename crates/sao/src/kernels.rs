@@ -4,9 +4,10 @@
 //! operations, in exactly the order, of the scalar reference path in [`crate::csz`],
 //! [`crate::obscurance`] and [`crate::blur`], and is compiled three times: plain, with AVX2
 //! (L = 8) and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]). The compiler turns
-//! the lane loops into vector instructions (gathers for the taps' z); it never reassociates or
-//! fuses floating-point operations, so every path gives the reference's bits, which the
-//! tests check. Pixels a block cannot cover (image edges, odd tails) go through the scalar
+//! the lane loops into vector instructions; where it does not do that well (the taps' gathers,
+//! and on AVX-512 the obscurance block set-up and the blur rows) the `x86` module writes the
+//! same operations with intrinsics. Nothing reassociates or fuses floating-point operations,
+//! so every path gives the reference's bits, which the tests check. Pixels a block cannot cover (image edges, odd tails) go through the scalar
 //! functions themselves.
 //!
 //! The only `unsafe` of the crate is here: calling a `#[target_feature]` function after
@@ -328,6 +329,10 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
     let mut a = [[1.0f32; L]; 2];
     for r in 0..2 {
         let y = (y0 + r) as u32;
+        if z[r].iter().all(|&z| z <= BACKGROUND_Z) {
+            // All background (sky): the taps' sums would be replaced by 1 anyway.
+            continue;
+        }
         // Normal n = normalize(cross(dy, dx)).
         let mut n = [[0.0f32; L]; 3];
         let mut disk = [0.0f32; L];
@@ -695,9 +700,10 @@ dispatch! {
     blur_row_f32_fast => blur_row_f32(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [f32])
 }
 
-/// The tap loop with explicit AVX-512 and AVX2 intrinsics (gathers, variable shifts): the
-/// compiler does not vectorise [`tap_sums`]'s table lookups by itself. Same operations, same
-/// order, no fused multiply-add.
+/// Explicit AVX-512 and AVX2 intrinsics where the compiler leaves the lane loops scalar or
+/// slow: the tap loop (gathers, variable shifts), and on AVX-512 also the per-block set-up of
+/// the obscurance pass, its 8-bit packing and the blur rows. Same operations, same order, no
+/// fused multiply-add.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use std::arch::x86_64::*;
@@ -765,6 +771,10 @@ mod x86 {
         let mut a = [one; 2];
         for r in 0..2 {
             let y = (y0 + r) as u32;
+            if _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z[r], bg_z) == 0xFFFF {
+                // All background (sky): the taps' sums would be replaced by 1 anyway.
+                continue;
+            }
             let ([ay, by, cy], [ax, bx, cx]) = (dy, dx[r]);
             let n0 = _mm512_sub_ps(_mm512_mul_ps(by, cx), _mm512_mul_ps(cy, bx));
             let n1 = _mm512_sub_ps(_mm512_mul_ps(cy, ax), _mm512_mul_ps(ay, cx));
@@ -1286,11 +1296,20 @@ mod x86 {
         let eps = _mm512_set1_ps(BLUR_WEIGHT_EPSILON);
         let key_max = _mm256_set1_epi16(KEY_MAX as i16);
         while x + 16 <= hi {
-            let (cv, ck) = load(row + x);
+            let at = x;
+            x += 16;
+            let (cv, ck) = load(row + at);
+            let background = _mm256_cmpeq_epi16_mask(ck, key_max) as __mmask16;
+            let dst = &mut out[at..at + 16];
+            if background == 0xFFFF {
+                // All background: every pixel passes through.
+                store(dst, _mm512_div_ps(cv, v_max));
+                continue;
+            }
             let kc = unpack_k(ck);
             let (mut sum, mut total) = (zero, zero);
             for (&start, &w) in starts.iter().zip(wk) {
-                let (tv, tk) = load(start + x - back);
+                let (tv, tk) = load(start + at - back);
                 let diff = _mm512_castsi512_ps(_mm512_and_si512(
                     _mm512_castps_si512(_mm512_sub_ps(unpack_k(tk), kc)),
                     abs_mask,
@@ -1301,23 +1320,29 @@ mod x86 {
                 total = _mm512_add_ps(total, weight);
             }
             let mut result = _mm512_div_ps(_mm512_div_ps(sum, v_max), _mm512_add_ps(total, eps));
-            let background = _mm256_cmpeq_epi16_mask(ck, key_max) as __mmask16;
             if background != 0 {
                 result = _mm512_mask_div_ps(result, background, cv, v_max);
             }
-            let dst = &mut out[x..x + 16];
-            if O::PACKED {
-                let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
-                // SAFETY: `bytes` holds 16 bytes.
-                unsafe { _mm_storeu_si128(bytes.as_mut_ptr().cast(), pack_visibility_avx512(result)) };
-            } else {
-                let values: &mut [f32] = bytemuck::cast_slice_mut(dst);
-                // SAFETY: `values` holds 16 f32.
-                unsafe { _mm512_storeu_ps(values.as_mut_ptr(), result) };
-            }
-            x += 16;
+            store(dst, result);
         }
         x
+    }
+
+    /// Stores 16 blurred visibilities as `O`.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    fn store<O: BlurOutput>(dst: &mut [O], v: __m512) {
+        if O::PACKED {
+            let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
+            assert_eq!(bytes.len(), 16);
+            // SAFETY: `bytes` holds 16 bytes.
+            unsafe { _mm_storeu_si128(bytes.as_mut_ptr().cast(), pack_visibility_avx512(v)) };
+        } else {
+            let values: &mut [f32] = bytemuck::cast_slice_mut(dst);
+            assert_eq!(values.len(), 16);
+            // SAFETY: `values` holds 16 f32.
+            unsafe { _mm512_storeu_ps(values.as_mut_ptr(), v) };
+        }
     }
 
     /// `pack_visibility` of the leading multiple of 16 values of `src` into `dst`; returns
