@@ -418,6 +418,7 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
     taps: &[SpiralTap],
     zs: &ZPyramid,
     y0: usize,
+    (begin, end): (usize, usize),
     vis: &mut [u8],
     key: &mut [u16],
 ) {
@@ -427,9 +428,17 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
     let rows = vis.len() / w;
     let z0 = zs.level(0);
     let levels = Levels::new(zs);
-    let mut x0 = x_lo & !1;
-    if rows == 2 {
-        while x0 + L <= w && x0 < x_hi {
+    let start = x_lo & !1;
+    if rows != 2 {
+        // The last, single row: the scalar quads, once.
+        if begin <= start {
+            quads_from(u, taps, zs, y0, start, vis, key);
+        }
+        return;
+    }
+    let mut x0 = start.max(begin);
+    {
+        while x0 + L <= w && x0 < x_hi && x0 < end {
             let a = match K {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected, L = 16);
@@ -466,7 +475,10 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
             x0 += L;
         }
     }
-    quads_from(u, taps, zs, y0, x0, vis, key);
+    if x0 < end {
+        // Blocks stopped short of the strip's end: the scalar tail finishes the row.
+        quads_from(u, taps, zs, y0, x0, vis, key);
+    }
 }
 
 #[inline(always)]
@@ -475,22 +487,26 @@ fn obscurance_rows<const L: usize, const K: u8>(
     taps: &[SpiralTap],
     zs: &ZPyramid,
     y0: usize,
+    strip: (usize, usize),
     vis: &mut [u8],
     key: &mut [u16],
 ) {
     match u.falloff {
-        0 => obscurance_quad_row::<L, K, 0>(u, taps, zs, y0, vis, key),
-        1 => obscurance_quad_row::<L, K, 1>(u, taps, zs, y0, vis, key),
-        2 => obscurance_quad_row::<L, K, 2>(u, taps, zs, y0, vis, key),
-        _ => obscurance_quad_row::<L, K, 3>(u, taps, zs, y0, vis, key),
+        0 => obscurance_quad_row::<L, K, 0>(u, taps, zs, y0, strip, vis, key),
+        1 => obscurance_quad_row::<L, K, 1>(u, taps, zs, y0, strip, vis, key),
+        2 => obscurance_quad_row::<L, K, 2>(u, taps, zs, y0, strip, vis, key),
+        _ => obscurance_quad_row::<L, K, 3>(u, taps, zs, y0, strip, vis, key),
     }
 }
 
 dispatch! {
-    /// Raw obscurance of one quad row (rows `y0` and `y0 + 1`, whose slices `vis` and `key`
-    /// are, already filled with the background values) with the kernels of `isa`.
+    /// Raw obscurance of the blocks of one quad row (rows `y0` and `y0 + 1`, whose slices
+    /// `vis` and `key` are, already filled with the background values) that start in
+    /// `strip` = [begin, end) (begin on the 16-pixel block grid from the interior's first
+    /// even column), with the kernels of `isa`; the strip where the blocks stop short of its
+    /// end also does the row's scalar tail.
     obscurance_quad_row_fast => obscurance_rows(
-        u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, y0: usize, vis: &mut [u8], key: &mut [u16]
+        u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, y0: usize, strip: (usize, usize), vis: &mut [u8], key: &mut [u16]
     )
 }
 

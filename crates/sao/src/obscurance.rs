@@ -349,24 +349,47 @@ pub fn raw_obscurance_with(
     let g = u.guard_band as usize;
     assert!(2 * g < w && 2 * g < h, "guard band leaves no interior");
     let (y_lo, y_hi) = (g, h - g);
-    visibility
-        .par_chunks_mut(2 * w)
-        .zip(keys.par_chunks_mut(2 * w))
-        .enumerate()
-        .for_each(|(qy, (vis, key))| {
-            vis.fill(255);
-            key.fill(KEY_MAX);
-            let y0 = 2 * qy;
-            let rows = vis.len() / w;
-            if y0 + rows <= y_lo || y0 >= y_hi {
-                return;
-            }
-            if isa != Isa::Reference {
-                return obscurance_quad_row_fast(isa, u, taps, zs, y0, vis, key);
-            }
-            quads_from(u, taps, zs, y0, g & !1, vis, key);
-        });
+    // The fast path runs in column strips, each down the whole image, so that the rows of
+    // every pyramid level that a strip's taps read stay in L2 (at 8K the small radii read a
+    // 130 MB level 0). Strip edges lie on the 16-pixel block grid.
+    let start = g & !1;
+    let strip = if isa == Isa::Reference {
+        usize::MAX
+    } else {
+        OBSCURANCE_STRIP
+    };
+    let mut begin = start;
+    loop {
+        let end = begin.saturating_add(strip);
+        visibility
+            .par_chunks_mut(2 * w)
+            .zip(keys.par_chunks_mut(2 * w))
+            .enumerate()
+            .for_each(|(qy, (vis, key))| {
+                if begin == start {
+                    vis.fill(255);
+                    key.fill(KEY_MAX);
+                }
+                let y0 = 2 * qy;
+                let rows = vis.len() / w;
+                if y0 + rows <= y_lo || y0 >= y_hi {
+                    return;
+                }
+                if isa != Isa::Reference {
+                    return obscurance_quad_row_fast(isa, u, taps, zs, y0, (begin, end), vis, key);
+                }
+                quads_from(u, taps, zs, y0, start, vis, key);
+            });
+        if end >= w - g {
+            break;
+        }
+        begin = end;
+    }
 }
+
+/// Width in pixels of the fast path's column strips (a multiple of 16): one strip up to
+/// 2048 pixels wide, four at 7680.
+const OBSCURANCE_STRIP: usize = 2048;
 
 #[cfg(test)]
 mod tests {

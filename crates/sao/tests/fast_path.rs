@@ -228,14 +228,23 @@ fn kernels_equal_the_reference_on_small_images_with_wide_blurs() {
     // Blur reaches (radius · stride up to 48 px) as wide as or wider than the image, odd sizes,
     // and rows a SIMD block barely fits.
     let p = Projection::perspective(1.2, 1.0, 0.05, 80.0).unwrap();
-    for (w, h) in [(5, 7), (16, 3), (17, 17), (33, 40), (100, 9)] {
+    // 4133 and 4114 wide: several obscurance strips, the last one partial.
+    for (w, h) in [
+        (5, 7),
+        (16, 3),
+        (17, 17),
+        (33, 40),
+        (100, 9),
+        (4133, 13),
+        (4114, 10),
+    ] {
         let mut rng = Rng(w as u64 * 31 + h as u64);
         let depth: Vec<f32> = (0..w * h).map(|_| 0.5 + rng.next_f32() * 2.0).collect();
         for (blur_radius, blur_stride) in [(6, 8), (1, 1), (3, 5)] {
             let s = Settings {
                 blur_radius,
                 blur_stride,
-                guard_band: 0,
+                guard_band: (w % 5).min((h - 1) / 2) as u32,
                 ..Settings::pc()
             };
             assert_all_paths_equal(
