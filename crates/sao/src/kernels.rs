@@ -104,14 +104,17 @@ const AVX512: u8 = 2;
 macro_rules! dispatch {
     ($(#[$doc:meta])* $name:ident => $kernel:ident($($arg:ident: $ty:ty),*)) => {
         $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
         pub fn $name(isa: Isa, $($arg: $ty),*) {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2")]
+            #[allow(clippy::too_many_arguments)]
             fn avx2($($arg: $ty),*) {
                 $kernel::<8, AVX2>($($arg),*)
             }
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+            #[allow(clippy::too_many_arguments)]
             fn avx512($($arg: $ty),*) {
                 $kernel::<16, AVX512>($($arg),*)
             }
