@@ -200,8 +200,7 @@ dispatch! {
 struct Levels {
     offset: [u32; 8],
     width: [i32; 8],
-    height: [i32; 8],
-    /// `width − 1` and `height − 1`: the clamp's bounds.
+    /// The last column and row, `width − 1` and `height − 1`: the clamp's bounds.
     last_x: [i32; 8],
     last_y: [i32; 8],
     sources_base: u32,
@@ -212,17 +211,16 @@ impl Levels {
         let mut l = Levels {
             offset: [0; 8],
             width: [1; 8],
-            height: [1; 8],
             last_x: [0; 8],
             last_y: [0; 8],
             sources_base: zs.offset(1) as u32,
         };
         for m in 0..Z_LEVELS {
             l.offset[m] = zs.offset(m) as u32;
-            l.width[m] = zs.size(m).0 as i32;
-            l.height[m] = zs.size(m).1 as i32;
-            l.last_x[m] = l.width[m] - 1;
-            l.last_y[m] = l.height[m] - 1;
+            let (w, h) = zs.size(m);
+            l.width[m] = w as i32;
+            l.last_x[m] = w as i32 - 1;
+            l.last_y[m] = h as i32 - 1;
         }
         l
     }
@@ -262,9 +260,9 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
             let px = p.x + l as i32 + tap_offset(ss_r * dir_x);
             let py = p.y + tap_offset(ss_r * dir_y);
             let m = if use_mip { mip_level(ss_r) } else { 0 };
-            let (lw, lh) = (levels.width[m], levels.height[m]);
-            let mx = (px >> m).clamp(0, lw - 1);
-            let my = (py >> m).clamp(0, lh - 1);
+            let lw = levels.width[m];
+            let mx = (px >> m).clamp(0, levels.last_x[m]);
+            let my = (py >> m).clamp(0, levels.last_y[m]);
             let idx = levels.offset[m] as usize + (my * lw + mx) as usize;
             let zq = all[idx];
             let (sx, sy) = if m == 0 {
@@ -440,43 +438,41 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
         return;
     }
     let mut x0 = start.max(begin);
-    {
-        while x0 + L <= w && x0 < x_hi && x0 < end {
-            let a = match K {
+    while x0 + L <= w && x0 < x_hi && x0 < end {
+        let a = match K {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected, L = 16);
+            // the block lies inside the image (x0 + L ≤ w, y0 + 1 < h).
+            AVX512 => unsafe { x86::quad_rows_avx512::<L, FALLOFF>(u, taps, zs, &levels, x0, y0) },
+            _ => quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0),
+        };
+        let inside = x0 >= x_lo && x0 + L <= x_hi && y0 >= y_lo && y0 + 2 <= y_hi;
+        for (dy, row) in a.iter().enumerate() {
+            if inside {
+                // The whole block is interior: store lane-wise (background keeps 255/65535).
+                let at = dy * w + x0;
+                let zs_row: &[f32; L] = z0[(y0 + dy) * w + x0..][..L].try_into().expect("L depths");
+                let vis_row: &mut [u8; L] = (&mut vis[at..at + L]).try_into().expect("L values");
+                let key_row: &mut [u16; L] = (&mut key[at..at + L]).try_into().expect("L keys");
                 #[cfg(target_arch = "x86_64")]
-                // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected, L = 16);
-                // the block lies inside the image (x0 + L ≤ w, y0 + 1 < h).
-                AVX512 => unsafe { x86::quad_rows_avx512::<L, FALLOFF>(u, taps, zs, &levels, x0, y0) },
-                _ => quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0),
-            };
-            let inside = x0 >= x_lo && x0 + L <= x_hi && y0 >= y_lo && y0 + 2 <= y_hi;
-            for (dy, row) in a.iter().enumerate() {
-                if inside {
-                    // The whole block is interior: store lane-wise (background keeps 255/65535).
-                    let at = dy * w + x0;
-                    let zs_row: &[f32; L] = z0[(y0 + dy) * w + x0..][..L].try_into().expect("L depths");
-                    let vis_row: &mut [u8; L] = (&mut vis[at..at + L]).try_into().expect("L values");
-                    let key_row: &mut [u16; L] = (&mut key[at..at + L]).try_into().expect("L keys");
-                    #[cfg(target_arch = "x86_64")]
-                    if K == AVX512 {
-                        // SAFETY: as above; the rows hold L values each.
-                        unsafe { x86::store_block_avx512::<L>(row, zs_row, u.key_far_z, vis_row, key_row) };
-                        continue;
-                    }
-                    for l in 0..L {
-                        let background = zs_row[l] <= BACKGROUND_Z;
-                        let (v, k) = (pack_visibility(row[l]), pack_key(zs_row[l], u.key_far_z));
-                        vis_row[l] = if background { 255 } else { v };
-                        key_row[l] = if background { KEY_MAX } else { k };
-                    }
-                } else {
-                    for (l, &al) in row.iter().enumerate() {
-                        store_pixel(u, zs, y0, (x0 + l, dy), al, vis, key);
-                    }
+                if K == AVX512 {
+                    // SAFETY: as above; the rows hold L values each.
+                    unsafe { x86::store_block_avx512::<L>(row, zs_row, u.key_far_z, vis_row, key_row) };
+                    continue;
+                }
+                for l in 0..L {
+                    let background = zs_row[l] <= BACKGROUND_Z;
+                    let (v, k) = (pack_visibility(row[l]), pack_key(zs_row[l], u.key_far_z));
+                    vis_row[l] = if background { 255 } else { v };
+                    key_row[l] = if background { KEY_MAX } else { k };
+                }
+            } else {
+                for (l, &al) in row.iter().enumerate() {
+                    store_pixel(u, zs, y0, (x0 + l, dy), al, vis, key);
                 }
             }
-            x0 += L;
         }
+        x0 += L;
     }
     if x0 < end {
         // Blocks stopped short of the strip's end: the scalar tail finishes the row.
@@ -787,10 +783,11 @@ mod x86 {
         let turn = _mm512_set1_ps(TURN_TO_RADIANS);
         let sign = _mm512_set1_epi32(i32::MIN);
         let bg_z = _mm512_set1_ps(BACKGROUND_Z);
+        let background = z.map(|z| _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z, bg_z));
         let mut a = [one; 2];
         for r in 0..2 {
             let y = (y0 + r) as u32;
-            if _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z[r], bg_z) == 0xFFFF {
+            if background[r] == 0xFFFF {
                 // All background (sky): the taps' sums would be replaced by 1 anyway.
                 continue;
             }
@@ -882,8 +879,7 @@ mod x86 {
                 _mm512_sub_ps(one, _mm512_mul_ps(sum, _mm512_set1_ps(u.obscurance_scale))),
                 zero,
             );
-            let background = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z[r], bg_z);
-            a[r] = _mm512_mask_blend_ps(background, visible, one);
+            a[r] = _mm512_mask_blend_ps(background[r], visible, one);
         }
         if u.flags & FLAG_QUAD_FILTER != 0 {
             let max_dz = _mm512_set1_ps(QUAD_FILTER_MAX_DZ);
@@ -906,9 +902,13 @@ mod x86 {
         }
         let mut out = [[0.0f32; L]; 2];
         for r in 0..2 {
-            let background = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z[r], bg_z);
             // SAFETY: `out[r]` holds 16 f32.
-            unsafe { _mm512_storeu_ps(out[r].as_mut_ptr(), _mm512_mask_blend_ps(background, a[r], one)) };
+            unsafe {
+                _mm512_storeu_ps(
+                    out[r].as_mut_ptr(),
+                    _mm512_mask_blend_ps(background[r], a[r], one),
+                )
+            };
         }
         out
     }
@@ -981,7 +981,7 @@ mod x86 {
         let widths = tables(&levels.width);
         // (1, width) as 16-bit halves, for `madd_epi16` where every coordinate and width
         // fits in 15 bits.
-        let narrow = levels.width[0] < 1 << 15 && levels.height[0] < 1 << 15;
+        let narrow = levels.width[0] < 1 << 15 && levels.last_y[0] < 1 << 15;
         let row_steps = tables(&levels.width.map(|w| 1 | (w << 16)));
         let last_xs = tables(&levels.last_x);
         let last_ys = tables(&levels.last_y);
@@ -1136,7 +1136,8 @@ mod x86 {
         // SAFETY: 8 i32 are one __m256i.
         let tables = |t: &[i32; 8]| unsafe { _mm256_loadu_si256(t.as_ptr().cast()) };
         let widths = tables(&levels.width);
-        let heights = tables(&levels.height);
+        let last_xs = tables(&levels.last_x);
+        let last_ys = tables(&levels.last_y);
         let offsets = tables(&levels.offset.map(|o| o as i32));
         let base = _mm256_set1_epi32(levels.sources_base as i32);
         let (pi0, pi1, pi2, pi3) = (
@@ -1149,7 +1150,6 @@ mod x86 {
         let use_mip = u.flags & FLAG_USE_MIP != 0;
         let (zero, half, one) = (_mm256_setzero_ps(), _mm256_set1_ps(0.5), _mm256_set1_ps(1.0));
         let izero = _mm256_setzero_si256();
-        let ione = _mm256_set1_epi32(1);
         let exp_mask = _mm256_set1_epi32(0xFF);
         let exp_bias = _mm256_set1_epi32(127 + LOG_MAX_OFFSET);
         let max_mip = _mm256_set1_epi32(MAX_MIP_LEVEL as i32);
@@ -1183,14 +1183,13 @@ mod x86 {
                 izero
             };
             let lw = _mm256_permutevar8x32_epi32(widths, m);
-            let lh = _mm256_permutevar8x32_epi32(heights, m);
             let mx = _mm256_min_epi32(
                 _mm256_max_epi32(_mm256_srav_epi32(px, m), izero),
-                _mm256_sub_epi32(lw, ione),
+                _mm256_permutevar8x32_epi32(last_xs, m),
             );
             let my = _mm256_min_epi32(
                 _mm256_max_epi32(_mm256_srav_epi32(py, m), izero),
-                _mm256_sub_epi32(lh, ione),
+                _mm256_permutevar8x32_epi32(last_ys, m),
             );
             let idx = _mm256_add_epi32(
                 _mm256_permutevar8x32_epi32(offsets, m),
