@@ -104,8 +104,8 @@ fn uniform_fields() -> [(&'static str, FieldType, usize); 22] {
 
 fn spiral_tap_fields() -> [(&'static str, FieldType, usize); 4] {
     [
-        ("cos", FieldType::F32, offset_of!(SpiralTap, cos)),
-        ("sin", FieldType::F32, offset_of!(SpiralTap, sin)),
+        ("x", FieldType::F32, offset_of!(SpiralTap, x)),
+        ("y", FieldType::F32, offset_of!(SpiralTap, y)),
         ("alpha", FieldType::F32, offset_of!(SpiralTap, alpha)),
         ("_pad", FieldType::F32, offset_of!(SpiralTap, _pad)),
     ]

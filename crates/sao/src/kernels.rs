@@ -6,8 +6,9 @@
 //! (L = 8) and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]). The compiler turns
 //! the lane loops into vector instructions; where it does not do that well (the taps' gathers,
 //! and on AVX-512 the obscurance block set-up and the blur rows) the `x86` module writes the
-//! same operations with intrinsics. Nothing reassociates or fuses floating-point operations,
-//! so every path gives the reference's bits, which the tests check. Pixels a block cannot cover (image edges, odd tails) go through the scalar
+//! same operations with intrinsics. Nothing reassociates floating-point operations, and
+//! multiply-adds are fused exactly where the reference fuses them (`mul_add`), so every path
+//! gives the reference's bits, which the tests check. Pixels a block cannot cover (image edges, odd tails) go through the scalar
 //! functions themselves.
 //!
 //! The only `unsafe` of the crate is here: calling a `#[target_feature]` function after
@@ -25,7 +26,8 @@ use crate::constants::{
 use crate::depth::DepthFormat;
 use crate::key::{pack_key, pack_visibility, unpack_visibility};
 use crate::obscurance::{
-    cos_sin_turns, falloff_kernel, mip_level, quads_from, rotation_turns, store_pixel, tap_offset, SpiralTap,
+    cos_sin_turns, falloff_kernel, mip_level, quads_from, rotation_turns, store_pixel, tap_dots, tap_offset,
+    SpiralTap,
 };
 use crate::pyramid::ZPyramid;
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -71,10 +73,13 @@ impl Isa {
         match self {
             Isa::Reference | Isa::Portable => true,
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Isa::Avx2 => {
+                std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+            }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => {
                 std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("fma")
                     && std::arch::is_x86_feature_detected!("avx512bw")
                     && std::arch::is_x86_feature_detected!("avx512cd")
                     && std::arch::is_x86_feature_detected!("avx512dq")
@@ -107,13 +112,13 @@ macro_rules! dispatch {
         #[allow(clippy::too_many_arguments)]
         pub fn $name(isa: Isa, $($arg: $ty),*) {
             #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2")]
+            #[target_feature(enable = "avx2,fma")]
             #[allow(clippy::too_many_arguments)]
             fn avx2($($arg: $ty),*) {
                 $kernel::<8, AVX2>($($arg),*)
             }
             #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+            #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
             #[allow(clippy::too_many_arguments)]
             fn avx512($($arg: $ty),*) {
                 $kernel::<16, AVX512>($($arg),*)
@@ -203,6 +208,14 @@ struct Levels {
     /// The last column and row, `width − 1` and `height − 1`: the clamp's bounds.
     last_x: [i32; 8],
     last_y: [i32; 8],
+    /// `last_x | last_y << 16`, the clamp's bounds as 16-bit halves.
+    last_xy: [i32; 8],
+    /// `1 | width << 16`: (1, width) as 16-bit halves, for a multiply-add of (x, y).
+    row_steps: [i32; 8],
+    /// Every side below 2¹⁵, so that texel coordinates and widths fit in i16.
+    narrow: bool,
+    /// Every side at most 2¹⁴: tap coordinates within ±2¹⁴ of a pixel fit in i16.
+    packable: bool,
     sources_base: u32,
 }
 
@@ -213,6 +226,10 @@ impl Levels {
             width: [1; 8],
             last_x: [0; 8],
             last_y: [0; 8],
+            last_xy: [0; 8],
+            row_steps: [1 | 1 << 16; 8],
+            narrow: false,
+            packable: false,
             sources_base: zs.offset(1) as u32,
         };
         for m in 0..Z_LEVELS {
@@ -221,7 +238,12 @@ impl Levels {
             l.width[m] = w as i32;
             l.last_x[m] = w as i32 - 1;
             l.last_y[m] = h as i32 - 1;
+            l.last_xy[m] = l.last_x[m] | l.last_y[m] << 16;
+            l.row_steps[m] = 1 | (w as i32) << 16;
         }
+        let (w, h) = zs.size(0);
+        l.narrow = w < 1 << 15 && h < 1 << 15;
+        l.packable = w <= 1 << 14 && h <= 1 << 14;
         l
     }
 }
@@ -230,8 +252,9 @@ impl Levels {
 struct TapLanes<const L: usize> {
     x: i32,
     y: i32,
-    cos_phi: [f32; L],
-    sin_phi: [f32; L],
+    /// disk·cos φ and disk·sin φ: the pixel's rotation scaled by its disk radius.
+    disk_cos: [f32; L],
+    disk_sin: [f32; L],
     disk: [f32; L],
     c: [[f32; L]; 3],
     n: [[f32; L]; 3],
@@ -246,19 +269,16 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
     levels: &Levels,
     p: &TapLanes<L>,
 ) -> [f32; L] {
-    let pi = u.proj_info;
-    let ortho = u.is_orthographic();
     let use_mip = u.flags & FLAG_USE_MIP != 0;
     let all = zs.all_levels();
     let sources = zs.sources();
     let mut sum = [0.0f32; L];
     for t in taps {
         for l in 0..L {
-            let dir_x = t.cos * p.cos_phi[l] - t.sin * p.sin_phi[l];
-            let dir_y = t.sin * p.cos_phi[l] + t.cos * p.sin_phi[l];
+            let (dc, ds) = (p.disk_cos[l], p.disk_sin[l]);
+            let px = p.x + l as i32 + tap_offset(t.x * dc - t.y * ds);
+            let py = p.y + tap_offset(t.y * dc + t.x * ds);
             let ss_r = t.alpha * p.disk[l];
-            let px = p.x + l as i32 + tap_offset(ss_r * dir_x);
-            let py = p.y + tap_offset(ss_r * dir_y);
             let m = if use_mip { mip_level(ss_r) } else { 0 };
             let lw = levels.width[m];
             let mx = (px >> m).clamp(0, levels.last_x[m]);
@@ -271,15 +291,10 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
                 let packed = sources[idx - levels.sources_base as usize];
                 ((packed & 0xFFFF) as i32, (packed >> 16) as i32)
             };
-            let scale = if ortho { 1.0 } else { zq };
-            let qx = scale * ((sx as f32 + 0.5) * pi[0] + pi[2]);
-            let qy = scale * ((sy as f32 + 0.5) * pi[1] + pi[3]);
-            let vx = qx - p.c[0][l];
-            let vy = qy - p.c[1][l];
-            let vz = zq - p.c[2][l];
-            let vv = vx * vx + vy * vy + vz * vz;
-            let vn = vx * p.n[0][l] + vy * p.n[1][l] + vz * p.n[2][l];
-            sum[l] += falloff_kernel::<FALLOFF>(u, vv, vn);
+            let c = [p.c[0][l], p.c[1][l], p.c[2][l]];
+            let v = u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, zq, c);
+            let (vv, vn_b) = tap_dots(u, v, [p.n[0][l], p.n[1][l], p.n[2][l]]);
+            sum[l] += falloff_kernel::<FALLOFF>(u, vv, vn_b);
         }
     }
     sum
@@ -297,7 +312,6 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
     y0: usize,
 ) -> [[f32; L]; 2] {
     let w = u.width();
-    let pi = u.proj_info;
     let ortho = u.is_orthographic();
     let z0 = zs.level(0);
 
@@ -308,12 +322,11 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
         let row = &z0[(y0 + r) * w + xb..][..L];
         let sy = (y0 + r) as f32 + 0.5;
         for l in 0..L {
-            let zl = row[l];
-            let scale = if ortho { 1.0 } else { zl };
-            z[r][l] = zl;
-            c[r][0][l] = scale * (((xb + l) as f32 + 0.5) * pi[0] + pi[2]);
-            c[r][1][l] = scale * (sy * pi[1] + pi[3]);
-            c[r][2][l] = zl;
+            let q = u.position((xb + l) as f32 + 0.5, sy, row[l]);
+            z[r][l] = row[l];
+            for k in 0..3 {
+                c[r][k][l] = q[k];
+            }
         }
     }
     // Fine derivatives within each quad, and the normals.
@@ -337,8 +350,8 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
         // Normal n = normalize(cross(dy, dx)).
         let mut n = [[0.0f32; L]; 3];
         let mut disk = [0.0f32; L];
-        let mut cos_phi = [0.0f32; L];
-        let mut sin_phi = [0.0f32; L];
+        let mut disk_cos = [0.0f32; L];
+        let mut disk_sin = [0.0f32; L];
         let k_disk = -u.proj_scale * u.radius;
         let ortho_disk = u.proj_scale * u.radius;
         for l in 0..L {
@@ -354,14 +367,14 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             n[2][l] = if ok { n2 / len } else { 1.0 };
             disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] }.min(MAX_DISK_RADIUS);
             let (cp, sp) = cos_sin_turns(rotation_turns((xb + l) as u32, y));
-            cos_phi[l] = cp;
-            sin_phi[l] = sp;
+            disk_cos[l] = disk[l] * cp;
+            disk_sin[l] = disk[l] * sp;
         }
         let lanes = TapLanes::<L> {
             x: xb as i32,
             y: y as i32,
-            cos_phi,
-            sin_phi,
+            disk_cos,
+            disk_sin,
             disk,
             c: c[r],
             n,
@@ -370,7 +383,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             #[cfg(target_arch = "x86_64")]
             // SAFETY: K = AVX512 is only instantiated inside the AVX-512 wrapper of
             // `dispatch!`, which runs only where the features were detected; L = 16 there.
-            AVX512 => unsafe { x86::tap_sums_avx512::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
+            AVX512 => unsafe { x86::tap_sums_avx512::<L, FALLOFF, false>(u, taps, zs, levels, &lanes) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above, for AVX2 and L = 8.
             AVX2 => unsafe { x86::tap_sums_avx2::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
@@ -738,7 +751,7 @@ mod x86 {
     ///
     /// # Safety
     /// The CPU must have AVX-512 F/BW/CD/DQ/VL, and `L` must be 16.
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
     pub(super) unsafe fn quad_rows_avx512<const L: usize, const F: u32>(
         u: &SaoUniforms,
         taps: &[SpiralTap],
@@ -755,6 +768,7 @@ mod x86 {
         let (zero, half, one) = (_mm512_setzero_ps(), _mm512_set1_ps(0.5), _mm512_set1_ps(1.0));
         let lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
         let xs = _mm512_add_epi32(_mm512_set1_epi32(xb as i32), lane);
+        // u.position, unfused.
         let ax = _mm512_add_ps(
             _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(xs), half), _mm512_set1_ps(pi[0])),
             _mm512_set1_ps(pi[2]),
@@ -855,24 +869,30 @@ mod x86 {
             let mut lanes = TapLanes::<L> {
                 x: xb as i32,
                 y: y as i32,
-                cos_phi: [0.0; L],
-                sin_phi: [0.0; L],
+                disk_cos: [0.0; L],
+                disk_sin: [0.0; L],
                 disk: [0.0; L],
                 c: [[0.0; L]; 3],
                 n: [[0.0; L]; 3],
             };
             // SAFETY: each destination holds 16 f32.
             unsafe {
-                _mm512_storeu_ps(lanes.cos_phi.as_mut_ptr(), cos_phi);
-                _mm512_storeu_ps(lanes.sin_phi.as_mut_ptr(), sin_phi);
+                _mm512_storeu_ps(lanes.disk_cos.as_mut_ptr(), _mm512_mul_ps(disk, cos_phi));
+                _mm512_storeu_ps(lanes.disk_sin.as_mut_ptr(), _mm512_mul_ps(disk, sin_phi));
                 _mm512_storeu_ps(lanes.disk.as_mut_ptr(), disk);
                 for k in 0..3 {
                     _mm512_storeu_ps(lanes.c[k].as_mut_ptr(), c[r][k]);
                     _mm512_storeu_ps(lanes.n[k].as_mut_ptr(), n[k]);
                 }
             }
-            // SAFETY: the caller's contract (AVX-512, L = 16).
-            let sum = unsafe { tap_sums_avx512::<L, F>(u, taps, zs, levels, &lanes) };
+            // SAFETY: the caller's contract (AVX-512, L = 16); packed taps only where they fit.
+            let sum = unsafe {
+                if packed_taps_fit(levels, _mm512_reduce_max_ps(disk)) {
+                    tap_sums_avx512::<L, F, true>(u, taps, zs, levels, &lanes)
+                } else {
+                    tap_sums_avx512::<L, F, false>(u, taps, zs, levels, &lanes)
+                }
+            };
             // SAFETY: `sum` holds 16 f32.
             let sum = unsafe { _mm512_loadu_ps(sum.as_ptr()) };
             let visible = _mm512_max_ps(
@@ -913,8 +933,15 @@ mod x86 {
         out
     }
 
+    /// Whether [`tap_sums_avx512`] may pack the taps of pixels whose largest disk radius is
+    /// `disk_max` into 16-bit halves: each offset is at most `disk_max·(1 + 1e-6)` pixels,
+    /// so with sides up to 2¹⁴ every unclamped coordinate stays inside ±2¹⁵.
+    fn packed_taps_fit(levels: &Levels, disk_max: f32) -> bool {
+        levels.packable && disk_max * 1.0001 + 1.0 < (1 << 14) as f32
+    }
+
     /// `round_unit_range` of 16 lanes in [0, 2²³].
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
     fn round_unit_range_avx512(v: __m512) -> __m512i {
         let whole = _mm512_cvttps_epu32(v);
         let fraction = _mm512_sub_ps(v, _mm512_cvtepu32_ps(whole));
@@ -927,7 +954,7 @@ mod x86 {
     ///
     /// # Safety
     /// The CPU must have AVX-512 F/BW/CD/DQ/VL, and `L` must be 16.
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
     pub(super) unsafe fn store_block_avx512<const L: usize>(
         a: &[f32; L],
         z: &[f32; L],
@@ -957,10 +984,15 @@ mod x86 {
 
     /// AVX-512 version of [`super::tap_sums`] for L = 16.
     ///
+    /// With `PACKED` the tap addresses are computed on (x, y) pairs of 16-bit halves: one
+    /// shift, one clamp and one multiply-add per tap for both axes. That is exact only
+    /// where every unclamped tap coordinate fits in i16 and the image's sides in 15 bits,
+    /// which the caller checks per block with [`packed_taps_fit`].
+    ///
     /// # Safety
-    /// The CPU must have AVX-512 F/BW/CD/DQ/VL, and `L` must be 16.
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
-    pub(super) unsafe fn tap_sums_avx512<const L: usize, const F: u32>(
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA, and `L` must be 16.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    pub(super) unsafe fn tap_sums_avx512<const L: usize, const F: u32, const PACKED: bool>(
         u: &SaoUniforms,
         taps: &[SpiralTap],
         zs: &ZPyramid,
@@ -970,23 +1002,21 @@ mod x86 {
         assert_eq!(L, 16);
         // SAFETY (loads and stores below): L = 16 f32 lanes, one __m512.
         let ld = |a: &[f32; L]| unsafe { _mm512_loadu_ps(a.as_ptr()) };
-        let (cos_phi, sin_phi, disk) = (ld(&p.cos_phi), ld(&p.sin_phi), ld(&p.disk));
+        let (disk_cos, disk_sin, disk) = (ld(&p.disk_cos), ld(&p.disk_sin), ld(&p.disk));
         let (cx, cy, cz) = (ld(&p.c[0]), ld(&p.c[1]), ld(&p.c[2]));
         let (nx, ny, nz) = (ld(&p.n[0]), ld(&p.n[1]), ld(&p.n[2]));
         let lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
         let xi = _mm512_add_epi32(_mm512_set1_epi32(p.x), lane);
         let yi = _mm512_set1_epi32(p.y);
+        let xy = _mm512_or_si512(xi, _mm512_slli_epi32::<16>(yi));
         // SAFETY: 8 i32 are one __m256i.
         let tables = |t: &[i32; 8]| _mm512_castsi256_si512(unsafe { _mm256_loadu_si256(t.as_ptr().cast()) });
         let widths = tables(&levels.width);
-        // (1, width) as 16-bit halves, for `madd_epi16` where every coordinate and width
-        // fits in 15 bits.
-        let narrow = levels.width[0] < 1 << 15 && levels.last_y[0] < 1 << 15;
-        let row_steps = tables(&levels.width.map(|w| 1 | (w << 16)));
+        let row_steps = tables(&levels.row_steps);
         let last_xs = tables(&levels.last_x);
         let last_ys = tables(&levels.last_y);
+        let last_xys = tables(&levels.last_xy);
         let offsets = tables(&levels.offset.map(|o| o as i32));
-        let base = _mm512_set1_epi32(levels.sources_base as i32);
         let (pi0, pi1, pi2, pi3) = (
             _mm512_set1_ps(u.proj_info[0]),
             _mm512_set1_ps(u.proj_info[1]),
@@ -995,12 +1025,15 @@ mod x86 {
         );
         let ortho = u.is_orthographic();
         let use_mip = u.flags & FLAG_USE_MIP != 0;
-        let (zero, half, one) = (_mm512_setzero_ps(), _mm512_set1_ps(0.5), _mm512_set1_ps(1.0));
+        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
         let izero = _mm512_setzero_si512();
-        let exp_mask = _mm512_set1_epi32(0xFF);
         let exp_bias = _mm512_set1_epi32(127 + LOG_MAX_OFFSET);
         let max_mip = _mm512_set1_epi32(MAX_MIP_LEVEL as i32);
         let lo16 = _mm512_set1_epi32(0xFFFF);
+        // Bits of 2²³ and the float 2²³ − ½: (2²³ + s) − (2²³ − ½) = s + ½ exactly, for the
+        // 16-bit source coordinates s, in two operations instead of convert and add.
+        let magic = _mm512_set1_epi32(0x4B00_0000);
+        let magic_half = _mm512_set1_ps(8_388_608.0 - 0.5);
         let (r2, inv_r2, bias) = (
             _mm512_set1_ps(u.radius_sq),
             _mm512_set1_ps(u.inv_radius_sq),
@@ -1008,76 +1041,81 @@ mod x86 {
         );
         let eps = _mm512_set1_ps(EPSILON);
         let all = zs.all_levels().as_ptr();
-        let sources = zs.sources().as_ptr();
-        // tap_offset: |ssR·unit| ≤ MAX_DISK_RADIUS·(1 + ε) and is never NaN, so its clamp is
-        // a no-op here and truncation alone gives the same integer.
-        let offset = |v: __m512| _mm512_cvttps_epi32(v);
+        // `sources` from level 1's first texel on: indexed by the same idx as `all`, read
+        // only by lanes with m ≥ 1, whose idx is at least `sources_base`.
+        let sources = zs.sources().as_ptr().wrapping_sub(levels.sources_base as usize);
         let mut sum = zero;
         for t in taps {
-            let (tc, ts, ta) = (
-                _mm512_set1_ps(t.cos),
-                _mm512_set1_ps(t.sin),
-                _mm512_set1_ps(t.alpha),
-            );
-            let dir_x = _mm512_sub_ps(_mm512_mul_ps(tc, cos_phi), _mm512_mul_ps(ts, sin_phi));
-            let dir_y = _mm512_add_ps(_mm512_mul_ps(ts, cos_phi), _mm512_mul_ps(tc, sin_phi));
-            let ss_r = _mm512_mul_ps(ta, disk);
-            let px = _mm512_add_epi32(xi, offset(_mm512_mul_ps(ss_r, dir_x)));
-            let py = _mm512_add_epi32(yi, offset(_mm512_mul_ps(ss_r, dir_y)));
+            let (tx, ty) = (_mm512_set1_ps(t.x), _mm512_set1_ps(t.y));
+            // tap_offset: |offset| ≤ disk·(1 + 1e-6) with disk ≤ MAX_DISK_RADIUS, never NaN;
+            // truncation alone differs from it only past ±2²⁴, where both clamp to the
+            // same edge texel below.
+            let ox = _mm512_cvttps_epi32(_mm512_sub_ps(
+                _mm512_mul_ps(tx, disk_cos),
+                _mm512_mul_ps(ty, disk_sin),
+            ));
+            let oy = _mm512_cvttps_epi32(_mm512_add_ps(
+                _mm512_mul_ps(ty, disk_cos),
+                _mm512_mul_ps(tx, disk_sin),
+            ));
+            let ss_r = _mm512_mul_ps(_mm512_set1_ps(t.alpha), disk);
             let m = if use_mip {
-                let e = _mm512_and_si512(_mm512_srli_epi32::<23>(_mm512_castps_si512(ss_r)), exp_mask);
-                // max(e − bias, 0) as a saturating 16-bit subtraction (e < 256, high halves 0).
+                // ss_r ≥ +0, so the shift leaves the biased exponent alone (no sign bit);
+                // max(e − bias, 0) is a saturating 16-bit subtraction (e < 256).
+                let e = _mm512_srli_epi32::<23>(_mm512_castps_si512(ss_r));
                 _mm512_min_epu32(_mm512_subs_epu16(e, exp_bias), max_mip)
             } else {
                 izero
             };
-            let mx = _mm512_min_epi32(
-                _mm512_max_epi32(_mm512_srav_epi32(px, m), izero),
-                _mm512_permutexvar_epi32(m, last_xs),
-            );
-            let my = _mm512_min_epi32(
-                _mm512_max_epi32(_mm512_srav_epi32(py, m), izero),
-                _mm512_permutexvar_epi32(m, last_ys),
-            );
-            // Level 0 positions are the clamped pixel itself; deeper levels look it up.
-            let own = _mm512_or_si512(mx, _mm512_slli_epi32::<16>(my));
-            let row_major = if narrow {
-                // mx·1 + my·width on the packed pair: one multiply-add of 16-bit halves.
-                _mm512_madd_epi16(own, _mm512_permutexvar_epi32(m, row_steps))
+            // The clamped level-m texel as (x, y) 16-bit halves, and its row-major index.
+            let (own, row_major) = if PACKED {
+                // m in both halves, for the 16-bit shifts.
+                let m2 = _mm512_or_si512(m, _mm512_slli_epi32::<16>(m));
+                let o = _mm512_ternarylogic_epi32::<0xEA>(ox, lo16, _mm512_slli_epi32::<16>(oy));
+                let own = _mm512_min_epi16(
+                    _mm512_max_epi16(_mm512_srav_epi16(_mm512_add_epi16(o, xy), m2), izero),
+                    _mm512_permutexvar_epi32(m, last_xys),
+                );
+                (
+                    own,
+                    _mm512_madd_epi16(own, _mm512_permutexvar_epi32(m, row_steps)),
+                )
             } else {
-                _mm512_add_epi32(_mm512_mullo_epi32(my, _mm512_permutexvar_epi32(m, widths)), mx)
+                let mx = _mm512_min_epi32(
+                    _mm512_max_epi32(_mm512_srav_epi32(_mm512_add_epi32(xi, ox), m), izero),
+                    _mm512_permutexvar_epi32(m, last_xs),
+                );
+                let my = _mm512_min_epi32(
+                    _mm512_max_epi32(_mm512_srav_epi32(_mm512_add_epi32(yi, oy), m), izero),
+                    _mm512_permutexvar_epi32(m, last_ys),
+                );
+                let own = _mm512_or_si512(mx, _mm512_slli_epi32::<16>(my));
+                let row_major = if levels.narrow {
+                    // mx·1 + my·width on the packed pair: one multiply-add of 16-bit halves.
+                    _mm512_madd_epi16(own, _mm512_permutexvar_epi32(m, row_steps))
+                } else {
+                    _mm512_add_epi32(_mm512_mullo_epi32(my, _mm512_permutexvar_epi32(m, widths)), mx)
+                };
+                (own, row_major)
             };
             let idx = _mm512_add_epi32(_mm512_permutexvar_epi32(m, offsets), row_major);
-            // SAFETY: mx < lw and my < lh, so idx lies inside level m of `all`.
+            // SAFETY: the texel lies inside level m, so idx inside `all`.
             let zq = unsafe { _mm512_i32gather_ps::<4>(idx, all.cast()) };
-            let deep = _mm512_cmpgt_epi32_mask(m, izero);
-            // SAFETY: for m ≥ 1, idx − offset(1) indexes `sources` (levels 1..=5).
-            let packed = unsafe {
-                _mm512_mask_i32gather_epi32::<4>(own, deep, _mm512_sub_epi32(idx, base), sources.cast())
-            };
-            let sx = _mm512_cvtepi32_ps(_mm512_and_si512(packed, lo16));
-            let sy = _mm512_cvtepi32_ps(_mm512_srli_epi32::<16>(packed));
+            // Level 0 positions are the clamped pixel itself; deeper levels look it up.
+            let deep = _mm512_test_epi32_mask(m, m);
+            // SAFETY: lanes with m ≥ 1 read sources[idx − offset(1)], inside levels 1..=5.
+            let source = unsafe { _mm512_mask_i32gather_epi32::<4>(own, deep, idx, sources.cast()) };
+            let sx = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xEA>(source, lo16, magic));
+            let sy = _mm512_castsi512_ps(_mm512_or_si512(_mm512_srli_epi32::<16>(source), magic));
+            // u.tap_vector and tap_dots.
+            let ax = _mm512_fmadd_ps(_mm512_sub_ps(sx, magic_half), pi0, pi2);
+            let ay = _mm512_fmadd_ps(_mm512_sub_ps(sy, magic_half), pi1, pi3);
             let scale = if ortho { one } else { zq };
-            let qx = _mm512_mul_ps(
-                scale,
-                _mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(sx, half), pi0), pi2),
-            );
-            let qy = _mm512_mul_ps(
-                scale,
-                _mm512_add_ps(_mm512_mul_ps(_mm512_add_ps(sy, half), pi1), pi3),
-            );
-            let vx = _mm512_sub_ps(qx, cx);
-            let vy = _mm512_sub_ps(qy, cy);
+            let vx = _mm512_fmsub_ps(ax, scale, cx);
+            let vy = _mm512_fmsub_ps(ay, scale, cy);
             let vz = _mm512_sub_ps(zq, cz);
-            let vv = _mm512_add_ps(
-                _mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)),
-                _mm512_mul_ps(vz, vz),
-            );
-            let vn = _mm512_add_ps(
-                _mm512_add_ps(_mm512_mul_ps(vx, nx), _mm512_mul_ps(vy, ny)),
-                _mm512_mul_ps(vz, nz),
-            );
-            let vn_b = _mm512_sub_ps(vn, bias);
+            let vv = _mm512_fmadd_ps(vx, vx, _mm512_fmadd_ps(vy, vy, _mm512_mul_ps(vz, vz)));
+            let vn_b = _mm512_fmadd_ps(vx, nx, _mm512_fmadd_ps(vy, ny, _mm512_fmsub_ps(vz, nz, bias)));
             // max(x, 0) returns 0 for NaN, as f32::max(x, 0.0) does.
             let f = match F {
                 0 => {
@@ -1117,7 +1155,7 @@ mod x86 {
     ///
     /// # Safety
     /// The CPU must have AVX2, and `L` must be 8.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32>(
         u: &SaoUniforms,
         taps: &[SpiralTap],
@@ -1128,7 +1166,7 @@ mod x86 {
         assert_eq!(L, 8);
         // SAFETY (loads and stores below): L = 8 f32 lanes, one __m256.
         let ld = |a: &[f32; L]| unsafe { _mm256_loadu_ps(a.as_ptr()) };
-        let (cos_phi, sin_phi, disk) = (ld(&p.cos_phi), ld(&p.sin_phi), ld(&p.disk));
+        let (disk_cos, disk_sin, disk) = (ld(&p.disk_cos), ld(&p.disk_sin), ld(&p.disk));
         let (cx, cy, cz) = (ld(&p.c[0]), ld(&p.c[1]), ld(&p.c[2]));
         let (nx, ny, nz) = (ld(&p.n[0]), ld(&p.n[1]), ld(&p.n[2]));
         let xi = _mm256_add_epi32(_mm256_set1_epi32(p.x), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
@@ -1150,7 +1188,6 @@ mod x86 {
         let use_mip = u.flags & FLAG_USE_MIP != 0;
         let (zero, half, one) = (_mm256_setzero_ps(), _mm256_set1_ps(0.5), _mm256_set1_ps(1.0));
         let izero = _mm256_setzero_si256();
-        let exp_mask = _mm256_set1_epi32(0xFF);
         let exp_bias = _mm256_set1_epi32(127 + LOG_MAX_OFFSET);
         let max_mip = _mm256_set1_epi32(MAX_MIP_LEVEL as i32);
         let lo16 = _mm256_set1_epi32(0xFFFF);
@@ -1166,18 +1203,25 @@ mod x86 {
         let offset = |v: __m256| _mm256_cvttps_epi32(v);
         let mut sum = zero;
         for t in taps {
-            let (tc, ts, ta) = (
-                _mm256_set1_ps(t.cos),
-                _mm256_set1_ps(t.sin),
-                _mm256_set1_ps(t.alpha),
+            let (tx, ty) = (_mm256_set1_ps(t.x), _mm256_set1_ps(t.y));
+            let px = _mm256_add_epi32(
+                xi,
+                offset(_mm256_sub_ps(
+                    _mm256_mul_ps(tx, disk_cos),
+                    _mm256_mul_ps(ty, disk_sin),
+                )),
             );
-            let dir_x = _mm256_sub_ps(_mm256_mul_ps(tc, cos_phi), _mm256_mul_ps(ts, sin_phi));
-            let dir_y = _mm256_add_ps(_mm256_mul_ps(ts, cos_phi), _mm256_mul_ps(tc, sin_phi));
-            let ss_r = _mm256_mul_ps(ta, disk);
-            let px = _mm256_add_epi32(xi, offset(_mm256_mul_ps(ss_r, dir_x)));
-            let py = _mm256_add_epi32(yi, offset(_mm256_mul_ps(ss_r, dir_y)));
+            let py = _mm256_add_epi32(
+                yi,
+                offset(_mm256_add_ps(
+                    _mm256_mul_ps(ty, disk_cos),
+                    _mm256_mul_ps(tx, disk_sin),
+                )),
+            );
+            let ss_r = _mm256_mul_ps(_mm256_set1_ps(t.alpha), disk);
             let m = if use_mip {
-                let e = _mm256_and_si256(_mm256_srli_epi32::<23>(_mm256_castps_si256(ss_r)), exp_mask);
+                // ss_r ≥ +0: no sign bit above the exponent.
+                let e = _mm256_srli_epi32::<23>(_mm256_castps_si256(ss_r));
                 _mm256_min_epi32(_mm256_max_epi32(_mm256_sub_epi32(e, exp_bias), izero), max_mip)
             } else {
                 izero
@@ -1205,27 +1249,15 @@ mod x86 {
             };
             let sx = _mm256_cvtepi32_ps(_mm256_and_si256(packed, lo16));
             let sy = _mm256_cvtepi32_ps(_mm256_srli_epi32::<16>(packed));
+            // u.tap_vector and tap_dots.
+            let ax = _mm256_fmadd_ps(_mm256_add_ps(sx, half), pi0, pi2);
+            let ay = _mm256_fmadd_ps(_mm256_add_ps(sy, half), pi1, pi3);
             let scale = if ortho { one } else { zq };
-            let qx = _mm256_mul_ps(
-                scale,
-                _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(sx, half), pi0), pi2),
-            );
-            let qy = _mm256_mul_ps(
-                scale,
-                _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(sy, half), pi1), pi3),
-            );
-            let vx = _mm256_sub_ps(qx, cx);
-            let vy = _mm256_sub_ps(qy, cy);
+            let vx = _mm256_fmsub_ps(ax, scale, cx);
+            let vy = _mm256_fmsub_ps(ay, scale, cy);
             let vz = _mm256_sub_ps(zq, cz);
-            let vv = _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(vx, vx), _mm256_mul_ps(vy, vy)),
-                _mm256_mul_ps(vz, vz),
-            );
-            let vn = _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(vx, nx), _mm256_mul_ps(vy, ny)),
-                _mm256_mul_ps(vz, nz),
-            );
-            let vn_b = _mm256_sub_ps(vn, bias);
+            let vv = _mm256_fmadd_ps(vx, vx, _mm256_fmadd_ps(vy, vy, _mm256_mul_ps(vz, vz)));
+            let vn_b = _mm256_fmadd_ps(vx, nx, _mm256_fmadd_ps(vy, ny, _mm256_fmsub_ps(vz, nz, bias)));
             let f = match F {
                 0 => {
                     let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
@@ -1268,7 +1300,7 @@ mod x86 {
     /// # Safety
     /// The CPU must have AVX-512 F/BW/CD/DQ/VL.
     #[allow(clippy::too_many_arguments)]
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
     pub(super) unsafe fn blur_blocks_avx512<O: BlurOutput>(
         vis: &[u8],
         keys: &[u16],
@@ -1348,7 +1380,7 @@ mod x86 {
 
     /// Stores 16 blurred visibilities as `O`.
     #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
     fn store<O: BlurOutput>(dst: &mut [O], v: __m512) {
         if O::PACKED {
             let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
@@ -1368,7 +1400,7 @@ mod x86 {
     ///
     /// # Safety
     /// The CPU must have AVX-512 F/BW/CD/DQ/VL.
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
     pub(super) unsafe fn pack_row_avx512(src: &[f32], dst: &mut [u8]) -> usize {
         let mut done = 0;
         for (o, v) in dst.chunks_exact_mut(16).zip(src.chunks_exact(16)) {
@@ -1385,7 +1417,7 @@ mod x86 {
     }
 
     /// `pack_visibility` of 16 lanes, as 16 bytes.
-    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
     fn pack_visibility_avx512(a: __m512) -> __m128i {
         let clamped = _mm512_min_ps(_mm512_max_ps(a, _mm512_setzero_ps()), _mm512_set1_ps(1.0));
         _mm512_cvtepi32_epi8(round_unit_range_avx512(_mm512_mul_ps(
@@ -1398,7 +1430,7 @@ mod x86 {
     ///
     /// # Safety
     /// The CPU must have AVX2, `L` must be 8.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn blur_block_avx2<const L: usize>(
         vis: &[u8],
         keys: &[u16],

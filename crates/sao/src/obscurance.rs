@@ -18,6 +18,13 @@
 //! and border taps see the edge pixels. Tap directions, radii, mip selection and the z read
 //! are exactly DESIGN's; the position moves by less than 2^m pixels.
 //!
+//! **Rounding.** The tap offsets are `(α cos θ, α sin θ)` rotated by the pixel's
+//! `disk·(cos φ, sin φ)` (the same product as DESIGN's `ssR·unit`, associated so that the
+//! disk scales once per pixel), unfused. The tap vector `v = Q − C` and the dot products
+//! `v·v`, `v·n − β` are chains of fused multiply-adds ([`SaoUniforms::tap_vector`],
+//! [`tap_dots`]): fewer roundings, and a third fewer instructions in the SIMD tap loop. Only
+//! continuous terms are fused, so a GPU that rounds otherwise stays within a step.
+//!
 //! This module is the plain scalar reference path: every other path must equal it.
 
 use rayon::prelude::*;
@@ -35,10 +42,10 @@ use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SpiralTap {
-    /// cos(α·τ·2π).
-    pub cos: f32,
-    /// sin(α·τ·2π).
-    pub sin: f32,
+    /// α·cos(α·τ·2π): the tap's x offset as a fraction of the disk radius, unrotated.
+    pub x: f32,
+    /// α·sin(α·τ·2π): the tap's y offset as a fraction of the disk radius, unrotated.
+    pub y: f32,
     /// α = (i + ½)/s: the tap's radius as a fraction of the disk.
     pub alpha: f32,
     /// Padding to 16 bytes.
@@ -53,8 +60,8 @@ pub fn spiral_taps(samples: u32, turns: u32) -> Vec<SpiralTap> {
             let alpha = (i as f64 + 0.5) / samples as f64;
             let angle = alpha * turns as f64 * std::f64::consts::TAU;
             SpiralTap {
-                cos: angle.cos() as f32,
-                sin: angle.sin() as f32,
+                x: (alpha * angle.cos()) as f32,
+                y: (alpha * angle.sin()) as f32,
                 alpha: alpha as f32,
                 _pad: 0.0,
             }
@@ -123,36 +130,46 @@ pub fn tap_offset(offset: f32) -> i32 {
     offset.clamp(-MAX_DISK_RADIUS, MAX_DISK_RADIUS) as i32
 }
 
-/// The falloff kernel `u.falloff` (0 = A … 3 = D) of one tap, before normalisation.
+/// The falloff kernel `u.falloff` (0 = A … 3 = D) of one tap, before normalisation, with
+/// `vv = v·v` and `vn_b = v·n − β` ([`tap_dots`]).
 #[inline(always)]
-pub fn falloff(u: &SaoUniforms, vv: f32, vn: f32) -> f32 {
+pub fn falloff(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
     match u.falloff {
-        0 => falloff_kernel::<0>(u, vv, vn),
-        1 => falloff_kernel::<1>(u, vv, vn),
-        2 => falloff_kernel::<2>(u, vv, vn),
-        _ => falloff_kernel::<3>(u, vv, vn),
+        0 => falloff_kernel::<0>(u, vv, vn_b),
+        1 => falloff_kernel::<1>(u, vv, vn_b),
+        2 => falloff_kernel::<2>(u, vv, vn_b),
+        _ => falloff_kernel::<3>(u, vv, vn_b),
     }
 }
 
-/// Falloff kernel `F` (0 = A … 3 = D) of a tap with `vv = v·v`, `vn = v·n` (the slides'
-/// "Falloff Kernel" code).
+/// Falloff kernel `F` (0 = A … 3 = D) of a tap with `vv = v·v` and `vn_b = v·n − β` (the
+/// slides' "Falloff Kernel" code, whose `vn − bias` is `vn_b` here).
 #[inline(always)]
-pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn: f32) -> f32 {
+pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
     match F {
         0 => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
-            inside * ((vn - u.bias) / (EPSILON + vv)).max(0.0) * u.radius_sq * 0.6
+            inside * (vn_b / (EPSILON + vv)).max(0.0) * u.radius_sq * 0.6
         }
         1 => {
             let f = (u.radius_sq - vv).max(0.0);
-            f * f * f * ((vn - u.bias) / (EPSILON + vv)).max(0.0)
+            f * f * f * (vn_b / (EPSILON + vv)).max(0.0)
         }
-        2 => 4.0 * (1.0 - vv * u.inv_radius_sq).max(0.0) * (vn - u.bias).max(0.0),
+        2 => 4.0 * (1.0 - vv * u.inv_radius_sq).max(0.0) * vn_b.max(0.0),
         _ => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
-            2.0 * inside * (vn - u.bias).max(0.0)
+            2.0 * inside * vn_b.max(0.0)
         }
     }
+}
+
+/// `(v·v, v·n − β)` of a tap vector v, each one chain of fused multiply-adds from z
+/// inwards: `vx·vx + (vy·vy + vz·vz)` and `vx·nx + (vy·ny + (vz·nz − β))`.
+#[inline(always)]
+pub fn tap_dots(u: &SaoUniforms, v: [f32; 3], n: [f32; 3]) -> (f32, f32) {
+    let vv = v[0].mul_add(v[0], v[1].mul_add(v[1], v[2] * v[2]));
+    let vn_b = v[0].mul_add(n[0], v[1].mul_add(n[1], v[2].mul_add(n[2], -u.bias)));
+    (vv, vn_b)
 }
 
 #[inline(always)]
@@ -201,21 +218,24 @@ pub fn pixel_visibility(
 ) -> f32 {
     let disk = u.disk_radius(c[2]);
     let (cos_phi, sin_phi) = cos_sin_turns(rotation_turns(x as u32, y as u32));
+    // ssR·(cos(θ + φ), sin(θ + φ)) is (α cos θ, α sin θ) rotated by φ and scaled by the
+    // disk: the disk scales the rotation once per pixel. Not fused: a tap's texel is a
+    // discontinuous function of these products, and a GPU that does not fuse (Mesa's
+    // lavapipe) then picks the very same texels.
+    let (disk_cos, disk_sin) = (disk * cos_phi, disk * sin_phi);
     let use_mip = u.flags & FLAG_USE_MIP != 0;
     let mut sum = 0.0f32;
     for t in taps {
-        let dir_x = t.cos * cos_phi - t.sin * sin_phi;
-        let dir_y = t.sin * cos_phi + t.cos * sin_phi;
+        let px = x + tap_offset(t.x * disk_cos - t.y * disk_sin);
+        let py = y + tap_offset(t.y * disk_cos + t.x * disk_sin);
         let ss_r = t.alpha * disk;
-        let px = x + tap_offset(ss_r * dir_x);
-        let py = y + tap_offset(ss_r * dir_y);
         let m = if use_mip { mip_level(ss_r) } else { 0 };
         let (mx, my) = (px >> m, py >> m);
         let z = zs.fetch(m, mx, my);
         let (sx, sy) = zs.source_pixel(m, mx, my);
-        let q = u.position(sx as f32 + 0.5, sy as f32 + 0.5, z);
-        let v = sub(q, c);
-        sum += falloff(u, dot(v, v), dot(v, n));
+        let v = u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, z, c);
+        let (vv, vn_b) = tap_dots(u, v, n);
+        sum += falloff(u, vv, vn_b);
     }
     (1.0 - sum * u.obscurance_scale).max(0.0)
 }
@@ -439,10 +459,10 @@ mod tests {
         assert_eq!(taps.len(), 11);
         assert!((taps[0].alpha - 0.5 / 11.0).abs() < 1e-7);
         let angle = (5.5f64 / 11.0) * 3.0 * std::f64::consts::TAU; // 3π
-        assert!((taps[5].cos as f64 - angle.cos()).abs() < 1e-6);
-        assert!((taps[5].sin as f64 - angle.sin()).abs() < 1e-6);
+        assert!((taps[5].x as f64 - 0.5 * angle.cos()).abs() < 1e-6);
+        assert!((taps[5].y as f64 - 0.5 * angle.sin()).abs() < 1e-6);
         for t in &taps {
-            assert!(((t.cos * t.cos + t.sin * t.sin) - 1.0).abs() < 1e-6);
+            assert!(((t.x * t.x + t.y * t.y).sqrt() - t.alpha).abs() < 1e-6);
         }
     }
 
@@ -478,10 +498,11 @@ mod tests {
                 8,
                 crate::DepthFormat::Window,
             );
-            assert_eq!(falloff(&u, 1.01, 1.0), 0.0, "{f:?} outside r");
-            assert_eq!(falloff(&u, 0.25, 0.01), 0.0, "{f:?} below bias");
-            assert!(falloff(&u, 0.25, 0.5) > 0.0, "{f:?} inside");
-            assert_eq!(falloff(&u, 1e12, 1e6), 0.0, "{f:?} background tap");
+            let b = u.bias;
+            assert_eq!(falloff(&u, 1.01, 1.0 - b), 0.0, "{f:?} outside r");
+            assert_eq!(falloff(&u, 0.25, 0.01 - b), 0.0, "{f:?} below bias");
+            assert!(falloff(&u, 0.25, 0.5 - b) > 0.0, "{f:?} inside");
+            assert_eq!(falloff(&u, 1e12, 1e6 - b), 0.0, "{f:?} background tap");
         }
     }
 }

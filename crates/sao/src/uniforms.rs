@@ -140,7 +140,11 @@ impl SaoUniforms {
         self.flags & FLAG_ORTHOGRAPHIC != 0
     }
 
-    /// View-space position of screen point (sx, sy) at camera-space z.
+    /// View-space position of screen point (sx, sy) at camera-space z: a pixel's C.
+    ///
+    /// Not fused: C's fine derivatives give the normal, and where they are nearly parallel
+    /// (a pixel between much nearer neighbours) the normal is rounding noise; a GPU that
+    /// does not fuse (Mesa's lavapipe) then still sees the same bits.
     #[inline(always)]
     pub fn position(&self, sx: f32, sy: f32, z: f32) -> [f32; 3] {
         let pi = self.proj_info;
@@ -151,6 +155,18 @@ impl SaoUniforms {
         } else {
             [z * x, z * y, z]
         }
+    }
+
+    /// `v = Q − C` for the tap Q at screen point (sx, sy) and camera-space z, in fused
+    /// multiply-adds: `(sx·projInfo.x + projInfo.z)·z − C.x` as two (orthographic: one and
+    /// an exact subtraction), likewise y. v feeds only continuous terms of the estimator,
+    /// so a GPU that rounds differently moves a visibility by at most a step.
+    #[inline(always)]
+    pub fn tap_vector(&self, sx: f32, sy: f32, z: f32, c: [f32; 3]) -> [f32; 3] {
+        let pi = self.proj_info;
+        let (x, y) = (sx.mul_add(pi[0], pi[2]), sy.mul_add(pi[1], pi[3]));
+        let scale = if self.is_orthographic() { 1.0 } else { z };
+        [x.mul_add(scale, -c[0]), y.mul_add(scale, -c[1]), z - c[2]]
     }
 
     /// Screen radius in pixels of the world radius at camera-space z (`ssDiskRadius`), at most

@@ -56,7 +56,8 @@ fn fetch_z0(p: vec2<i32>) -> f32 {
     return textureLoad(z_pyramid, clamp(p, vec2<i32>(0), vec2<i32>(u.size) - 1), 0).x;
 }
 
-// View-space position of screen point s at camera-space z (SaoUniforms::position).
+// View-space position of screen point s at camera-space z, a pixel's C (SaoUniforms::position,
+// unfused: the normal comes from its derivatives).
 fn position(sx: f32, sy: f32, z: f32) -> vec3<f32> {
     let x = sx * u.proj_info.x + u.proj_info.z;
     let y = sy * u.proj_info.y + u.proj_info.w;
@@ -64,6 +65,17 @@ fn position(sx: f32, sy: f32, z: f32) -> vec3<f32> {
         return vec3<f32>(x, y, z);
     }
     return vec3<f32>(z * x, z * y, z);
+}
+
+// v = Q − C for the tap at screen point s and z, in fused multiply-adds
+// (SaoUniforms::tap_vector).
+fn tap_vector(sx: f32, sy: f32, z: f32, c: vec3<f32>) -> vec3<f32> {
+    let a = vec2<f32>(fma(sx, u.proj_info.x, u.proj_info.z), fma(sy, u.proj_info.y, u.proj_info.w));
+    var scale = z;
+    if (u.flags & FLAG_ORTHOGRAPHIC) != 0u {
+        scale = 1.0;
+    }
+    return vec3<f32>(fma(a.x, scale, -c.x), fma(a.y, scale, -c.y), z - c.z);
 }
 
 fn dot3(a: vec3<f32>, b: vec3<f32>) -> f32 {
@@ -112,22 +124,23 @@ fn cos_sin_turns(turns: u32) -> vec2<f32> {
     }
 }
 
-fn falloff(vv: f32, vn: f32) -> f32 {
+// The falloff kernel with vv = v·v and vn_b = v·n − β (sao::obscurance::falloff_kernel).
+fn falloff(vv: f32, vn_b: f32) -> f32 {
     switch FALLOFF {
         case FALLOFF_A: {
             let inside = select(0.0, 1.0, vv < u.radius_sq);
-            return inside * max((vn - u.bias) / (EPSILON + vv), 0.0) * u.radius_sq * 0.6;
+            return inside * max(vn_b / (EPSILON + vv), 0.0) * u.radius_sq * 0.6;
         }
         case FALLOFF_B: {
             let f = max(u.radius_sq - vv, 0.0);
-            return f * f * f * max((vn - u.bias) / (EPSILON + vv), 0.0);
+            return f * f * f * max(vn_b / (EPSILON + vv), 0.0);
         }
         case FALLOFF_C: {
-            return 4.0 * max(1.0 - vv * u.inv_radius_sq, 0.0) * max(vn - u.bias, 0.0);
+            return 4.0 * max(1.0 - vv * u.inv_radius_sq, 0.0) * max(vn_b, 0.0);
         }
         default: {
             let inside = select(0.0, 1.0, vv < u.radius_sq);
-            return 2.0 * inside * max(vn - u.bias, 0.0);
+            return 2.0 * inside * max(vn_b, 0.0);
         }
     }
 }
@@ -152,18 +165,15 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
     let ux = u32(x);
     let uy = u32(y);
     let turns = ((3u * ux) ^ (uy + ux * uy)) * HASH_MULTIPLIER;
-    let cs = cos_sin_turns(turns);
-    let cos_phi = cs.x;
-    let sin_phi = cs.y;
+    // The rotation scaled by the disk once per pixel; unfused, as the CPU.
+    let disk_cs = disk * cos_sin_turns(turns);
     let use_mip = (u.flags & FLAG_USE_MIP) != 0u;
     var sum = 0.0;
     for (var i = 0u; i < u.samples; i++) {
         let t = taps[i];
-        let dir_x = t.cos * cos_phi - t.sin * sin_phi;
-        let dir_y = t.sin * cos_phi + t.cos * sin_phi;
+        let px = x + tap_offset(t.x * disk_cs.x - t.y * disk_cs.y);
+        let py = y + tap_offset(t.y * disk_cs.x + t.x * disk_cs.y);
         let ss_r = t.alpha * disk;
-        let px = x + tap_offset(ss_r * dir_x);
-        let py = y + tap_offset(ss_r * dir_y);
         var m = 0u;
         if use_mip {
             m = mip_level(ss_r);
@@ -172,9 +182,11 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         // Q is rebuilt at the centre of the level-0 pixel whose z was read, so every tap is
         // a real surface point (the core crate's departure from DESIGN §3.3, documented in
         // sao::obscurance).
-        let q = position(f32(tap.source.x) + 0.5, f32(tap.source.y) + 0.5, tap.z);
-        let v = q - c;
-        sum += falloff(dot3(v, v), dot3(v, n));
+        let v = tap_vector(f32(tap.source.x) + 0.5, f32(tap.source.y) + 0.5, tap.z, c);
+        // sao::obscurance::tap_dots: fused chains from z inwards.
+        let vv = fma(v.x, v.x, fma(v.y, v.y, v.z * v.z));
+        let vn_b = fma(v.x, n.x, fma(v.y, n.y, fma(v.z, n.z, -u.bias)));
+        sum += falloff(vv, vn_b);
     }
     return max(1.0 - sum * u.obscurance_scale, 0.0);
 }
