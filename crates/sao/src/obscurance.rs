@@ -22,7 +22,7 @@
 //! `disk·(cos φ, sin φ)` (the same product as DESIGN's `ssR·unit`, associated so that the
 //! disk scales once per pixel), unfused. The tap vector `v = Q − C` and the dot products
 //! `v·v`, `v·n − β` are chains of fused multiply-adds ([`SaoUniforms::tap_vector`],
-//! [`tap_dots`]): fewer roundings, and a third fewer instructions in the SIMD tap loop. Only
+//! [`tap_dots`]): fewer roundings and fewer instructions in the SIMD tap loop. Only
 //! continuous terms are fused, so a GPU that rounds otherwise stays within a step.
 //!
 //! This module is the plain scalar reference path: every other path must equal it.
