@@ -55,9 +55,10 @@ pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, 
             Axis::Horizontal => y * w + t,
             Axis::Vertical => t * w + x,
         };
-        let weight = (BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[r.unsigned_abs() as usize])
-            * (1.0 - edge * (keys[j] as f32 - key_c).abs()).max(0.0);
-        sum += weight * visibility[j] as f32;
+        // 1 − edge·|ΔK| and the weighted sum as fused multiply-adds.
+        let keep = (-edge).mul_add((keys[j] as f32 - key_c).abs(), 1.0).max(0.0);
+        let weight = (BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[r.unsigned_abs() as usize]) * keep;
+        sum = weight.mul_add(visibility[j] as f32, sum);
         total += weight;
     }
     sum / 255.0 / (total + BLUR_WEIGHT_EPSILON)

@@ -572,8 +572,8 @@ fn blur_block<const L: usize>(
         let tv = &vis[base..base + L];
         let tk = &keys[base..base + L];
         for l in 0..L {
-            let weight = wk * (1.0 - edge * (tk[l] as f32 - key_c[l]).abs()).max(0.0);
-            sum[l] += weight * tv[l] as f32;
+            let weight = wk * (-edge).mul_add((tk[l] as f32 - key_c[l]).abs(), 1.0).max(0.0);
+            sum[l] = weight.mul_add(tv[l] as f32, sum[l]);
             total[l] += weight;
         }
     }
@@ -1364,9 +1364,9 @@ mod x86 {
                     _mm512_castps_si512(_mm512_sub_ps(unpack_k(tk), kc)),
                     abs_mask,
                 ));
-                let keep = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(edge, diff)), zero);
+                let keep = _mm512_max_ps(_mm512_fnmadd_ps(edge, diff, one), zero);
                 let weight = _mm512_mul_ps(w, keep);
-                sum = _mm512_add_ps(sum, _mm512_mul_ps(weight, tv));
+                sum = _mm512_fmadd_ps(weight, tv, sum);
                 total = _mm512_add_ps(total, weight);
             }
             let mut result = _mm512_div_ps(_mm512_div_ps(sum, v_max), _mm512_add_ps(total, eps));
@@ -1462,9 +1462,9 @@ mod x86 {
         for (&base, &wk) in bases.iter().zip(weights) {
             let (tv, tk) = load(base);
             let diff = _mm256_and_ps(_mm256_sub_ps(unpack_k(tk), kc), abs_mask);
-            let keep = _mm256_max_ps(_mm256_sub_ps(one, _mm256_mul_ps(edge, diff)), zero);
+            let keep = _mm256_max_ps(_mm256_fnmadd_ps(edge, diff, one), zero);
             let weight = _mm256_mul_ps(_mm256_set1_ps(wk), keep);
-            sum = _mm256_add_ps(sum, _mm256_mul_ps(weight, unpack_v(tv)));
+            sum = _mm256_fmadd_ps(weight, unpack_v(tv), sum);
             total = _mm256_add_ps(total, weight);
         }
         let blurred = _mm256_div_ps(

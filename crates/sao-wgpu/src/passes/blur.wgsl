@@ -56,8 +56,9 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
     for (var r = -radius; r <= radius; r++) {
         let t = clamp(p + axis * (r * stride), vec2<i32>(0), last);
         let tap = load_texel(t);
-        let weight = (BLUR_WEIGHT_FLOOR + gauss[abs(r)]) * max(1.0 - edge * abs(f32(tap.key) - key_c), 0.0);
-        sum += weight * f32(tap.visibility);
+        // Fused as the CPU's: 1 − edge·|ΔK| and the weighted sum.
+        let weight = (BLUR_WEIGHT_FLOOR + gauss[abs(r)]) * max(fma(-edge, abs(f32(tap.key) - key_c), 1.0), 0.0);
+        sum = fma(weight, f32(tap.visibility), sum);
         total += weight;
     }
     return sum / 255.0 / (total + BLUR_WEIGHT_EPSILON);
