@@ -66,6 +66,9 @@ pub const SPIRAL_TURNS: [u32; MAX_SAMPLES as usize] = [
 /// Largest bilateral blur radius, in taps on each side (DESIGN §4).
 pub const MAX_BLUR_RADIUS: u32 = 6;
 
+/// Largest bilateral blur stride, in pixels between taps.
+pub const MAX_BLUR_STRIDE: u32 = 8;
+
 /// Gaussian weights of the bilateral blur, `BLUR_GAUSSIAN[|r|]` for tap r (DESIGN §3.4).
 ///
 /// Entries 0..=4 are DESIGN's table verbatim. That table is `exp(−r²/18)` normalised over

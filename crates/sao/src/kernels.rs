@@ -622,6 +622,20 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
         Axis::Vertical => (0, w),
     };
     let mut x = 0;
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX512 && axis == Axis::Horizontal {
+        // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16).
+        x = unsafe {
+            x86::blur_row_h_avx512::<O>(
+                vis,
+                keys,
+                (row, w, stride, reach),
+                &weights[..2 * radius + 1],
+                edge,
+                out,
+            )
+        };
+    }
     while x < lo {
         out[x] = O::from_visibility(blur_pixel(u, vis, keys, axis, x, y));
         x += 1;
@@ -739,8 +753,8 @@ mod x86 {
     use super::{BlurOutput, Levels, TapLanes};
     use crate::constants::{
         BACKGROUND_Z, BLUR_WEIGHT_EPSILON, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET,
-        MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS,
-        ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
+        MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
+        ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
     };
     use crate::obscurance::SpiralTap;
     use crate::pyramid::ZPyramid;
@@ -1340,10 +1354,7 @@ mod x86 {
         };
         let unpack_k = |k: __m256i| _mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(k));
         let v_max = _mm512_set1_ps(255.0);
-        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
         let edge = _mm512_set1_ps(edge);
-        let abs_mask = _mm512_set1_epi32(0x7FFF_FFFF);
-        let eps = _mm512_set1_ps(BLUR_WEIGHT_EPSILON);
         let key_max = _mm256_set1_epi16(KEY_MAX as i16);
         while x + 16 <= hi {
             let at = x;
@@ -1357,23 +1368,132 @@ mod x86 {
                 continue;
             }
             let kc = unpack_k(ck);
-            let (mut sum, mut total) = (zero, zero);
-            for (&start, &w) in starts.iter().zip(wk) {
-                let (tv, tk) = load(start + at - back);
-                let diff = _mm512_castsi512_ps(_mm512_and_si512(
-                    _mm512_castps_si512(_mm512_sub_ps(unpack_k(tk), kc)),
-                    abs_mask,
-                ));
-                let keep = _mm512_max_ps(_mm512_fnmadd_ps(edge, diff, one), zero);
-                let weight = _mm512_mul_ps(w, keep);
-                sum = _mm512_fmadd_ps(weight, tv, sum);
-                total = _mm512_add_ps(total, weight);
-            }
-            let mut result = _mm512_div_ps(_mm512_div_ps(sum, v_max), _mm512_add_ps(total, eps));
+            let mut result = blur_sums_avx512(kc, wk, edge, |k| {
+                let (tv, tk) = load(starts[k] + at - back);
+                (tv, unpack_k(tk))
+            });
             if background != 0 {
                 result = _mm512_mask_div_ps(result, background, cv, v_max);
             }
             store(dst, result);
+        }
+        x
+    }
+
+    /// [`super::blur_block`]'s sums and quotient for one 16-pixel block with centre keys
+    /// `kc`: `tap(k)` gives tap k's 16 values and keys as f32.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    fn blur_sums_avx512(
+        kc: __m512,
+        wk: &[__m512],
+        edge: __m512,
+        mut tap: impl FnMut(usize) -> (__m512, __m512),
+    ) -> __m512 {
+        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
+        let abs_mask = _mm512_set1_epi32(0x7FFF_FFFF);
+        let (mut sum, mut total) = (zero, zero);
+        for (k, &w) in wk.iter().enumerate() {
+            let (tv, tk) = tap(k);
+            let diff = _mm512_castsi512_ps(_mm512_and_si512(
+                _mm512_castps_si512(_mm512_sub_ps(tk, kc)),
+                abs_mask,
+            ));
+            let keep = _mm512_max_ps(_mm512_fnmadd_ps(edge, diff, one), zero);
+            let weight = _mm512_mul_ps(w, keep);
+            sum = _mm512_fmadd_ps(weight, tv, sum);
+            total = _mm512_add_ps(total, weight);
+        }
+        _mm512_div_ps(
+            _mm512_div_ps(sum, _mm512_set1_ps(255.0)),
+            _mm512_add_ps(total, _mm512_set1_ps(BLUR_WEIGHT_EPSILON)),
+        )
+    }
+
+    /// The horizontal blur of the `w`-pixel row at `row` in 16-pixel blocks from x = 0, as
+    /// [`blur_blocks_avx512`] with tap k of the pixel at x at `x − back + k·stride` clamped
+    /// to the row (the scalar [`super::blur_pixel`]'s clamp): the row's values and keys are
+    /// converted to f32, edge-replicated, once per chunk of blocks rather than once per tap.
+    /// Returns the first x not done (the row's last `w mod 16` pixels).
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    pub(super) unsafe fn blur_row_h_avx512<O: BlurOutput>(
+        vis: &[u8],
+        keys: &[u16],
+        (row, w, stride, back): (usize, usize, usize, usize),
+        weights: &[f32],
+        edge: f32,
+        out: &mut [O],
+    ) -> usize {
+        /// Blocks' worth of pixels converted at a time, and the most a row of taps adds.
+        const CHUNK: usize = 256;
+        const REACH: usize = 2 * MAX_BLUR_RADIUS as usize * MAX_BLUR_STRIDE as usize;
+        assert!(weights.len() <= 2 * MAX_BLUR_RADIUS as usize + 1);
+        assert!((weights.len() - 1) * stride == 2 * back && 2 * back <= REACH);
+        if row + w > vis.len().min(keys.len()) || w > out.len() || w == 0 {
+            return 0;
+        }
+        let (mut x, hi) = (0, w);
+        let mut wk = [_mm512_setzero_ps(); 2 * MAX_BLUR_RADIUS as usize + 1];
+        for (w, &v) in wk.iter_mut().zip(weights) {
+            *w = _mm512_set1_ps(v);
+        }
+        let wk = &wk[..weights.len()];
+        let v_max = _mm512_set1_ps(255.0);
+        let key_max = _mm512_set1_ps(KEY_MAX as f32);
+        let edge = _mm512_set1_ps(edge);
+        let mut fv = [0.0f32; CHUNK + REACH + 16];
+        let mut fk = [0.0f32; CHUNK + REACH + 16];
+        let (vp, kp) = (vis.as_ptr(), keys.as_ptr());
+        while x + 16 <= hi {
+            let blocks = ((hi - x) / 16).min(CHUNK / 16);
+            // Row positions x − back ..= x + 16·blocks − 1 + back, clamped to the row, as f32.
+            let count = 16 * blocks + 2 * back;
+            let mut i = 0;
+            while i < count {
+                let p = (x + i).wrapping_sub(back);
+                if x + i >= back && p + 16 <= w {
+                    // SAFETY: row + p + 16 ≤ row + w, inside both slices; i + 16 ≤ count + 15
+                    // < fv.len().
+                    unsafe {
+                        let v =
+                            _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm_loadu_si128(vp.add(row + p).cast())));
+                        let k = _mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(_mm256_loadu_si256(
+                            kp.add(row + p).cast(),
+                        )));
+                        _mm512_storeu_ps(fv.as_mut_ptr().add(i), v);
+                        _mm512_storeu_ps(fk.as_mut_ptr().add(i), k);
+                    }
+                    i += 16;
+                } else {
+                    let p = (x + i).saturating_sub(back).min(w - 1);
+                    fv[i] = vis[row + p] as f32;
+                    fk[i] = keys[row + p] as f32;
+                    i += 1;
+                }
+            }
+            // SAFETY (loads): every index + 16 ≤ count ≤ fv.len().
+            let ld = |a: &[f32], at: usize| unsafe { _mm512_loadu_ps(a.as_ptr().add(at)) };
+            for b in 0..blocks {
+                let at = x + 16 * b;
+                let (cv, kc) = (ld(&fv, 16 * b + back), ld(&fk, 16 * b + back));
+                let background = _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(kc, key_max);
+                let dst = &mut out[at..at + 16];
+                if background == 0xFFFF {
+                    // All background: every pixel passes through.
+                    store(dst, _mm512_div_ps(cv, v_max));
+                    continue;
+                }
+                let tap = |k: usize| (ld(&fv, 16 * b + k * stride), ld(&fk, 16 * b + k * stride));
+                let mut result = blur_sums_avx512(kc, wk, edge, tap);
+                if background != 0 {
+                    result = _mm512_mask_div_ps(result, background, cv, v_max);
+                }
+                store(dst, result);
+            }
+            x += 16 * blocks;
         }
         x
     }

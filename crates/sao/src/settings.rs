@@ -1,6 +1,6 @@
 //! Settings and presets of SAO (DESIGN.md §4; the slides' "hard-coded constants").
 
-use crate::constants::{spiral_turns, MAX_BLUR_RADIUS, MAX_SAMPLES};
+use crate::constants::{spiral_turns, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_SAMPLES};
 use crate::error::SettingsError;
 
 /// The falloff kernel that weights each tap (the slides' "Falloff Kernel" A–D, DESIGN §3.3).
@@ -180,7 +180,7 @@ impl Settings {
         if self.blur_radius > MAX_BLUR_RADIUS {
             return Err(bad("blur_radius", "in 0..=6", self.blur_radius));
         }
-        if !(1..=8).contains(&self.blur_stride) {
+        if !(1..=MAX_BLUR_STRIDE).contains(&self.blur_stride) {
             return Err(bad("blur_stride", "in 1..=8", self.blur_stride));
         }
         if !(self.sharpness.is_finite() && self.sharpness >= 0.0) {
