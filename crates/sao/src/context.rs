@@ -154,7 +154,7 @@ impl Sao {
             return Err(e.into());
         }
         let t1 = Instant::now();
-        self.pyramid.build();
+        self.pyramid.build_with(self.isa);
         let t2 = Instant::now();
         raw_obscurance_with(
             self.isa,

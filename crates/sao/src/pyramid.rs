@@ -8,6 +8,7 @@
 use rayon::prelude::*;
 
 use crate::constants::Z_LEVELS;
+use crate::kernels::{downsample_row_fast, Isa};
 
 /// Size of the level below a `(w, h)` level.
 pub fn next_level_size(w: usize, h: usize) -> (usize, usize) {
@@ -28,8 +29,30 @@ pub fn downsample(src: &[f32], sw: usize, sh: usize, dst: &mut [f32], dw: usize,
 
 /// The texel of an `sw`×`sh` level that texel (px, py) of the next level point-samples.
 #[inline(always)]
-fn sample_of(px: usize, py: usize, sw: usize, sh: usize) -> (usize, usize) {
+pub fn sample_of(px: usize, py: usize, sw: usize, sh: usize) -> (usize, usize) {
     ((2 * px + (py & 1)).min(sw - 1), (2 * py + (px & 1)).min(sh - 1))
+}
+
+/// Texels `from..` of row `py` of the level below an `sw`×`sh` level `src`, and their
+/// source pixels: level 0's texels sampled, or the `inherited` sources of a deeper `src`.
+pub fn downsample_row_from(
+    src: &[f32],
+    inherited: Option<&[u32]>,
+    (sw, sh): (usize, usize),
+    py: usize,
+    from: usize,
+    z_row: &mut [f32],
+    source_row: &mut [u32],
+) {
+    for (px, (z, source)) in z_row.iter_mut().zip(source_row).enumerate().skip(from) {
+        let (sx, sy) = sample_of(px, py, sw, sh);
+        let j = sy * sw + sx;
+        *z = src[j];
+        *source = match inherited {
+            Some(sources) => sources[j],
+            None => pack_source(sx, sy),
+        };
+    }
 }
 
 /// Packs a level-0 pixel for [`ZPyramid::sources`]: `x | y << 16`.
@@ -116,8 +139,14 @@ impl ZPyramid {
         &self.sources
     }
 
-    /// Builds levels 1..=MAX_MIP_LEVEL from level 0, and their source pixels.
+    /// Builds levels 1..=MAX_MIP_LEVEL from level 0, and their source pixels (the scalar
+    /// reference path).
     pub fn build(&mut self) {
+        self.build_with(Isa::Reference)
+    }
+
+    /// [`ZPyramid::build`] with the kernels of `isa` (every choice gives the same bits).
+    pub fn build_with(&mut self, isa: Isa) {
         let base = self.offsets[1];
         for i in 1..Z_LEVELS {
             let (sw, sh) = self.sizes[i - 1];
@@ -133,15 +162,11 @@ impl ZPyramid {
                 .enumerate()
                 .with_min_len((1 << 14) / dw + 1)
                 .for_each(|(py, (z_row, source_row))| {
-                    for (px, (z, source)) in z_row.iter_mut().zip(source_row).enumerate() {
-                        let (sx, sy) = sample_of(px, py, sw, sh);
-                        let j = sy * sw + sx;
-                        *z = src[j];
-                        *source = match inherited {
-                            Some(sources) => sources[j],
-                            None => pack_source(sx, sy),
-                        };
+                    let mut done = 0;
+                    if isa != Isa::Reference {
+                        downsample_row_fast(isa, src, inherited, (sw, sh), py, z_row, source_row, &mut done);
                     }
+                    downsample_row_from(src, inherited, (sw, sh), py, done, z_row, source_row);
                 });
         }
     }

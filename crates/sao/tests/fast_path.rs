@@ -6,7 +6,7 @@ use sao::{DepthFormat, DepthImage, Falloff, Projection, Sao, Settings};
 
 use crate::common::{floor, perspective, render, Camera, Rng, Shape};
 
-type Frame = (Vec<u8>, Vec<u16>, Vec<u8>, Vec<u32>, Vec<u32>);
+type Frame = (Vec<u8>, Vec<u16>, Vec<u8>, Vec<u32>, Vec<u32>, Vec<u32>);
 
 fn frame(
     isa: Isa,
@@ -27,6 +27,7 @@ fn frame(
         sao.blurred_h().to_vec(),
         sao.visibility().iter().map(|v| v.to_bits()).collect(),
         sao.pyramid().all_levels().iter().map(|v| v.to_bits()).collect(),
+        sao.pyramid().sources().to_vec(),
     )
 }
 
@@ -55,6 +56,7 @@ fn assert_all_paths_equal(
         assert!(fast.2 == reference.2, "{what} {isa:?}: horizontal blur differs");
         assert!(fast.3 == reference.3, "{what} {isa:?}: final visibility differs");
         assert!(fast.4 == reference.4, "{what} {isa:?}: z pyramid differs");
+        assert!(fast.5 == reference.5, "{what} {isa:?}: pyramid sources differ");
     }
 }
 
