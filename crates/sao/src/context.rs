@@ -38,7 +38,7 @@ impl PassTimings {
 
 /// A reusable SAO context.
 ///
-/// The first [`Sao::compute`] at a size allocates the scratch images (about 13.3 bytes per
+/// The first [`Sao::compute`] at a size allocates the scratch images (about 15.7 bytes per
 /// pixel); later frames of the same size allocate nothing. Results are bit-identical for any
 /// rayon thread count.
 ///
