@@ -247,7 +247,8 @@ struct Levels {
     row_steps: [i32; 8],
     /// Every side below 2¹⁵, so that texel coordinates and widths fit in i16.
     narrow: bool,
-    /// Every side at most 2¹⁴: tap coordinates within ±2¹⁴ of a pixel fit in i16.
+    /// Every side at most 2¹⁴ (tap coordinates within ±2¹⁴ of a pixel fit in i16) and the
+    /// pyramid's sources follow the rotated-grid rule ([`ZPyramid::sources_follow_the_rule`]).
     packable: bool,
     sources_base: u32,
 }
@@ -276,7 +277,7 @@ impl Levels {
         }
         let (w, h) = zs.size(0);
         l.narrow = w < 1 << 15 && h < 1 << 15;
-        l.packable = w <= 1 << 14 && h <= 1 << 14;
+        l.packable = w <= 1 << 14 && h <= 1 << 14 && zs.sources_follow_the_rule();
         l
     }
 }
@@ -790,7 +791,7 @@ mod x86 {
         ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
     };
     use crate::obscurance::SpiralTap;
-    use crate::pyramid::ZPyramid;
+    use crate::pyramid::{ZPyramid, SOURCE_OFFSETS};
     use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 
     /// AVX-512 version of [`super::quad_rows`] for L = 16: the same operations in the same
@@ -1048,7 +1049,8 @@ mod x86 {
 
     /// Whether [`tap_sums_avx512`] may pack the taps of pixels whose largest disk radius is
     /// `disk_max` into 16-bit halves: each offset is at most `disk_max·(1 + 1e-6)` pixels,
-    /// so with sides up to 2¹⁴ every unclamped coordinate stays inside ±2¹⁵.
+    /// so with sides up to 2¹⁴ every unclamped coordinate stays inside ±2¹⁵ (and the
+    /// pyramid's sources follow the rotated-grid rule: sides of at least 32).
     fn packed_taps_fit(levels: &Levels, disk_max: f32) -> bool {
         levels.packable && disk_max * 1.0001 + 1.0 < (1 << 14) as f32
     }
@@ -1098,9 +1100,11 @@ mod x86 {
     /// AVX-512 version of [`super::tap_sums`] for L = 16.
     ///
     /// With `PACKED` the tap addresses are computed on (x, y) pairs of 16-bit halves: one
-    /// shift, one clamp and one multiply-add per tap for both axes. That is exact only
-    /// where every unclamped tap coordinate fits in i16 and the image's sides in 15 bits,
-    /// which the caller checks per block with [`packed_taps_fit`].
+    /// shift, one clamp and one multiply-add per tap for both axes, and the source pixel of
+    /// a deeper texel comes from the rotated-grid rule ([`SOURCE_OFFSETS`]) instead of a
+    /// second gather. That is exact only where every unclamped tap coordinate fits in i16,
+    /// the image's sides in 14 bits and the rule holds for the pyramid, which the caller
+    /// checks per block with [`packed_taps_fit`].
     ///
     /// # Safety
     /// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA, and `L` must be 16.
@@ -1157,6 +1161,12 @@ mod x86 {
         // `sources` from level 1's first texel on: indexed by the same idx as `all`, read
         // only by lanes with m ≥ 1, whose idx is at least `sources_base`.
         let sources = zs.sources().as_ptr().wrapping_sub(levels.sources_base as usize);
+        // SAFETY: SOURCE_OFFSETS holds 32 u32, two __m512i.
+        let (rule_lo, rule_hi) = unsafe {
+            let t = SOURCE_OFFSETS.as_ptr().cast::<__m512i>();
+            (_mm512_loadu_si512(t), _mm512_loadu_si512(t.add(1)))
+        };
+        let parities = _mm512_set1_epi32(0x1_0001);
         let mut sum = zero;
         for t in taps {
             let (tx, ty) = (_mm512_set1_ps(t.x), _mm512_set1_ps(t.y));
@@ -1181,7 +1191,7 @@ mod x86 {
                 izero
             };
             // The clamped level-m texel as (x, y) 16-bit halves, and its row-major index.
-            let (own, row_major) = if PACKED {
+            let (own, row_major, m2) = if PACKED {
                 // m in both halves, for the 16-bit shifts.
                 let m2 = _mm512_or_si512(m, _mm512_slli_epi32::<16>(m));
                 let o = _mm512_ternarylogic_epi32::<0xEA>(ox, lo16, _mm512_slli_epi32::<16>(oy));
@@ -1192,6 +1202,7 @@ mod x86 {
                 (
                     own,
                     _mm512_madd_epi16(own, _mm512_permutexvar_epi32(m, row_steps)),
+                    m2,
                 )
             } else {
                 let mx = _mm512_min_epi32(
@@ -1209,15 +1220,28 @@ mod x86 {
                 } else {
                     _mm512_add_epi32(_mm512_mullo_epi32(my, _mm512_permutexvar_epi32(m, widths)), mx)
                 };
-                (own, row_major)
+                (own, row_major, izero)
             };
             let idx = _mm512_add_epi32(_mm512_permutexvar_epi32(m, offsets), row_major);
             // SAFETY: the texel lies inside level m, so idx inside `all`.
             let zq = unsafe { _mm512_i32gather_ps::<4>(idx, all.cast()) };
-            // Level 0 positions are the clamped pixel itself; deeper levels look it up.
-            let deep = _mm512_test_epi32_mask(m, m);
-            // SAFETY: lanes with m ≥ 1 read sources[idx − offset(1)], inside levels 1..=5.
-            let source = unsafe { _mm512_mask_i32gather_epi32::<4>(own, deep, idx, sources.cast()) };
+            let source = if PACKED {
+                // The source by the rotated-grid rule (the caller checked that it holds):
+                // (x, y)·2^m plus SOURCE_OFFSETS[4m + 2(x & 1) + (y & 1)], for both halves.
+                let rule = _mm512_add_epi32(
+                    _mm512_slli_epi32::<2>(m),
+                    _mm512_madd_epi16(_mm512_and_si512(own, parities), _mm512_set1_epi32(2 | 1 << 16)),
+                );
+                _mm512_add_epi16(
+                    _mm512_sllv_epi16(own, m2),
+                    _mm512_permutex2var_epi32(rule_lo, rule, rule_hi),
+                )
+            } else {
+                // Level 0 positions are the clamped pixel itself; deeper levels look it up.
+                let deep = _mm512_test_epi32_mask(m, m);
+                // SAFETY: lanes with m ≥ 1 read sources[idx − offset(1)], inside levels 1..=5.
+                unsafe { _mm512_mask_i32gather_epi32::<4>(own, deep, idx, sources.cast()) }
+            };
             let sx = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xEA>(source, lo16, magic));
             let sy = _mm512_castsi512_ps(_mm512_or_si512(_mm512_srli_epi32::<16>(source), magic));
             // u.tap_vector and tap_dots.

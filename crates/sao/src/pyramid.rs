@@ -55,6 +55,32 @@ pub fn downsample_row_from(
     }
 }
 
+/// The closed form of [`ZPyramid::source_pixel`] where no clamp applies, as packed offsets:
+/// entry `4m + 2p + q` is `(q·A + p·B) | (p·A + q·B) << 16` with `A = Σ 2^(m−j)` over odd
+/// j ≤ m and `B` the same over even j ≥ 2, so that texel (x, y) of level m holds level-0
+/// pixel `(x·2^m, y·2^m)` plus that entry, p = x & 1 and q = y & 1. (Each step down maps
+/// (x, y) to (2x + (y & 1), 2y + (x & 1)), swapping the parities.) Entries past level 7 are
+/// zero.
+pub const SOURCE_OFFSETS: [u32; 32] = {
+    let mut t = [0u32; 32];
+    let mut i = 0;
+    while i < 32 {
+        let (m, p, q) = (i as u32 / 4, (i as u32 / 2) & 1, i as u32 & 1);
+        let (mut a, mut b, mut j) = (0u32, 0u32, 1u32);
+        while j <= m {
+            if j % 2 == 1 {
+                a += 1 << (m - j);
+            } else {
+                b += 1 << (m - j);
+            }
+            j += 1;
+        }
+        t[i] = (q * a + p * b) | (p * a + q * b) << 16;
+        i += 1;
+    }
+    t
+};
+
 /// Packs a level-0 pixel for [`ZPyramid::sources`]: `x | y << 16`.
 #[inline(always)]
 pub fn pack_source(x: usize, y: usize) -> u32 {
@@ -197,6 +223,13 @@ impl ZPyramid {
         (x, y)
     }
 
+    /// Whether [`SOURCE_OFFSETS`] gives every texel's source pixel exactly: no level above
+    /// the last has a side of one texel, the only case where the sampling clamps (a level
+    /// has ⌊side/2⌋ texels otherwise, so 2x + 1 stays inside its parent).
+    pub fn sources_follow_the_rule(&self) -> bool {
+        self.sizes[..Z_LEVELS - 1].iter().all(|&(w, h)| w >= 2 && h >= 2)
+    }
+
     /// Bytes of storage held.
     pub fn bytes(&self) -> usize {
         self.z.capacity() * 4 + self.sources.capacity() * 4
@@ -206,6 +239,29 @@ impl ZPyramid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn source_offsets_are_source_pixel_where_no_level_is_one_texel_wide() {
+        for (w, h) in [(32, 32), (33, 47), (97, 61), (64, 130), (41, 35)] {
+            let mut p = ZPyramid::new();
+            p.resize(w, h);
+            assert!(p.sources_follow_the_rule(), "{w}x{h}");
+            for m in 0..Z_LEVELS {
+                let (lw, lh) = p.size(m);
+                for y in 0..lh {
+                    for x in 0..lw {
+                        let add = SOURCE_OFFSETS[4 * m + 2 * (x & 1) + (y & 1)];
+                        let rule = ((x << m) as u32 + (add & 0xFFFF), (y << m) as u32 + (add >> 16));
+                        let (sx, sy) = p.source_pixel(m, x as i32, y as i32);
+                        assert_eq!(rule, (sx as u32, sy as u32), "{w}x{h} level {m} texel ({x}, {y})");
+                    }
+                }
+            }
+        }
+        let mut p = ZPyramid::new();
+        p.resize(40, 20);
+        assert!(!p.sources_follow_the_rule(), "level 4 of 40x20 is one texel high");
+    }
 
     #[test]
     fn rotated_grid_rule_on_a_hand_checked_grid() {

@@ -260,6 +260,38 @@ fn kernels_equal_the_reference_at_the_packed_tap_bound() {
 }
 
 #[test]
+fn kernels_equal_the_reference_on_pyramids_with_one_texel_levels() {
+    // Sides under 32 give levels one texel wide or high, where the pyramid's sampling clamps
+    // and the SIMD taps must not take a source pixel from the rotated-grid rule; disks of
+    // 20 to 2 000 pixels reach every level.
+    for (w, h) in [(64, 20), (20, 64), (48, 31), (200, 6)] {
+        let p = Projection::perspective(1.0, w as f64 / h as f64, 0.01, 100.0).unwrap();
+        let scale = p.proj_scale(h as u32);
+        let radius = 1.0f32;
+        let mut rng = Rng(7 * w as u64 + h as u64);
+        let depth: Vec<f32> = (0..w * h)
+            .map(|_| {
+                let disk = 20.0 * 100f64.powf(rng.next_f32() as f64);
+                (scale * radius as f64 / disk) as f32
+            })
+            .collect();
+        let s = Settings {
+            radius,
+            ..Settings::pc()
+        };
+        assert_all_paths_equal(
+            &format!("one-texel levels {w}x{h}"),
+            &depth,
+            w,
+            h,
+            DepthFormat::Linear,
+            &p,
+            s,
+        );
+    }
+}
+
+#[test]
 fn kernels_equal_the_reference_on_small_images_with_wide_blurs() {
     // Blur reaches (radius · stride up to 48 px) as wide as or wider than the image, odd sizes,
     // and rows a SIMD block barely fits.
