@@ -8,7 +8,7 @@ use crate::camera::Projection;
 use crate::csz;
 use crate::depth::DepthImage;
 use crate::error::{DepthError, Error, SettingsError};
-use crate::kernels::Isa;
+use crate::kernels::{needs_sources, Isa};
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
 use crate::settings::Settings;
@@ -154,7 +154,8 @@ impl Sao {
             return Err(e.into());
         }
         let t1 = Instant::now();
-        self.pyramid.build_with(self.isa);
+        let with_sources = needs_sources(self.isa, &self.pyramid);
+        self.pyramid.build_with(self.isa, with_sources);
         let t2 = Instant::now();
         raw_obscurance_with(
             self.isa,

@@ -29,7 +29,7 @@ use crate::obscurance::{
     cos_sin_turns, falloff_kernel, mip_level, quads_from, rotation_turns, store_pixel, tap_dots, tap_offset,
     SpiralTap,
 };
-use crate::pyramid::ZPyramid;
+use crate::pyramid::{source_by_rule, ZPyramid};
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 
 /// An instruction set the kernels are compiled for.
@@ -96,6 +96,17 @@ impl Isa {
             .into_iter()
             .filter(|i| i.is_available())
             .collect()
+    }
+}
+
+/// Whether the kernels of `isa` read [`ZPyramid::sources`] for this pyramid (its size): the
+/// AVX2 taps always gather them; the lane and AVX-512 taps only where the rotated-grid rule
+/// does not hold; the scalar reference follows [`ZPyramid::source_pixel`] down the levels.
+pub fn needs_sources(isa: Isa, zs: &ZPyramid) -> bool {
+    match isa {
+        Isa::Reference => false,
+        Isa::Avx2 => true,
+        Isa::Portable | Isa::Avx512 => !zs.sources_follow_the_rule(),
     }
 }
 
@@ -247,8 +258,9 @@ struct Levels {
     row_steps: [i32; 8],
     /// Every side below 2¹⁵, so that texel coordinates and widths fit in i16.
     narrow: bool,
-    /// Every side at most 2¹⁴ (tap coordinates within ±2¹⁴ of a pixel fit in i16) and the
-    /// pyramid's sources follow the rotated-grid rule ([`ZPyramid::sources_follow_the_rule`]).
+    /// The pyramid's sources follow the rotated-grid rule ([`ZPyramid::sources_follow_the_rule`]).
+    rule: bool,
+    /// Every side at most 2¹⁴ (tap coordinates within ±2¹⁴ of a pixel fit in i16), and `rule`.
     packable: bool,
     sources_base: u32,
 }
@@ -263,6 +275,7 @@ impl Levels {
             last_xy: [0; 8],
             row_steps: [1 | 1 << 16; 8],
             narrow: false,
+            rule: zs.sources_follow_the_rule(),
             packable: false,
             sources_base: zs.offset(1) as u32,
         };
@@ -277,7 +290,7 @@ impl Levels {
         }
         let (w, h) = zs.size(0);
         l.narrow = w < 1 << 15 && h < 1 << 15;
-        l.packable = w <= 1 << 14 && h <= 1 << 14 && zs.sources_follow_the_rule();
+        l.packable = w <= 1 << 14 && h <= 1 << 14 && l.rule;
         l
     }
 }
@@ -321,6 +334,8 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
             let zq = all[idx];
             let (sx, sy) = if m == 0 {
                 (mx, my)
+            } else if levels.rule {
+                source_by_rule(m, mx, my)
             } else {
                 let packed = sources[idx - levels.sources_base as usize];
                 ((packed & 0xFFFF) as i32, (packed >> 16) as i32)
@@ -417,7 +432,13 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             #[cfg(target_arch = "x86_64")]
             // SAFETY: K = AVX512 is only instantiated inside the AVX-512 wrapper of
             // `dispatch!`, which runs only where the features were detected; L = 16 there.
-            AVX512 => unsafe { x86::tap_sums_avx512::<L, FALLOFF, false>(u, taps, zs, levels, &lanes) },
+            AVX512 => unsafe {
+                if levels.rule {
+                    x86::tap_sums_avx512::<L, FALLOFF, false, true>(u, taps, zs, levels, &lanes)
+                } else {
+                    x86::tap_sums_avx512::<L, FALLOFF, false, false>(u, taps, zs, levels, &lanes)
+                }
+            },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above, for AVX2 and L = 8.
             AVX2 => unsafe { x86::tap_sums_avx2::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
@@ -936,9 +957,11 @@ mod x86 {
             // SAFETY: the caller's contract (AVX-512, L = 16); packed taps only where they fit.
             let sum = unsafe {
                 if packed_taps_fit(levels, _mm512_reduce_max_ps(disk)) {
-                    tap_sums_avx512::<L, F, true>(u, taps, zs, levels, &lanes)
+                    tap_sums_avx512::<L, F, true, true>(u, taps, zs, levels, &lanes)
+                } else if levels.rule {
+                    tap_sums_avx512::<L, F, false, true>(u, taps, zs, levels, &lanes)
                 } else {
-                    tap_sums_avx512::<L, F, false>(u, taps, zs, levels, &lanes)
+                    tap_sums_avx512::<L, F, false, false>(u, taps, zs, levels, &lanes)
                 }
             };
             // SAFETY: `sum` holds 16 f32.
@@ -984,7 +1007,8 @@ mod x86 {
     /// The first texels of row `py` of the level below the `sw`×`sh` level `src`, 16 at a
     /// time while their samples need no clamp: texel x copies `(2x + (py & 1), 2py + (x & 1))`,
     /// so a block is the even columns of two rows, interleaved. Sources likewise from
-    /// `inherited`, or packed from the sampled coordinates. Returns how many texels it did.
+    /// `inherited`, or packed from the sampled coordinates, unless `source_row` is empty.
+    /// Returns how many texels it did.
     ///
     /// # Safety
     /// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA.
@@ -997,7 +1021,12 @@ mod x86 {
         z_row: &mut [f32],
         source_row: &mut [u32],
     ) -> usize {
-        let dw = z_row.len().min(source_row.len());
+        let with_sources = !source_row.is_empty();
+        let dw = if with_sources {
+            z_row.len().min(source_row.len())
+        } else {
+            z_row.len()
+        };
         let ox = py & 1;
         // Rows of the even and the odd texels (sample_of's clamp, for a 1-row level).
         let (ra, rb) = (2 * py, (2 * py + 1).min(sh - 1));
@@ -1026,6 +1055,10 @@ mod x86 {
                 };
                 let z = _mm512_mask_blend_ps(odd_lanes, even_of(a), even_of(b));
                 _mm512_storeu_ps(z_row.as_mut_ptr().add(x), z);
+                if !with_sources {
+                    x += 16;
+                    continue;
+                }
                 let source = match inherited {
                     Some(s) => {
                         let even_of = |i: usize| {
@@ -1109,7 +1142,12 @@ mod x86 {
     /// # Safety
     /// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA, and `L` must be 16.
     #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
-    pub(super) unsafe fn tap_sums_avx512<const L: usize, const F: u32, const PACKED: bool>(
+    pub(super) unsafe fn tap_sums_avx512<
+        const L: usize,
+        const F: u32,
+        const PACKED: bool,
+        const RULE: bool,
+    >(
         u: &SaoUniforms,
         taps: &[SpiralTap],
         zs: &ZPyramid,
@@ -1117,6 +1155,9 @@ mod x86 {
         p: &TapLanes<L>,
     ) -> [f32; L] {
         assert_eq!(L, 16);
+        // The gathers below read `sources` only without the rule.
+        assert!(if RULE { levels.rule } else { zs.has_sources() });
+        assert!(!PACKED || RULE);
         // SAFETY (loads and stores below): L = 16 f32 lanes, one __m512.
         let ld = |a: &[f32; L]| unsafe { _mm512_loadu_ps(a.as_ptr()) };
         let (disk_cos, disk_sin, disk) = (ld(&p.disk_cos), ld(&p.disk_sin), ld(&p.disk));
@@ -1220,12 +1261,12 @@ mod x86 {
                 } else {
                     _mm512_add_epi32(_mm512_mullo_epi32(my, _mm512_permutexvar_epi32(m, widths)), mx)
                 };
-                (own, row_major, izero)
+                (own, row_major, _mm512_or_si512(m, _mm512_slli_epi32::<16>(m)))
             };
             let idx = _mm512_add_epi32(_mm512_permutexvar_epi32(m, offsets), row_major);
             // SAFETY: the texel lies inside level m, so idx inside `all`.
             let zq = unsafe { _mm512_i32gather_ps::<4>(idx, all.cast()) };
-            let source = if PACKED {
+            let source = if RULE {
                 // The source by the rotated-grid rule (the caller checked that it holds):
                 // (x, y)·2^m plus SOURCE_OFFSETS[4m + 2(x & 1) + (y & 1)], for both halves.
                 let rule = _mm512_add_epi32(
@@ -1301,6 +1342,8 @@ mod x86 {
         p: &TapLanes<L>,
     ) -> [f32; L] {
         assert_eq!(L, 8);
+        // The source gather below reads `sources`.
+        assert!(zs.has_sources());
         // SAFETY (loads and stores below): L = 8 f32 lanes, one __m256.
         let ld = |a: &[f32; L]| unsafe { _mm256_loadu_ps(a.as_ptr()) };
         let (disk_cos, disk_sin, disk) = (ld(&p.disk_cos), ld(&p.disk_sin), ld(&p.disk));

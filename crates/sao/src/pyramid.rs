@@ -33,8 +33,9 @@ pub fn sample_of(px: usize, py: usize, sw: usize, sh: usize) -> (usize, usize) {
     ((2 * px + (py & 1)).min(sw - 1), (2 * py + (px & 1)).min(sh - 1))
 }
 
-/// Texels `from..` of row `py` of the level below an `sw`×`sh` level `src`, and their
-/// source pixels: level 0's texels sampled, or the `inherited` sources of a deeper `src`.
+/// Texels `from..` of row `py` of the level below an `sw`×`sh` level `src`, and with
+/// `source_row` their source pixels: level 0's texels sampled, or the `inherited` sources
+/// of a deeper `src`.
 pub fn downsample_row_from(
     src: &[f32],
     inherited: Option<&[u32]>,
@@ -42,16 +43,18 @@ pub fn downsample_row_from(
     py: usize,
     from: usize,
     z_row: &mut [f32],
-    source_row: &mut [u32],
+    mut source_row: Option<&mut [u32]>,
 ) {
-    for (px, (z, source)) in z_row.iter_mut().zip(source_row).enumerate().skip(from) {
+    for px in from..z_row.len() {
         let (sx, sy) = sample_of(px, py, sw, sh);
         let j = sy * sw + sx;
-        *z = src[j];
-        *source = match inherited {
-            Some(sources) => sources[j],
-            None => pack_source(sx, sy),
-        };
+        z_row[px] = src[j];
+        if let Some(row) = source_row.as_deref_mut() {
+            row[px] = match inherited {
+                Some(sources) => sources[j],
+                None => pack_source(sx, sy),
+            };
+        }
     }
 }
 
@@ -80,6 +83,14 @@ pub const SOURCE_OFFSETS: [u32; 32] = {
     }
     t
 };
+
+/// The level-0 pixel texel (x, y) of level `m` holds, by [`SOURCE_OFFSETS`]: exact for
+/// texels inside their level where [`ZPyramid::sources_follow_the_rule`].
+#[inline(always)]
+pub fn source_by_rule(m: usize, x: i32, y: i32) -> (i32, i32) {
+    let add = SOURCE_OFFSETS[4 * m + 2 * (x & 1) as usize + (y & 1) as usize];
+    ((x << m) + (add & 0xFFFF) as i32, (y << m) + (add >> 16) as i32)
+}
 
 /// Packs a level-0 pixel for [`ZPyramid::sources`]: `x | y << 16`.
 #[inline(always)]
@@ -124,7 +135,8 @@ impl ZPyramid {
         }
         self.offsets[Z_LEVELS] = total;
         self.z = vec![0.0; total];
-        self.sources = vec![0; total - self.offsets[1]];
+        // Made by the first build that wants them (ZPyramid::build_with).
+        self.sources = Vec::new();
     }
 
     /// Zeroes every level and source pixel, keeping the storage.
@@ -160,40 +172,65 @@ impl ZPyramid {
     }
 
     /// For each texel of levels 1..=5 (indexed like [`ZPyramid::all_levels`] minus
-    /// `offset(1)`), the level-0 pixel it holds, packed by [`pack_source`].
+    /// `offset(1)`), the level-0 pixel it holds, packed by [`pack_source`]; empty unless the
+    /// last build made them ([`ZPyramid::has_sources`]).
     pub fn sources(&self) -> &[u32] {
         &self.sources
+    }
+
+    /// Whether [`ZPyramid::sources`] holds every texel's source pixel.
+    pub fn has_sources(&self) -> bool {
+        self.sources.len() == self.offsets[Z_LEVELS] - self.offsets[1]
     }
 
     /// Builds levels 1..=MAX_MIP_LEVEL from level 0, and their source pixels (the scalar
     /// reference path).
     pub fn build(&mut self) {
-        self.build_with(Isa::Reference)
+        self.build_with(Isa::Reference, true)
     }
 
-    /// [`ZPyramid::build`] with the kernels of `isa` (every choice gives the same bits).
-    pub fn build_with(&mut self, isa: Isa) {
+    /// [`ZPyramid::build`] with the kernels of `isa` (every choice gives the same bits), and
+    /// the source pixels only `with_sources` (otherwise [`ZPyramid::sources`] is empty).
+    /// Allocates the sources the first time they are wanted at this size.
+    pub fn build_with(&mut self, isa: Isa, with_sources: bool) {
         let base = self.offsets[1];
+        let n = self.offsets[Z_LEVELS] - base;
+        if !with_sources {
+            self.sources.clear();
+        } else if self.sources.len() != n {
+            self.sources.clear();
+            self.sources.resize(n, 0);
+        }
         for i in 1..Z_LEVELS {
             let (sw, sh) = self.sizes[i - 1];
             let (dw, dh) = self.sizes[i];
             let (z_lower, z_upper) = self.z.split_at_mut(self.offsets[i]);
             let src = &z_lower[self.offsets[i - 1]..];
+            let z_rows = z_upper[..dw * dh]
+                .par_chunks_mut(dw)
+                .enumerate()
+                .with_min_len((1 << 14) / dw + 1);
+            if !with_sources {
+                z_rows.for_each(|(py, z_row)| {
+                    let mut done = 0;
+                    if isa != Isa::Reference {
+                        downsample_row_fast(isa, src, None, (sw, sh), py, z_row, &mut [], &mut done);
+                    }
+                    downsample_row_from(src, None, (sw, sh), py, done, z_row, None);
+                });
+                continue;
+            }
             let (s_lower, s_upper) = self.sources.split_at_mut(self.offsets[i] - base);
             // Level 1's sources are the level-0 texels sampled; deeper levels inherit theirs.
             let inherited = (i > 1).then(|| &s_lower[self.offsets[i - 1] - base..]);
-            z_upper[..dw * dh]
-                .par_chunks_mut(dw)
-                .zip(s_upper[..dw * dh].par_chunks_mut(dw))
-                .enumerate()
-                .with_min_len((1 << 14) / dw + 1)
-                .for_each(|(py, (z_row, source_row))| {
-                    let mut done = 0;
-                    if isa != Isa::Reference {
-                        downsample_row_fast(isa, src, inherited, (sw, sh), py, z_row, source_row, &mut done);
-                    }
-                    downsample_row_from(src, inherited, (sw, sh), py, done, z_row, source_row);
-                });
+            let source_rows = s_upper[..dw * dh].par_chunks_mut(dw);
+            z_rows.zip(source_rows).for_each(|((py, z_row), source_row)| {
+                let mut done = 0;
+                if isa != Isa::Reference {
+                    downsample_row_fast(isa, src, inherited, (sw, sh), py, z_row, source_row, &mut done);
+                }
+                downsample_row_from(src, inherited, (sw, sh), py, done, z_row, Some(source_row));
+            });
         }
     }
 

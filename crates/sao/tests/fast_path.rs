@@ -6,7 +6,25 @@ use sao::{DepthFormat, DepthImage, Falloff, Projection, Sao, Settings};
 
 use crate::common::{floor, perspective, render, Camera, Rng, Shape};
 
-type Frame = (Vec<u8>, Vec<u16>, Vec<u8>, Vec<u32>, Vec<u32>, Vec<u32>);
+type Frame = (Vec<u8>, Vec<u16>, Vec<u8>, Vec<u32>, Vec<u32>, bool);
+
+/// Whether the pyramid's source pixels, where a path built them, are every texel's
+/// `source_pixel` (the paths that skip them follow the rotated-grid rule instead).
+fn sources_hold(zs: &sao::pyramid::ZPyramid) -> bool {
+    if !zs.has_sources() {
+        return zs.sources().is_empty();
+    }
+    (1..6).all(|m| {
+        let (lw, lh) = zs.size(m);
+        (0..lh).all(|y| {
+            (0..lw).all(|x| {
+                let (sx, sy) = zs.source_pixel(m, x as i32, y as i32);
+                zs.sources()[zs.offset(m) - zs.offset(1) + y * lw + x]
+                    == sao::pyramid::pack_source(sx as usize, sy as usize)
+            })
+        })
+    })
+}
 
 fn frame(
     isa: Isa,
@@ -27,7 +45,7 @@ fn frame(
         sao.blurred_h().to_vec(),
         sao.visibility().iter().map(|v| v.to_bits()).collect(),
         sao.pyramid().all_levels().iter().map(|v| v.to_bits()).collect(),
-        sao.pyramid().sources().to_vec(),
+        sources_hold(sao.pyramid()),
     )
 }
 
@@ -56,7 +74,10 @@ fn assert_all_paths_equal(
         assert!(fast.2 == reference.2, "{what} {isa:?}: horizontal blur differs");
         assert!(fast.3 == reference.3, "{what} {isa:?}: final visibility differs");
         assert!(fast.4 == reference.4, "{what} {isa:?}: z pyramid differs");
-        assert!(fast.5 == reference.5, "{what} {isa:?}: pyramid sources differ");
+        assert!(
+            fast.5 && reference.5,
+            "{what} {isa:?}: pyramid sources differ from source_pixel"
+        );
     }
 }
 
