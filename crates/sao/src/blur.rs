@@ -9,9 +9,10 @@
 //!
 //! The sums are DESIGN's, rearranged to keep divisions out of the tap loop: the key test runs
 //! on the integer keys (`2000·sharpness/65535 · |K_r − K|`, exact differences) and the
-//! 8-bit values are summed as integers and divided by 255 once, `(Σ w·v / 255) / (Σ w +
-//! 0.0001)`. The result is the same number up to f32 rounding (a GPU evaluating DESIGN's form
-//! agrees within its ±1/255 tolerance), and every CPU path computes exactly this form.
+//! 8-bit values are summed as integers with one division at the end, `Σ w·v / ((Σ w +
+//! 0.0001)·255)`; the weight `1 − edge·|ΔK|` and the weighted sum are fused multiply-adds.
+//! The result is the same number up to f32 rounding (a GPU evaluating DESIGN's form agrees
+//! within its ±1/255 tolerance), and every CPU path computes exactly this form.
 
 use rayon::prelude::*;
 
@@ -61,7 +62,8 @@ pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, 
         sum = weight.mul_add(visibility[j] as f32, sum);
         total += weight;
     }
-    sum / 255.0 / (total + BLUR_WEIGHT_EPSILON)
+    // One division: the 8-bit scale joins the weights' total.
+    sum / ((total + BLUR_WEIGHT_EPSILON) * 255.0)
 }
 
 /// One blur pass to 8-bit visibility (the RGBA8 intermediate of pass 4), scalar reference.

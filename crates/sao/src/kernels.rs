@@ -343,7 +343,8 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
             let c = [p.c[0][l], p.c[1][l], p.c[2][l]];
             let v = u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, zq, c);
             let (vv, vn_b) = tap_dots(u, v, [p.n[0][l], p.n[1][l], p.n[2][l]]);
-            sum[l] += falloff_kernel::<FALLOFF>(u, vv, vn_b);
+            let (a, b) = falloff_kernel::<FALLOFF>(u, vv, vn_b);
+            sum[l] = a.mul_add(b, sum[l]);
         }
     }
     sum
@@ -634,7 +635,7 @@ fn blur_block<const L: usize>(
     }
     let mut out = [0.0f32; L];
     for l in 0..L {
-        let blurred = sum[l] / 255.0 / (total[l] + BLUR_WEIGHT_EPSILON);
+        let blurred = sum[l] / ((total[l] + BLUR_WEIGHT_EPSILON) * 255.0);
         out[l] = if key_src[l] == KEY_MAX {
             unpack_visibility(vis_src[l])
         } else {
@@ -1295,11 +1296,11 @@ mod x86 {
             let vv = _mm512_fmadd_ps(vx, vx, _mm512_fmadd_ps(vy, vy, _mm512_mul_ps(vz, vz)));
             let vn_b = _mm512_fmadd_ps(vx, nx, _mm512_fmadd_ps(vy, ny, _mm512_fmsub_ps(vz, nz, bias)));
             // max(x, 0) returns 0 for NaN, as f32::max(x, 0.0) does.
-            let f = match F {
+            let (a, b) = match F {
                 0 => {
                     let inside = _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
                     let term = _mm512_max_ps(_mm512_div_ps(vn_b, _mm512_add_ps(eps, vv)), zero);
-                    _mm512_mul_ps(
+                    (
                         _mm512_mul_ps(_mm512_mul_ps(inside, term), r2),
                         _mm512_set1_ps(0.6),
                     )
@@ -1307,21 +1308,22 @@ mod x86 {
                 1 => {
                     let g = _mm512_max_ps(_mm512_sub_ps(r2, vv), zero);
                     let term = _mm512_max_ps(_mm512_div_ps(vn_b, _mm512_add_ps(eps, vv)), zero);
-                    _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(g, g), g), term)
+                    (_mm512_mul_ps(_mm512_mul_ps(g, g), g), term)
                 }
                 2 => {
                     let g = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(vv, inv_r2)), zero);
-                    _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(4.0), g), _mm512_max_ps(vn_b, zero))
+                    (_mm512_mul_ps(_mm512_set1_ps(4.0), g), _mm512_max_ps(vn_b, zero))
                 }
                 _ => {
                     let inside = _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
-                    _mm512_mul_ps(
+                    (
                         _mm512_mul_ps(_mm512_set1_ps(2.0), inside),
                         _mm512_max_ps(vn_b, zero),
                     )
                 }
             };
-            sum = _mm512_add_ps(sum, f);
+            // falloff_kernel's factors, the product fused into the sum.
+            sum = _mm512_fmadd_ps(a, b, sum);
         }
         let mut out = [0.0f32; L];
         // SAFETY: `out` holds 16 f32.
@@ -1438,11 +1440,11 @@ mod x86 {
             let vz = _mm256_sub_ps(zq, cz);
             let vv = _mm256_fmadd_ps(vx, vx, _mm256_fmadd_ps(vy, vy, _mm256_mul_ps(vz, vz)));
             let vn_b = _mm256_fmadd_ps(vx, nx, _mm256_fmadd_ps(vy, ny, _mm256_fmsub_ps(vz, nz, bias)));
-            let f = match F {
+            let (a, b) = match F {
                 0 => {
                     let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
                     let term = _mm256_max_ps(_mm256_div_ps(vn_b, _mm256_add_ps(eps, vv)), zero);
-                    _mm256_mul_ps(
+                    (
                         _mm256_mul_ps(_mm256_mul_ps(inside, term), r2),
                         _mm256_set1_ps(0.6),
                     )
@@ -1450,21 +1452,22 @@ mod x86 {
                 1 => {
                     let g = _mm256_max_ps(_mm256_sub_ps(r2, vv), zero);
                     let term = _mm256_max_ps(_mm256_div_ps(vn_b, _mm256_add_ps(eps, vv)), zero);
-                    _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(g, g), g), term)
+                    (_mm256_mul_ps(_mm256_mul_ps(g, g), g), term)
                 }
                 2 => {
                     let g = _mm256_max_ps(_mm256_sub_ps(one, _mm256_mul_ps(vv, inv_r2)), zero);
-                    _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(4.0), g), _mm256_max_ps(vn_b, zero))
+                    (_mm256_mul_ps(_mm256_set1_ps(4.0), g), _mm256_max_ps(vn_b, zero))
                 }
                 _ => {
                     let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
-                    _mm256_mul_ps(
+                    (
                         _mm256_mul_ps(_mm256_set1_ps(2.0), inside),
                         _mm256_max_ps(vn_b, zero),
                     )
                 }
             };
-            sum = _mm256_add_ps(sum, f);
+            // falloff_kernel's factors, the product fused into the sum.
+            sum = _mm256_fmadd_ps(a, b, sum);
         }
         let mut out = [0.0f32; L];
         // SAFETY: `out` holds 8 f32.
@@ -1571,8 +1574,11 @@ mod x86 {
             total = _mm512_add_ps(total, weight);
         }
         _mm512_div_ps(
-            _mm512_div_ps(sum, _mm512_set1_ps(255.0)),
-            _mm512_add_ps(total, _mm512_set1_ps(BLUR_WEIGHT_EPSILON)),
+            sum,
+            _mm512_mul_ps(
+                _mm512_add_ps(total, _mm512_set1_ps(BLUR_WEIGHT_EPSILON)),
+                _mm512_set1_ps(255.0),
+            ),
         )
     }
 
@@ -1754,8 +1760,8 @@ mod x86 {
             total = _mm256_add_ps(total, weight);
         }
         let blurred = _mm256_div_ps(
-            _mm256_div_ps(sum, v_max),
-            _mm256_add_ps(total, _mm256_set1_ps(BLUR_WEIGHT_EPSILON)),
+            sum,
+            _mm256_mul_ps(_mm256_add_ps(total, _mm256_set1_ps(BLUR_WEIGHT_EPSILON)), v_max),
         );
         let background = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
             _mm256_cvtepu16_epi32(ck),

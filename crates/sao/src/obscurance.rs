@@ -131,9 +131,16 @@ pub fn tap_offset(offset: f32) -> i32 {
 }
 
 /// The falloff kernel `u.falloff` (0 = A … 3 = D) of one tap, before normalisation, with
-/// `vv = v·v` and `vn_b = v·n − β` ([`tap_dots`]).
+/// `vv = v·v` and `vn_b = v·n − β` ([`tap_dots`]): the product of [`falloff_factors`].
 #[inline(always)]
 pub fn falloff(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
+    let (a, b) = falloff_factors(u, vv, vn_b);
+    a * b
+}
+
+/// [`falloff_kernel`] for `u.falloff`.
+#[inline(always)]
+pub fn falloff_factors(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32, f32) {
     match u.falloff {
         0 => falloff_kernel::<0>(u, vv, vn_b),
         1 => falloff_kernel::<1>(u, vv, vn_b),
@@ -143,22 +150,24 @@ pub fn falloff(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
 }
 
 /// Falloff kernel `F` (0 = A … 3 = D) of a tap with `vv = v·v` and `vn_b = v·n − β` (the
-/// slides' "Falloff Kernel" code, whose `vn − bias` is `vn_b` here).
+/// slides' "Falloff Kernel" code, whose `vn − bias` is `vn_b` here), as two factors whose
+/// product is the term: its last multiplication is fused into the sum over the taps,
+/// `sum = a·b + sum`.
 #[inline(always)]
-pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
+pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32, f32) {
     match F {
         0 => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
-            inside * (vn_b / (EPSILON + vv)).max(0.0) * u.radius_sq * 0.6
+            (inside * (vn_b / (EPSILON + vv)).max(0.0) * u.radius_sq, 0.6)
         }
         1 => {
             let f = (u.radius_sq - vv).max(0.0);
-            f * f * f * (vn_b / (EPSILON + vv)).max(0.0)
+            (f * f * f, (vn_b / (EPSILON + vv)).max(0.0))
         }
-        2 => 4.0 * (1.0 - vv * u.inv_radius_sq).max(0.0) * vn_b.max(0.0),
+        2 => (4.0 * (1.0 - vv * u.inv_radius_sq).max(0.0), vn_b.max(0.0)),
         _ => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
-            2.0 * inside * vn_b.max(0.0)
+            (2.0 * inside, vn_b.max(0.0))
         }
     }
 }
@@ -235,7 +244,8 @@ pub fn pixel_visibility(
         let (sx, sy) = zs.source_pixel(m, mx, my);
         let v = u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, z, c);
         let (vv, vn_b) = tap_dots(u, v, n);
-        sum += falloff(u, vv, vn_b);
+        let (a, b) = falloff_factors(u, vv, vn_b);
+        sum = a.mul_add(b, sum);
     }
     (1.0 - sum * u.obscurance_scale).max(0.0)
 }

@@ -38,8 +38,8 @@ fn unpack_visibility(v: u32) -> f32 {
 
 // The blurred visibility of pixel p along `axis` ((1, 0) or (0, 1)), before rounding, in the
 // core's arrangement of DESIGN's sums (sao::blur::blur_pixel): the edge test on the integer
-// keys, `blur_edge_per_key·|K_r − K|`, and the 8-bit values summed as integers and divided by
-// 255 once: (Σ w·v / 255) / (Σ w + BLUR_WEIGHT_EPSILON).
+// keys, `blur_edge_per_key·|K_r − K|`, and the 8-bit values summed as integers with one
+// division: Σ w·v / ((Σ w + BLUR_WEIGHT_EPSILON)·255).
 fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
     let c = load_texel(p);
     if c.key == KEY_MAX || u.blur_radius == 0u {
@@ -61,7 +61,7 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
         sum = fma(weight, f32(tap.visibility), sum);
         total += weight;
     }
-    return sum / 255.0 / (total + BLUR_WEIGHT_EPSILON);
+    return sum / ((total + BLUR_WEIGHT_EPSILON) * 255.0);
 }
 
 // round(255·a) with ties away from zero, as sao::key::pack_visibility.

@@ -124,23 +124,24 @@ fn cos_sin_turns(turns: u32) -> vec2<f32> {
     }
 }
 
-// The falloff kernel with vv = v·v and vn_b = v·n − β (sao::obscurance::falloff_kernel).
-fn falloff(vv: f32, vn_b: f32) -> f32 {
+// The falloff kernel with vv = v·v and vn_b = v·n − β as two factors whose product is the
+// term, fused into the sum (sao::obscurance::falloff_kernel).
+fn falloff(vv: f32, vn_b: f32) -> vec2<f32> {
     switch FALLOFF {
         case FALLOFF_A: {
             let inside = select(0.0, 1.0, vv < u.radius_sq);
-            return inside * max(vn_b / (EPSILON + vv), 0.0) * u.radius_sq * 0.6;
+            return vec2<f32>(inside * max(vn_b / (EPSILON + vv), 0.0) * u.radius_sq, 0.6);
         }
         case FALLOFF_B: {
             let f = max(u.radius_sq - vv, 0.0);
-            return f * f * f * max(vn_b / (EPSILON + vv), 0.0);
+            return vec2<f32>(f * f * f, max(vn_b / (EPSILON + vv), 0.0));
         }
         case FALLOFF_C: {
-            return 4.0 * max(1.0 - vv * u.inv_radius_sq, 0.0) * max(vn_b, 0.0);
+            return vec2<f32>(4.0 * max(1.0 - vv * u.inv_radius_sq, 0.0), max(vn_b, 0.0));
         }
         default: {
             let inside = select(0.0, 1.0, vv < u.radius_sq);
-            return 2.0 * inside * max(vn_b, 0.0);
+            return vec2<f32>(2.0 * inside, max(vn_b, 0.0));
         }
     }
 }
@@ -186,7 +187,8 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         // sao::obscurance::tap_dots: fused chains from z inwards.
         let vv = fma(v.x, v.x, fma(v.y, v.y, v.z * v.z));
         let vn_b = fma(v.x, n.x, fma(v.y, n.y, fma(v.z, n.z, -u.bias)));
-        sum += falloff(vv, vn_b);
+        let f = falloff(vv, vn_b);
+        sum = fma(f.x, f.y, sum);
     }
     return max(1.0 - sum * u.obscurance_scale, 0.0);
 }
