@@ -202,21 +202,24 @@ fn kernels_report_the_same_first_bad_pixel() {
         (DepthFormat::Linear, -2.0),
         (DepthFormat::Distance, f32::INFINITY),
     ] {
-        let mut depth = vec![0.7f32; 40 * 30];
-        depth[17 * 40 + 33] = bad;
-        depth[23 * 40 + 3] = bad;
-        let errors: Vec<String> = Isa::available()
-            .into_iter()
-            .map(|isa| {
-                let mut sao = Sao::new(Settings::pc()).unwrap();
-                sao.set_isa(isa);
-                sao.compute(&DepthImage::new(&depth, 40, 30, format).unwrap(), &p)
-                    .unwrap_err()
-                    .to_string()
-            })
-            .collect();
-        assert!(errors[0].contains("(33, 17)"), "{errors:?}");
-        assert!(errors.iter().all(|e| e == &errors[0]), "{errors:?}");
+        // The first bad pixel inside a SIMD block (x = 5) and in a row's scalar tail (x = 33).
+        for first in [5, 33] {
+            let mut depth = vec![0.7f32; 40 * 30];
+            depth[17 * 40 + first] = bad;
+            depth[23 * 40 + 3] = bad;
+            let errors: Vec<String> = Isa::available()
+                .into_iter()
+                .map(|isa| {
+                    let mut sao = Sao::new(Settings::pc()).unwrap();
+                    sao.set_isa(isa);
+                    sao.compute(&DepthImage::new(&depth, 40, 30, format).unwrap(), &p)
+                        .unwrap_err()
+                        .to_string()
+                })
+                .collect();
+            assert!(errors[0].contains(&format!("({first}, 17)")), "{errors:?}");
+            assert!(errors.iter().all(|e| e == &errors[0]), "{errors:?}");
+        }
     }
 }
 
