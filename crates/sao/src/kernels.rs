@@ -965,7 +965,7 @@ mod x86 {
             }
             // SAFETY: the caller's contract (AVX-512, L = 16); packed taps only where they fit.
             let sum = unsafe {
-                if packed_taps_fit(levels, _mm512_reduce_max_ps(disk)) {
+                if packed_taps_fit(levels, disk) {
                     tap_sums_avx512::<L, F, true, true>(u, taps, zs, levels, &lanes)
                 } else if levels.rule {
                     tap_sums_avx512::<L, F, false, true>(u, taps, zs, levels, &lanes)
@@ -1166,12 +1166,14 @@ mod x86 {
         x
     }
 
-    /// Whether [`tap_sums_avx512`] may pack the taps of pixels whose largest disk radius is
-    /// `disk_max` into 16-bit halves: each offset is at most `disk_max·(1 + 1e-6)` pixels,
-    /// so with sides up to 2¹⁴ every unclamped coordinate stays inside ±2¹⁵ (and the
+    /// Whether [`tap_sums_avx512`] may pack the taps of pixels with disk radii `disk` into
+    /// 16-bit halves: each offset is at most `disk·(1 + 1e-6)` pixels, so with disks below
+    /// 16 000 and sides up to 2¹⁴ every unclamped coordinate stays inside ±2¹⁵ (and the
     /// pyramid's sources follow the rotated-grid rule: sides of at least 32).
-    fn packed_taps_fit(levels: &Levels, disk_max: f32) -> bool {
-        levels.packable && disk_max * 1.0001 + 1.0 < (1 << 14) as f32
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    fn packed_taps_fit(levels: &Levels, disk: __m512) -> bool {
+        levels.packable && _mm512_cmp_ps_mask::<_CMP_LT_OQ>(disk, _mm512_set1_ps(16_000.0)) == 0xFFFF
     }
 
     /// `round_unit_range` of 16 lanes in [0, 2²³].

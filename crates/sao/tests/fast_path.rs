@@ -252,18 +252,23 @@ fn kernels_equal_the_reference_on_absurd_disks() {
 #[test]
 fn kernels_equal_the_reference_at_the_packed_tap_bound() {
     // The AVX-512 taps switch between 16-bit and 32-bit coordinates per block at disks of
-    // about 2^14 pixels and sides of 2^14: disks from 15 000 to 40 000 pixels in one image
-    // (16-bit coordinates would wrap past 2^15), on images just inside and just outside the
-    // packed size.
-    for (w, h) in [(64, 40), (16384, 4), (16385, 4)] {
+    // 16 000 pixels and sides of 2^14: rows of disks just below that and rows from there to
+    // 40 000 pixels (16-bit coordinates would wrap past 2^15), on images just inside and
+    // just outside the packed size.
+    for (w, h) in [(64, 40), (16384, 32), (16385, 32)] {
         let p = Projection::perspective(1.0, w as f64 / h as f64, 0.01, 100.0).unwrap();
         let scale = p.proj_scale(h as u32);
         let radius = 2.0f32;
         let mut rng = Rng(w as u64);
         // Linear depth d gives a disk of scale·radius/d pixels.
         let depth: Vec<f32> = (0..w * h)
-            .map(|_| {
-                let disk = 15_000.0 + 25_000.0 * rng.next_f32() as f64;
+            .map(|i| {
+                let u = rng.next_f32() as f64;
+                let disk = if (i / w) % 2 == 0 {
+                    15_000.0 + 990.0 * u
+                } else {
+                    16_010.0 + 24_000.0 * u
+                };
                 (scale * radius as f64 / disk) as f32
             })
             .collect();
