@@ -5,11 +5,14 @@
 //! [`crate::obscurance`] and [`crate::blur`], and is compiled three times: plain, with AVX2
 //! (L = 8) and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]). The compiler turns
 //! the lane loops into vector instructions; where it does not do that well (the taps' gathers,
-//! and on AVX-512 the obscurance block set-up and the blur rows) the `x86` module writes the
-//! same operations with intrinsics. Nothing reassociates floating-point operations, and
-//! multiply-adds are fused exactly where the reference fuses them (`mul_add`), so every path
-//! gives the reference's bits, which the tests check. Pixels a block cannot cover (image edges, odd tails) go through the scalar
-//! functions themselves.
+//! and on AVX-512 CSZ, the pyramid rows, the obscurance block set-up, the taps and the blur
+//! rows) the `x86` module writes the same operations with intrinsics. Nothing reassociates
+//! floating-point operations, and multiply-adds are fused exactly where the reference fuses
+//! them (`mul_add`), so every path gives the reference's bits, which the tests check. Where
+//! the pyramid's rotated-grid rule holds, the AVX-512 and lane taps compute a deeper texel's
+//! source pixel from it ([`crate::pyramid::SOURCE_OFFSETS`]) instead of reading
+//! [`ZPyramid::sources`], which is then not built ([`needs_sources`]). Pixels a block cannot
+//! cover (image edges, odd tails) go through the scalar functions themselves.
 //!
 //! The only `unsafe` of the crate is here: calling a `#[target_feature]` function after
 //! detecting the feature, and the intrinsics' loads, stores and gathers, whose bounds the
