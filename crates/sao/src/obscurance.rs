@@ -362,7 +362,9 @@ pub fn raw_obscurance(
     raw_obscurance_with(Isa::Reference, u, taps, zs, visibility, keys)
 }
 
-/// [`raw_obscurance`] with the kernels of `isa` (every choice gives the same bytes).
+/// [`raw_obscurance`] with the kernels of `isa` (every choice gives the same bytes). The
+/// pyramid must hold its source pixels where [`crate::kernels::needs_sources`] says `isa`
+/// reads them (a pyramid from [`ZPyramid::build`] always does); otherwise this panics.
 pub fn raw_obscurance_with(
     isa: Isa,
     u: &SaoUniforms,
