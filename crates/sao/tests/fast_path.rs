@@ -212,9 +212,10 @@ fn kernels_report_the_same_first_bad_pixel() {
                 .map(|isa| {
                     let mut sao = Sao::new(Settings::pc()).unwrap();
                     sao.set_isa(isa);
-                    sao.compute(&DepthImage::new(&depth, 40, 30, format).unwrap(), &p)
-                        .unwrap_err()
-                        .to_string()
+                    match sao.compute(&DepthImage::new(&depth, 40, 30, format).unwrap(), &p) {
+                        Ok(_) => panic!("{isa:?} accepted {bad} at ({first}, 17) in {format:?} depth"),
+                        Err(e) => e.to_string(),
+                    }
                 })
                 .collect();
             assert!(errors[0].contains(&format!("({first}, 17)")), "{errors:?}");
