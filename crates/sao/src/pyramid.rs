@@ -19,23 +19,20 @@ pub fn next_level_size(w: usize, h: usize) -> (usize, usize) {
 pub fn downsample(src: &[f32], sw: usize, sh: usize, dst: &mut [f32], dw: usize, dh: usize) {
     assert_eq!(src.len(), sw * sh);
     assert_eq!(dst.len(), dw * dh);
-    dst.par_chunks_mut(dw).enumerate().for_each(|(py, row)| {
-        for (px, out) in row.iter_mut().enumerate() {
-            let (sx, sy) = sample_of(px, py, sw, sh);
-            *out = src[sy * sw + sx];
-        }
-    });
+    dst.par_chunks_mut(dw)
+        .enumerate()
+        .for_each(|(py, row)| downsample_row_from(src, None, (sw, sh), py, 0, row, &mut []));
 }
 
 /// The texel of an `sw`×`sh` level that texel (px, py) of the next level point-samples.
 #[inline(always)]
-pub fn sample_of(px: usize, py: usize, sw: usize, sh: usize) -> (usize, usize) {
+fn sample_of(px: usize, py: usize, sw: usize, sh: usize) -> (usize, usize) {
     ((2 * px + (py & 1)).min(sw - 1), (2 * py + (px & 1)).min(sh - 1))
 }
 
-/// Texels `from..` of row `py` of the level below an `sw`×`sh` level `src`, and with
-/// `source_row` their source pixels: level 0's texels sampled, or the `inherited` sources
-/// of a deeper `src`.
+/// Texels `from..` of row `py` of the level below an `sw`×`sh` level `src`, and unless
+/// `source_row` is empty their source pixels: level 0's texels sampled, or the `inherited`
+/// sources of a deeper `src` (as [`downsample_row_fast`] takes them).
 pub fn downsample_row_from(
     src: &[f32],
     inherited: Option<&[u32]>,
@@ -43,14 +40,14 @@ pub fn downsample_row_from(
     py: usize,
     from: usize,
     z_row: &mut [f32],
-    mut source_row: Option<&mut [u32]>,
+    source_row: &mut [u32],
 ) {
     for px in from..z_row.len() {
         let (sx, sy) = sample_of(px, py, sw, sh);
         let j = sy * sw + sx;
         z_row[px] = src[j];
-        if let Some(row) = source_row.as_deref_mut() {
-            row[px] = match inherited {
+        if !source_row.is_empty() {
+            source_row[px] = match inherited {
                 Some(sources) => sources[j],
                 None => pack_source(sx, sy),
             };
@@ -210,27 +207,25 @@ impl ZPyramid {
                 .par_chunks_mut(dw)
                 .enumerate()
                 .with_min_len((1 << 14) / dw + 1);
+            // One row, with its sources unless `source_row` is empty.
+            let row = |py: usize, z_row: &mut [f32], inherited: Option<&[u32]>, source_row: &mut [u32]| {
+                let mut done = 0;
+                if isa != Isa::Reference {
+                    downsample_row_fast(isa, src, inherited, (sw, sh), py, z_row, source_row, &mut done);
+                }
+                downsample_row_from(src, inherited, (sw, sh), py, done, z_row, source_row);
+            };
             if !with_sources {
-                z_rows.for_each(|(py, z_row)| {
-                    let mut done = 0;
-                    if isa != Isa::Reference {
-                        downsample_row_fast(isa, src, None, (sw, sh), py, z_row, &mut [], &mut done);
-                    }
-                    downsample_row_from(src, None, (sw, sh), py, done, z_row, None);
-                });
+                z_rows.for_each(|(py, z_row)| row(py, z_row, None, &mut []));
                 continue;
             }
             let (s_lower, s_upper) = self.sources.split_at_mut(self.offsets[i] - base);
             // Level 1's sources are the level-0 texels sampled; deeper levels inherit theirs.
             let inherited = (i > 1).then(|| &s_lower[self.offsets[i - 1] - base..]);
             let source_rows = s_upper[..dw * dh].par_chunks_mut(dw);
-            z_rows.zip(source_rows).for_each(|((py, z_row), source_row)| {
-                let mut done = 0;
-                if isa != Isa::Reference {
-                    downsample_row_fast(isa, src, inherited, (sw, sh), py, z_row, source_row, &mut done);
-                }
-                downsample_row_from(src, inherited, (sw, sh), py, done, z_row, Some(source_row));
-            });
+            z_rows
+                .zip(source_rows)
+                .for_each(|((py, z_row), source_row)| row(py, z_row, inherited, source_row));
         }
     }
 
@@ -287,10 +282,13 @@ mod tests {
                 let (lw, lh) = p.size(m);
                 for y in 0..lh {
                     for x in 0..lw {
-                        let add = SOURCE_OFFSETS[4 * m + 2 * (x & 1) + (y & 1)];
-                        let rule = ((x << m) as u32 + (add & 0xFFFF), (y << m) as u32 + (add >> 16));
-                        let (sx, sy) = p.source_pixel(m, x as i32, y as i32);
-                        assert_eq!(rule, (sx as u32, sy as u32), "{w}x{h} level {m} texel ({x}, {y})");
+                        let (x, y) = (x as i32, y as i32);
+                        let rule = source_by_rule(m, x, y);
+                        assert_eq!(
+                            rule,
+                            p.source_pixel(m, x, y),
+                            "{w}x{h} level {m} texel ({x}, {y})"
+                        );
                     }
                 }
             }
