@@ -250,6 +250,36 @@ fn kernels_equal_the_reference_on_absurd_disks() {
     }
 }
 
+/// All paths equal on a `w`×`h` linear-depth image whose pixel i has a disk of `disk(i, u)`
+/// pixels (u uniform in [0, 1) per pixel) at world radius `radius`.
+fn assert_all_paths_equal_on_disks(
+    what: &str,
+    (w, h): (usize, usize),
+    radius: f32,
+    mut disk: impl FnMut(usize, f64) -> f64,
+) {
+    let p = Projection::perspective(1.0, w as f64 / h as f64, 0.01, 100.0).unwrap();
+    let scale = p.proj_scale(h as u32);
+    let mut rng = Rng(7 * w as u64 + h as u64);
+    // Linear depth d gives a disk of scale·radius/d pixels.
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| (scale * radius as f64 / disk(i, rng.next_f32() as f64)) as f32)
+        .collect();
+    let s = Settings {
+        radius,
+        ..Settings::pc()
+    };
+    assert_all_paths_equal(
+        &format!("{what} {w}x{h}"),
+        &depth,
+        w,
+        h,
+        DepthFormat::Linear,
+        &p,
+        s,
+    );
+}
+
 #[test]
 fn kernels_equal_the_reference_at_the_packed_tap_bound() {
     // The AVX-512 taps switch between 16-bit and 32-bit coordinates per block at disks of
@@ -257,35 +287,13 @@ fn kernels_equal_the_reference_at_the_packed_tap_bound() {
     // 40 000 pixels (16-bit coordinates would wrap past 2^15), on images just inside and
     // just outside the packed size.
     for (w, h) in [(64, 40), (16384, 32), (16385, 32)] {
-        let p = Projection::perspective(1.0, w as f64 / h as f64, 0.01, 100.0).unwrap();
-        let scale = p.proj_scale(h as u32);
-        let radius = 2.0f32;
-        let mut rng = Rng(w as u64);
-        // Linear depth d gives a disk of scale·radius/d pixels.
-        let depth: Vec<f32> = (0..w * h)
-            .map(|i| {
-                let u = rng.next_f32() as f64;
-                let disk = if (i / w) % 2 == 0 {
-                    15_000.0 + 990.0 * u
-                } else {
-                    16_010.0 + 24_000.0 * u
-                };
-                (scale * radius as f64 / disk) as f32
-            })
-            .collect();
-        let s = Settings {
-            radius,
-            ..Settings::pc()
-        };
-        assert_all_paths_equal(
-            &format!("packed bound {w}x{h}"),
-            &depth,
-            w,
-            h,
-            DepthFormat::Linear,
-            &p,
-            s,
-        );
+        assert_all_paths_equal_on_disks("packed bound", (w, h), 2.0, |i, u| {
+            if (i / w) % 2 == 0 {
+                15_000.0 + 990.0 * u
+            } else {
+                16_010.0 + 24_000.0 * u
+            }
+        });
     }
 }
 
@@ -295,29 +303,7 @@ fn kernels_equal_the_reference_on_pyramids_with_one_texel_levels() {
     // and the SIMD taps must not take a source pixel from the rotated-grid rule; disks of
     // 20 to 2 000 pixels reach every level.
     for (w, h) in [(64, 20), (20, 64), (48, 31), (200, 6)] {
-        let p = Projection::perspective(1.0, w as f64 / h as f64, 0.01, 100.0).unwrap();
-        let scale = p.proj_scale(h as u32);
-        let radius = 1.0f32;
-        let mut rng = Rng(7 * w as u64 + h as u64);
-        let depth: Vec<f32> = (0..w * h)
-            .map(|_| {
-                let disk = 20.0 * 100f64.powf(rng.next_f32() as f64);
-                (scale * radius as f64 / disk) as f32
-            })
-            .collect();
-        let s = Settings {
-            radius,
-            ..Settings::pc()
-        };
-        assert_all_paths_equal(
-            &format!("one-texel levels {w}x{h}"),
-            &depth,
-            w,
-            h,
-            DepthFormat::Linear,
-            &p,
-            s,
-        );
+        assert_all_paths_equal_on_disks("one-texel levels", (w, h), 1.0, |_, u| 20.0 * 100f64.powf(u));
     }
 }
 
