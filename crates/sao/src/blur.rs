@@ -17,7 +17,9 @@
 use rayon::prelude::*;
 
 use crate::constants::{BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
-use crate::kernels::{blur_row_f32_fast, blur_row_u8_fast, pack_row_fast, Isa};
+use crate::kernels::{
+    blur_row_f32_fast, blur_row_u8_fast, blur_rows_v_f32_fast, blur_rows_v_u8_fast, pack_row_fast, Isa,
+};
 use crate::key::{is_background_key, pack_visibility, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
@@ -83,16 +85,51 @@ fn check(u: &SaoUniforms, visibility: &[u8], keys: &[u16], out_len: usize) {
     assert_eq!(out_len, visibility.len());
 }
 
+/// Rows per parallel task and the distance of a row pair: the fast kernels blur the
+/// vertical pass in pairs of rows `(y, y + stride)`, whose taps share all rows but one, so
+/// a task takes `2·stride` rows; otherwise one row.
+fn row_groups(isa: Isa, u: &SaoUniforms, axis: Axis) -> (usize, Option<usize>) {
+    let stride = u.blur_stride as usize;
+    if isa != Isa::Reference && axis == Axis::Vertical && stride > 0 {
+        (2 * stride, Some(stride))
+    } else {
+        (1, None)
+    }
+}
+
+/// The rows of one group (or fewer, at the image's end) as pairs: row j with row
+/// j + `stride` where the group has it; every row alone without a stride.
+fn row_pairs<T>(
+    group: &mut [T],
+    w: usize,
+    stride: Option<usize>,
+) -> impl Iterator<Item = (usize, &mut [T], Option<&mut [T]>)> {
+    let rows = group.len() / w;
+    let (firsts, seconds) = group.split_at_mut(stride.map_or(rows, |s| s.min(rows)) * w);
+    let mut seconds = seconds.chunks_mut(w);
+    firsts
+        .chunks_mut(w)
+        .enumerate()
+        .map(move |(j, first)| (j, first, seconds.next()))
+}
+
 /// [`blur_u8`] with the kernels of `isa` (every choice gives the same bytes).
 pub fn blur_u8_with(isa: Isa, u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [u8]) {
     check(u, visibility, keys, out.len());
-    out.par_chunks_mut(u.width()).enumerate().for_each(|(y, row)| {
-        if isa == Isa::Reference {
-            for (x, o) in row.iter_mut().enumerate() {
-                *o = pack_visibility(blur_pixel(u, visibility, keys, axis, x, y));
+    let w = u.width();
+    let (group, stride) = row_groups(isa, u, axis);
+    out.par_chunks_mut(group * w).enumerate().for_each(|(g, rows)| {
+        for (j, first, second) in row_pairs(rows, w, stride) {
+            let y = g * group + j;
+            if isa == Isa::Reference {
+                for (x, o) in first.iter_mut().enumerate() {
+                    *o = pack_visibility(blur_pixel(u, visibility, keys, axis, x, y));
+                }
+            } else if stride.is_some() {
+                blur_rows_v_u8_fast(isa, u, visibility, keys, y, first, second);
+            } else {
+                blur_row_u8_fast(isa, u, visibility, keys, axis, y, first);
             }
-        } else {
-            blur_row_u8_fast(isa, u, visibility, keys, axis, y, row);
         }
     });
 }
@@ -110,32 +147,41 @@ pub fn blur_f32_with(
 ) {
     check(u, visibility, keys, out.len());
     let w = u.width();
-    let row = |(y, row): (usize, &mut [f32])| {
-        if isa == Isa::Reference {
-            for (x, o) in row.iter_mut().enumerate() {
-                *o = blur_pixel(u, visibility, keys, axis, x, y);
+    let (group, stride) = row_groups(isa, u, axis);
+    let run = |g: usize, rows: &mut [f32], bytes: Option<&mut [u8]>| {
+        for (j, first, second) in row_pairs(rows, w, stride) {
+            let y = g * group + j;
+            if isa == Isa::Reference {
+                for (x, o) in first.iter_mut().enumerate() {
+                    *o = blur_pixel(u, visibility, keys, axis, x, y);
+                }
+            } else if stride.is_some() {
+                blur_rows_v_f32_fast(isa, u, visibility, keys, y, first, second);
+            } else {
+                blur_row_f32_fast(isa, u, visibility, keys, axis, y, first);
             }
-        } else {
-            blur_row_f32_fast(isa, u, visibility, keys, axis, y, row);
+        }
+        match bytes {
+            Some(bytes) if isa == Isa::Reference => {
+                for (o, &v) in bytes.iter_mut().zip(rows.iter()) {
+                    *o = pack_visibility(v);
+                }
+            }
+            Some(bytes) => pack_row_fast(isa, rows, bytes),
+            None => {}
         }
     };
     match out_u8 {
-        None => out.par_chunks_mut(w).enumerate().for_each(row),
+        None => out
+            .par_chunks_mut(group * w)
+            .enumerate()
+            .for_each(|(g, rows)| run(g, rows, None)),
         Some(bytes) => {
             assert_eq!(bytes.len(), out.len());
-            out.par_chunks_mut(w)
-                .zip(bytes.par_chunks_mut(w))
+            out.par_chunks_mut(group * w)
+                .zip(bytes.par_chunks_mut(group * w))
                 .enumerate()
-                .for_each(|(y, (values, packed))| {
-                    row((y, values));
-                    if isa == Isa::Reference {
-                        for (o, &v) in packed.iter_mut().zip(values.iter()) {
-                            *o = pack_visibility(v);
-                        }
-                    } else {
-                        pack_row_fast(isa, values, packed);
-                    }
-                })
+                .for_each(|(g, (rows, bytes))| run(g, rows, Some(bytes)))
         }
     }
 }

@@ -808,10 +808,100 @@ dispatch! {
     blur_row_f32_fast => blur_row_f32(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [f32])
 }
 
+/// The vertical blur of row `y` into `first` and, with `second`, of row `y + stride` into
+/// it: two rows whose taps share all rows but one, so AVX-512 loads and converts each
+/// shared row once for both and runs their two sums side by side.
+#[inline(always)]
+fn blur_rows_v<const L: usize, const K: u8, O: BlurOutput>(
+    u: &SaoUniforms,
+    vis: &[u8],
+    keys: &[u16],
+    y: usize,
+    first: &mut [O],
+    second: Option<&mut [O]>,
+) {
+    let stride = u.blur_stride as usize;
+    let Some(second) = second else {
+        return blur_row::<L, K, O>(u, vis, keys, Axis::Vertical, y, first);
+    };
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX512 && u.blur_radius > 0 {
+        let (w, h) = (u.width(), u.height());
+        let radius = u.blur_radius as isize;
+        let taps = 2 * radius as usize + 1;
+        let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
+        let mut rows = [0usize; 2 * MAX_BLUR_RADIUS as usize + 2];
+        for (k, wk) in weights.iter_mut().enumerate().take(taps) {
+            *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[(k as isize - radius).unsigned_abs()];
+        }
+        // Row y's tap k and row y + stride's tap k − 1 both read rows[k]: the clamp of the
+        // same row index.
+        for (k, row) in rows.iter_mut().enumerate().take(taps + 1) {
+            *row =
+                (y as isize + (k as isize - radius) * stride as isize).clamp(0, h as isize - 1) as usize * w;
+        }
+        // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16).
+        let done = unsafe {
+            x86::blur_pair_v_avx512::<O>(
+                vis,
+                keys,
+                &rows[..taps + 1],
+                &weights[..taps],
+                u.blur_edge_per_key,
+                first,
+                second,
+            )
+        };
+        for x in done..w {
+            first[x] = O::from_visibility(blur_pixel(u, vis, keys, Axis::Vertical, x, y));
+            second[x] = O::from_visibility(blur_pixel(u, vis, keys, Axis::Vertical, x, y + stride));
+        }
+        return;
+    }
+    blur_row::<L, K, O>(u, vis, keys, Axis::Vertical, y, first);
+    blur_row::<L, K, O>(u, vis, keys, Axis::Vertical, y + stride, second);
+}
+
+#[inline(always)]
+fn blur_rows_v_u8<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    vis: &[u8],
+    keys: &[u16],
+    y: usize,
+    first: &mut [u8],
+    second: Option<&mut [u8]>,
+) {
+    blur_rows_v::<L, K, u8>(u, vis, keys, y, first, second)
+}
+
+#[inline(always)]
+fn blur_rows_v_f32<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    vis: &[u8],
+    keys: &[u16],
+    y: usize,
+    first: &mut [f32],
+    second: Option<&mut [f32]>,
+) {
+    blur_rows_v::<L, K, f32>(u, vis, keys, y, first, second)
+}
+
+dispatch! {
+    /// The vertical blur of row `y` and, with `second`, of row `y + stride`, to 8-bit
+    /// visibility, with the kernels of `isa`.
+    blur_rows_v_u8_fast => blur_rows_v_u8(u: &SaoUniforms, vis: &[u8], keys: &[u16], y: usize, first: &mut [u8], second: Option<&mut [u8]>)
+}
+
+dispatch! {
+    /// The vertical blur of row `y` and, with `second`, of row `y + stride`, to f32
+    /// visibility, with the kernels of `isa`.
+    blur_rows_v_f32_fast => blur_rows_v_f32(u: &SaoUniforms, vis: &[u8], keys: &[u16], y: usize, first: &mut [f32], second: Option<&mut [f32]>)
+}
+
 /// Explicit AVX-512 and AVX2 intrinsics where the compiler leaves the lane loops scalar or
 /// slow: the tap loop (gathers, variable shifts), and on AVX-512 also the per-block set-up of
-/// the obscurance pass, its 8-bit packing and the blur rows. Same operations, same order, no
-/// fused multiply-add.
+/// the obscurance pass, its 8-bit packing and the blur rows. Same operations, same order,
+/// multiply-adds fused exactly where the reference fuses them.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use std::arch::x86_64::*;
@@ -1627,7 +1717,7 @@ mod x86 {
                 continue;
             }
             let kc = unpack_k(ck);
-            let mut result = blur_sums_avx512(kc, wk, edge, |k| {
+            let [mut result] = blur_sums_avx512([kc], wk, edge, |k, _| {
                 let (tv, tk) = load(starts[k] + at - back);
                 (tv, unpack_k(tk))
             });
@@ -1639,30 +1729,33 @@ mod x86 {
         x
     }
 
-    /// [`super::blur_block`]'s sums and quotient for one 16-pixel block with centre keys
-    /// `kc`: `tap(k)` gives tap k's 16 values and keys as f32.
+    /// One blur tap of [`super::blur_block`] on 16 lanes: the tap's values `tv` and keys `tk`
+    /// with weight `w` into the weighted sum and the total of the pixels with keys `kc`.
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
-    fn blur_sums_avx512(
+    fn blur_tap_avx512(
+        (sum, total): (__m512, __m512),
         kc: __m512,
-        wk: &[__m512],
+        w: __m512,
         edge: __m512,
-        mut tap: impl FnMut(usize) -> (__m512, __m512),
-    ) -> __m512 {
-        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
-        let abs_mask = _mm512_set1_epi32(0x7FFF_FFFF);
-        let (mut sum, mut total) = (zero, zero);
-        for (k, &w) in wk.iter().enumerate() {
-            let (tv, tk) = tap(k);
-            let diff = _mm512_castsi512_ps(_mm512_and_si512(
-                _mm512_castps_si512(_mm512_sub_ps(tk, kc)),
-                abs_mask,
-            ));
-            let keep = _mm512_max_ps(_mm512_fnmadd_ps(edge, diff, one), zero);
-            let weight = _mm512_mul_ps(w, keep);
-            sum = _mm512_fmadd_ps(weight, tv, sum);
-            total = _mm512_add_ps(total, weight);
-        }
+        (tv, tk): (__m512, __m512),
+    ) -> (__m512, __m512) {
+        let diff = _mm512_castsi512_ps(_mm512_and_si512(
+            _mm512_castps_si512(_mm512_sub_ps(tk, kc)),
+            _mm512_set1_epi32(0x7FFF_FFFF),
+        ));
+        let keep = _mm512_max_ps(
+            _mm512_fnmadd_ps(edge, diff, _mm512_set1_ps(1.0)),
+            _mm512_setzero_ps(),
+        );
+        let weight = _mm512_mul_ps(w, keep);
+        (_mm512_fmadd_ps(weight, tv, sum), _mm512_add_ps(total, weight))
+    }
+
+    /// [`super::blur_block`]'s quotient of a weighted sum and total.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    fn blur_quotient_avx512((sum, total): (__m512, __m512)) -> __m512 {
         _mm512_div_ps(
             sum,
             _mm512_mul_ps(
@@ -1670,6 +1763,102 @@ mod x86 {
                 _mm512_set1_ps(255.0),
             ),
         )
+    }
+
+    /// [`super::blur_block`]'s sums and quotients for N 16-pixel blocks with centre keys
+    /// `kc`, side by side (their sums are independent chains): `tap(k, b)` gives tap k's 16
+    /// values and keys of block b as f32.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    fn blur_sums_avx512<const N: usize>(
+        kc: [__m512; N],
+        wk: &[__m512],
+        edge: __m512,
+        mut tap: impl FnMut(usize, usize) -> (__m512, __m512),
+    ) -> [__m512; N] {
+        let mut acc = [(_mm512_setzero_ps(), _mm512_setzero_ps()); N];
+        for (k, &w) in wk.iter().enumerate() {
+            for b in 0..N {
+                acc[b] = blur_tap_avx512(acc[b], kc[b], w, edge, tap(k, b));
+            }
+        }
+        acc.map(|a| blur_quotient_avx512(a))
+    }
+
+    /// The vertical blur of two rows a stride apart, in 16-pixel blocks from x = 0: the
+    /// first row's tap k and the second's tap k − 1 read row `rows[k]` (clamped, row-major
+    /// start), which is loaded and converted once for both. Per pixel the same operations
+    /// in the same order as [`blur_blocks_avx512`]. Returns the first x not done (the last
+    /// `w mod 16` pixels).
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA.
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    pub(super) unsafe fn blur_pair_v_avx512<O: BlurOutput>(
+        vis: &[u8],
+        keys: &[u16],
+        rows: &[usize],
+        weights: &[f32],
+        edge: f32,
+        first: &mut [O],
+        second: &mut [O],
+    ) -> usize {
+        let taps = weights.len();
+        assert!(taps % 2 == 1 && taps <= 2 * MAX_BLUR_RADIUS as usize + 1 && rows.len() == taps + 1);
+        let w = first.len().min(second.len());
+        if rows.iter().any(|&r| r + w > vis.len().min(keys.len())) {
+            return 0;
+        }
+        let mut wk = [_mm512_setzero_ps(); 2 * MAX_BLUR_RADIUS as usize + 1];
+        for (w, &v) in wk.iter_mut().zip(weights) {
+            *w = _mm512_set1_ps(v);
+        }
+        let wk = &wk[..taps];
+        let (vp, kp) = (vis.as_ptr(), keys.as_ptr());
+        // SAFETY (loads): i = rows[k] + x with x + 16 ≤ w, so i + 16 ≤ both lengths (checked
+        // above).
+        let load = |i: usize| unsafe {
+            (
+                _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm_loadu_si128(vp.add(i).cast()))),
+                _mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(_mm256_loadu_si256(kp.add(i).cast()))),
+            )
+        };
+        let v_max = _mm512_set1_ps(255.0);
+        let key_max = _mm512_set1_ps(KEY_MAX as f32);
+        let edge = _mm512_set1_ps(edge);
+        let centre = taps / 2;
+        let mut x = 0;
+        while x + 16 <= w {
+            let (ca, cb) = (load(rows[centre] + x), load(rows[centre + 1] + x));
+            let background = [ca, cb].map(|(_, k)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(k, key_max));
+            let at = x;
+            x += 16;
+            let (dst_a, dst_b) = (&mut first[at..at + 16], &mut second[at..at + 16]);
+            if background == [0xFFFF, 0xFFFF] {
+                // All background: every pixel passes through.
+                store(dst_a, _mm512_div_ps(ca.0, v_max));
+                store(dst_b, _mm512_div_ps(cb.0, v_max));
+                continue;
+            }
+            let zero = (_mm512_setzero_ps(), _mm512_setzero_ps());
+            let (mut a, mut b) = (zero, zero);
+            let last = rows.len() - 1;
+            a = blur_tap_avx512(a, ca.1, wk[0], edge, load(rows[0] + at));
+            for k in 1..last {
+                let tap = load(rows[k] + at);
+                a = blur_tap_avx512(a, ca.1, wk[k], edge, tap);
+                b = blur_tap_avx512(b, cb.1, wk[k - 1], edge, tap);
+            }
+            b = blur_tap_avx512(b, cb.1, wk[last - 1], edge, load(rows[last] + at));
+            for (dst, acc, (cv, _), bg) in [(dst_a, a, ca, background[0]), (dst_b, b, cb, background[1])] {
+                let mut result = blur_quotient_avx512(acc);
+                if bg != 0 {
+                    result = _mm512_mask_div_ps(result, bg, cv, v_max);
+                }
+                store(dst, result);
+            }
+        }
+        x
     }
 
     /// The horizontal blur of the `w`-pixel row at `row` in 16-pixel blocks from x = 0, as
@@ -1738,22 +1927,38 @@ mod x86 {
             }
             // SAFETY (loads): every index + 16 ≤ count ≤ fv.len().
             let ld = |a: &[f32], at: usize| unsafe { _mm512_loadu_ps(a.as_ptr().add(at)) };
-            for b in 0..blocks {
-                let at = x + 16 * b;
-                let (cv, kc) = (ld(&fv, 16 * b + back), ld(&fk, 16 * b + back));
-                let background = _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(kc, key_max);
-                let dst = &mut out[at..at + 16];
-                if background == 0xFFFF {
+            // Blocks in pairs, whose sums run side by side; an odd last block alone.
+            let mut b = 0;
+            while b < blocks {
+                let pair = b + 1 < blocks;
+                let centre = |j: usize| (ld(&fv, 16 * (b + j) + back), ld(&fk, 16 * (b + j) + back));
+                let (c0, c1) = (centre(0), centre(usize::from(pair)));
+                let background = [c0, c1].map(|(_, kc)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(kc, key_max));
+                let tap = |k: usize, j: usize| {
+                    let i = 16 * (b + j) + k * stride;
+                    (ld(&fv, i), ld(&fk, i))
+                };
+                let results = if background == [0xFFFF; 2] {
                     // All background: every pixel passes through.
-                    store(dst, _mm512_div_ps(cv, v_max));
-                    continue;
+                    [_mm512_setzero_ps(); 2]
+                } else if pair {
+                    blur_sums_avx512([c0.1, c1.1], wk, edge, tap)
+                } else {
+                    let [r] = blur_sums_avx512([c0.1], wk, edge, tap);
+                    [r, r]
+                };
+                let centres = [c0.0, c1.0];
+                for j in 0..1 + usize::from(pair) {
+                    let (mut result, cv, bg) = (results[j], centres[j], background[j]);
+                    if bg == 0xFFFF {
+                        result = _mm512_div_ps(cv, v_max);
+                    } else if bg != 0 {
+                        result = _mm512_mask_div_ps(result, bg, cv, v_max);
+                    }
+                    let at = x + 16 * (b + j);
+                    store(&mut out[at..at + 16], result);
                 }
-                let tap = |k: usize| (ld(&fv, 16 * b + k * stride), ld(&fk, 16 * b + k * stride));
-                let mut result = blur_sums_avx512(kc, wk, edge, tap);
-                if background != 0 {
-                    result = _mm512_mask_div_ps(result, background, cv, v_max);
-                }
-                store(dst, result);
+                b += 1 + usize::from(pair);
             }
             x += 16 * blocks;
         }
