@@ -1389,8 +1389,11 @@ mod x86 {
             (_mm512_loadu_si512(t), _mm512_loadu_si512(t.add(1)))
         };
         let parities = _mm512_set1_epi32(0x1_0001);
-        let mut sum = zero;
-        for t in taps {
+        // Tap t's z (gathered) and source pixel. The loop issues tap i + 2's gather before
+        // tap i's arithmetic: the arithmetic then finds its z (nearly) landed instead of
+        // waiting for it in the scheduler, where it blocks later taps (measured: the pass
+        // is ~7 % faster than in tap order; one tap ahead gave half of that, three no more).
+        let fetch = |t: &SpiralTap| {
             let (tx, ty) = (_mm512_set1_ps(t.x), _mm512_set1_ps(t.y));
             // tap_offset: |offset| ≤ disk·(1 + 1e-6) with disk ≤ MAX_DISK_RADIUS, never NaN;
             // truncation alone differs from it only past ±2²⁴, where both clamp to the
@@ -1464,6 +1467,21 @@ mod x86 {
                 // SAFETY: lanes with m ≥ 1 read sources[idx − offset(1)], inside levels 1..=5.
                 unsafe { _mm512_mask_i32gather_epi32::<4>(own, deep, idx, sources.cast()) }
             };
+            (zq, source)
+        };
+        let mut sum = zero;
+        let Some(first) = taps.first() else {
+            return [0.0; L];
+        };
+        // Fetched taps i and i + 1 (the second unused past the last tap).
+        let mut next = fetch(first);
+        let mut after = taps.get(1).map(&fetch).unwrap_or(next);
+        for i in 0..taps.len() {
+            let (zq, source) = next;
+            next = after;
+            if let Some(t) = taps.get(i + 2) {
+                after = fetch(t);
+            }
             let sx = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xEA>(source, lo16, magic));
             let sy = _mm512_castsi512_ps(_mm512_or_si512(_mm512_srli_epi32::<16>(source), magic));
             // u.tap_vector and tap_dots.
