@@ -1473,15 +1473,8 @@ mod x86 {
         let Some(first) = taps.first() else {
             return [0.0; L];
         };
-        // Fetched taps i and i + 1 (the second unused past the last tap).
-        let mut next = fetch(first);
-        let mut after = taps.get(1).map(&fetch).unwrap_or(next);
-        for i in 0..taps.len() {
-            let (zq, source) = next;
-            next = after;
-            if let Some(t) = taps.get(i + 2) {
-                after = fetch(t);
-            }
+        // A fetched tap's v·v and v·n − β.
+        let dots = |zq: __m512, source: __m512i| {
             let sx = _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xEA>(source, lo16, magic));
             let sy = _mm512_castsi512_ps(_mm512_or_si512(_mm512_srli_epi32::<16>(source), magic));
             // u.tap_vector and tap_dots.
@@ -1493,6 +1486,9 @@ mod x86 {
             let vz = _mm512_sub_ps(zq, cz);
             let vv = _mm512_fmadd_ps(vx, vx, _mm512_fmadd_ps(vy, vy, _mm512_mul_ps(vz, vz)));
             let vn_b = _mm512_fmadd_ps(vx, nx, _mm512_fmadd_ps(vy, ny, _mm512_fmsub_ps(vz, nz, bias)));
+            (vv, vn_b)
+        };
+        let accumulate = |sum: __m512, (vv, vn_b): (__m512, __m512)| {
             // max(x, 0) returns 0 for NaN, as f32::max(x, 0.0) does.
             let (a, b) = match F {
                 0 => {
@@ -1521,7 +1517,28 @@ mod x86 {
                 }
             };
             // falloff_kernel's factors, the product fused into the sum.
-            sum = _mm512_fmadd_ps(a, b, sum);
+            _mm512_fmadd_ps(a, b, sum)
+        };
+        // Fetched taps i and i + 1 (the second unused past the last tap), and tap i − 1's
+        // dot products: its falloff joins the sum one tap late, so that the division's
+        // latency does not hold the sum's uops in the scheduler either (~2 % faster).
+        let mut next = fetch(first);
+        let mut after = taps.get(1).map(&fetch).unwrap_or(next);
+        let mut prev = None;
+        for i in 0..taps.len() {
+            let (zq, source) = next;
+            next = after;
+            if let Some(t) = taps.get(i + 2) {
+                after = fetch(t);
+            }
+            let d = dots(zq, source);
+            if let Some(p) = prev {
+                sum = accumulate(sum, p);
+            }
+            prev = Some(d);
+        }
+        if let Some(p) = prev {
+            sum = accumulate(sum, p);
         }
         let mut out = [0.0f32; L];
         // SAFETY: `out` holds 16 f32.
