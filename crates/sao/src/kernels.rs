@@ -1598,8 +1598,9 @@ mod x86 {
         let sources = zs.sources().as_ptr();
         // As in the AVX-512 version: truncation alone equals tap_offset here.
         let offset = |v: __m256| _mm256_cvttps_epi32(v);
-        let mut sum = zero;
-        for t in taps {
+        // Tap t's z and source pixel, gathered two taps ahead of the arithmetic (as in the
+        // AVX-512 loop).
+        let fetch = |t: &SpiralTap| {
             let (tx, ty) = (_mm256_set1_ps(t.x), _mm256_set1_ps(t.y));
             let px = _mm256_add_epi32(
                 xi,
@@ -1644,6 +1645,20 @@ mod x86 {
             let packed = unsafe {
                 _mm256_mask_i32gather_epi32::<4>(own, sources.cast(), _mm256_sub_epi32(idx, base), deep)
             };
+            (zq, packed)
+        };
+        let mut sum = zero;
+        let Some(first) = taps.first() else {
+            return [0.0; L];
+        };
+        let mut next = fetch(first);
+        let mut after = taps.get(1).map(&fetch).unwrap_or(next);
+        for i in 0..taps.len() {
+            let (zq, packed) = next;
+            next = after;
+            if let Some(t) = taps.get(i + 2) {
+                after = fetch(t);
+            }
             let sx = _mm256_cvtepi32_ps(_mm256_and_si256(packed, lo16));
             let sy = _mm256_cvtepi32_ps(_mm256_srli_epi32::<16>(packed));
             // u.tap_vector and tap_dots.
