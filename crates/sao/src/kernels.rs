@@ -1942,8 +1942,6 @@ mod x86 {
             *w = _mm512_set1_ps(v);
         }
         let wk = &wk[..weights.len()];
-        let v_max = _mm512_set1_ps(255.0);
-        let key_max = _mm512_set1_ps(KEY_MAX as f32);
         let edge = _mm512_set1_ps(edge);
         let mut fv = [0.0f32; CHUNK + REACH + 16];
         let mut fk = [0.0f32; CHUNK + REACH + 16];
@@ -1975,44 +1973,62 @@ mod x86 {
                     i += 1;
                 }
             }
-            // SAFETY (loads): every index + 16 ≤ count ≤ fv.len().
-            let ld = |a: &[f32], at: usize| unsafe { _mm512_loadu_ps(a.as_ptr().add(at)) };
-            // Blocks in pairs, whose sums run side by side; an odd last block alone.
+            // Blocks in fours, whose sums run side by side; the last few one at a time.
             let mut b = 0;
             while b < blocks {
-                let pair = b + 1 < blocks;
-                let centre = |j: usize| (ld(&fv, 16 * (b + j) + back), ld(&fk, 16 * (b + j) + back));
-                let (c0, c1) = (centre(0), centre(usize::from(pair)));
-                let background = [c0, c1].map(|(_, kc)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(kc, key_max));
-                let tap = |k: usize, j: usize| {
-                    let i = 16 * (b + j) + k * stride;
-                    (ld(&fv, i), ld(&fk, i))
-                };
-                let results = if background == [0xFFFF; 2] {
-                    // All background: every pixel passes through.
-                    [_mm512_setzero_ps(); 2]
-                } else if pair {
-                    blur_sums_avx512([c0.1, c1.1], wk, edge, tap)
+                let at = x + 16 * b;
+                let (fv, fk) = (&fv[16 * b..], &fk[16 * b..]);
+                b += if b + 4 <= blocks {
+                    blur_h_blocks::<4, O>(fv, fk, (back, stride), wk, edge, &mut out[at..at + 64])
                 } else {
-                    let [r] = blur_sums_avx512([c0.1], wk, edge, tap);
-                    [r, r]
+                    blur_h_blocks::<1, O>(fv, fk, (back, stride), wk, edge, &mut out[at..at + 16])
                 };
-                let centres = [c0.0, c1.0];
-                for j in 0..1 + usize::from(pair) {
-                    let (mut result, cv, bg) = (results[j], centres[j], background[j]);
-                    if bg == 0xFFFF {
-                        result = _mm512_div_ps(cv, v_max);
-                    } else if bg != 0 {
-                        result = _mm512_mask_div_ps(result, bg, cv, v_max);
-                    }
-                    let at = x + 16 * (b + j);
-                    store(&mut out[at..at + 16], result);
-                }
-                b += 1 + usize::from(pair);
             }
             x += 16 * blocks;
         }
         x
+    }
+
+    /// N 16-pixel blocks of [`blur_row_h_avx512`] from f32 values `fv` and keys `fk` whose
+    /// first tap of the first pixel is at index 0: the centre is `back` further, tap k at
+    /// `k·stride`. Returns N.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    fn blur_h_blocks<const N: usize, O: BlurOutput>(
+        fv: &[f32],
+        fk: &[f32],
+        (back, stride): (usize, usize),
+        wk: &[__m512],
+        edge: __m512,
+        out: &mut [O],
+    ) -> usize {
+        assert!(fv.len().min(fk.len()) >= 16 * N + back.max((wk.len() - 1) * stride) && out.len() == 16 * N);
+        // SAFETY (loads): every index + 16 ≤ 16·N + max(back, (taps − 1)·stride), checked above.
+        let ld = |a: &[f32], at: usize| unsafe { _mm512_loadu_ps(a.as_ptr().add(at)) };
+        let centres: [(__m512, __m512); N] = std::array::from_fn(|j| (ld(fv, 16 * j + back), ld(fk, 16 * j + back)));
+        let key_max = _mm512_set1_ps(KEY_MAX as f32);
+        let background = centres.map(|(_, kc)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(kc, key_max));
+        let results = if background == [0xFFFF; N] {
+            // All background: every pixel passes through.
+            [_mm512_setzero_ps(); N]
+        } else {
+            let tap = |k: usize, j: usize| {
+                let i = 16 * j + k * stride;
+                (ld(fv, i), ld(fk, i))
+            };
+            blur_sums_avx512(centres.map(|(_, kc)| kc), wk, edge, tap)
+        };
+        let v_max = _mm512_set1_ps(255.0);
+        for j in 0..N {
+            let (mut result, cv, bg) = (results[j], centres[j].0, background[j]);
+            if bg == 0xFFFF {
+                result = _mm512_div_ps(cv, v_max);
+            } else if bg != 0 {
+                result = _mm512_mask_div_ps(result, bg, cv, v_max);
+            }
+            store(&mut out[16 * j..16 * j + 16], result);
+        }
+        N
     }
 
     /// Stores 16 blurred visibilities as `O`.
