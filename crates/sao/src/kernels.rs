@@ -1873,42 +1873,76 @@ mod x86 {
                 _mm512_cvtepi32_ps(_mm512_cvtepu16_epi32(_mm256_loadu_si256(kp.add(i).cast()))),
             )
         };
-        let v_max = _mm512_set1_ps(255.0);
-        let key_max = _mm512_set1_ps(KEY_MAX as f32);
         let edge = _mm512_set1_ps(edge);
-        let centre = taps / 2;
         let mut x = 0;
         while x + 16 <= w {
-            let (ca, cb) = (load(rows[centre] + x), load(rows[centre + 1] + x));
-            let background = [ca, cb].map(|(_, k)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(k, key_max));
             let at = x;
-            x += 16;
-            let (dst_a, dst_b) = (&mut first[at..at + 16], &mut second[at..at + 16]);
-            if background == [0xFFFF, 0xFFFF] {
-                // All background: every pixel passes through.
-                store(dst_a, _mm512_div_ps(ca.0, v_max));
-                store(dst_b, _mm512_div_ps(cb.0, v_max));
-                continue;
-            }
-            let zero = (_mm512_setzero_ps(), _mm512_setzero_ps());
-            let (mut a, mut b) = (zero, zero);
-            let last = rows.len() - 1;
-            a = blur_tap_avx512(a, ca.1, wk[0], edge, load(rows[0] + at));
-            for k in 1..last {
-                let tap = load(rows[k] + at);
-                a = blur_tap_avx512(a, ca.1, wk[k], edge, tap);
-                b = blur_tap_avx512(b, cb.1, wk[k - 1], edge, tap);
-            }
-            b = blur_tap_avx512(b, cb.1, wk[last - 1], edge, load(rows[last] + at));
-            for (dst, acc, (cv, _), bg) in [(dst_a, a, ca, background[0]), (dst_b, b, cb, background[1])] {
-                let mut result = blur_quotient_avx512(acc);
-                if bg != 0 {
-                    result = _mm512_mask_div_ps(result, bg, cv, v_max);
-                }
-                store(dst, result);
+            let n = if x + 32 <= w { 2 } else { 1 };
+            x += 16 * n;
+            let (a, b) = (&mut first[at..at + 16 * n], &mut second[at..at + 16 * n]);
+            let load = |row: usize, j: usize| load(row + at + 16 * j);
+            if n == 2 {
+                blur_pair_v_blocks::<2, O>(load, rows, wk, edge, a, b);
+            } else {
+                blur_pair_v_blocks::<1, O>(load, rows, wk, edge, a, b);
             }
         }
         x
+    }
+
+    /// N 16-pixel column blocks of [`blur_pair_v_avx512`], side by side: `load(row, j)` gives
+    /// block j's values and keys of the row starting at `row` as f32.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+    fn blur_pair_v_blocks<const N: usize, O: BlurOutput>(
+        load: impl Fn(usize, usize) -> (__m512, __m512),
+        rows: &[usize],
+        wk: &[__m512],
+        edge: __m512,
+        first: &mut [O],
+        second: &mut [O],
+    ) {
+        let (taps, last) = (wk.len(), rows.len() - 1);
+        let centre = taps / 2;
+        let ca: [(__m512, __m512); N] = std::array::from_fn(|j| load(rows[centre], j));
+        let cb: [(__m512, __m512); N] = std::array::from_fn(|j| load(rows[centre + 1], j));
+        let key_max = _mm512_set1_ps(KEY_MAX as f32);
+        let bg_a = ca.map(|(_, k)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(k, key_max));
+        let bg_b = cb.map(|(_, k)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(k, key_max));
+        let v_max = _mm512_set1_ps(255.0);
+        let mut results = [(_mm512_setzero_ps(), _mm512_setzero_ps()); N];
+        if bg_a != [0xFFFF; N] || bg_b != [0xFFFF; N] {
+            let zero = (_mm512_setzero_ps(), _mm512_setzero_ps());
+            let (mut a, mut b) = ([zero; N], [zero; N]);
+            for j in 0..N {
+                a[j] = blur_tap_avx512(a[j], ca[j].1, wk[0], edge, load(rows[0], j));
+            }
+            for k in 1..last {
+                for j in 0..N {
+                    let tap = load(rows[k], j);
+                    a[j] = blur_tap_avx512(a[j], ca[j].1, wk[k], edge, tap);
+                    b[j] = blur_tap_avx512(b[j], cb[j].1, wk[k - 1], edge, tap);
+                }
+            }
+            for j in 0..N {
+                b[j] = blur_tap_avx512(b[j], cb[j].1, wk[last - 1], edge, load(rows[last], j));
+                results[j] = (blur_quotient_avx512(a[j]), blur_quotient_avx512(b[j]));
+            }
+        }
+        for j in 0..N {
+            for (dst, result, cv, bg) in [
+                (&mut first[16 * j..16 * j + 16], results[j].0, ca[j].0, bg_a[j]),
+                (&mut second[16 * j..16 * j + 16], results[j].1, cb[j].0, bg_b[j]),
+            ] {
+                let result = match bg {
+                    0 => result,
+                    // All background: every pixel passes through.
+                    0xFFFF => _mm512_div_ps(cv, v_max),
+                    _ => _mm512_mask_div_ps(result, bg, cv, v_max),
+                };
+                store(dst, result);
+            }
+        }
     }
 
     /// The horizontal blur of the `w`-pixel row at `row` in 16-pixel blocks from x = 0, as
@@ -2005,7 +2039,8 @@ mod x86 {
         assert!(fv.len().min(fk.len()) >= 16 * N + back.max((wk.len() - 1) * stride) && out.len() == 16 * N);
         // SAFETY (loads): every index + 16 ≤ 16·N + max(back, (taps − 1)·stride), checked above.
         let ld = |a: &[f32], at: usize| unsafe { _mm512_loadu_ps(a.as_ptr().add(at)) };
-        let centres: [(__m512, __m512); N] = std::array::from_fn(|j| (ld(fv, 16 * j + back), ld(fk, 16 * j + back)));
+        let centres: [(__m512, __m512); N] =
+            std::array::from_fn(|j| (ld(fv, 16 * j + back), ld(fk, 16 * j + back)));
         let key_max = _mm512_set1_ps(KEY_MAX as f32);
         let background = centres.map(|(_, kc)| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(kc, key_max));
         let results = if background == [0xFFFF; N] {
