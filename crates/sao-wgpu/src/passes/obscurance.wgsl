@@ -68,7 +68,8 @@ fn position(sx: f32, sy: f32, z: f32) -> vec3<f32> {
 }
 
 // v = Q − C for the tap at screen point s and z, in fused multiply-adds
-// (SaoUniforms::tap_vector).
+// (SaoUniforms::tap_vector). Vulkan does not promise that `fma` fuses (lavapipe's does
+// not), so only continuous terms use it: a GPU that rounds them apart stays within a step.
 fn tap_vector(sx: f32, sy: f32, z: f32, c: vec3<f32>) -> vec3<f32> {
     let a = vec2<f32>(fma(sx, u.proj_info.x, u.proj_info.z), fma(sy, u.proj_info.y, u.proj_info.w));
     var scale = z;
