@@ -17,9 +17,7 @@
 use rayon::prelude::*;
 
 use crate::constants::{BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
-use crate::kernels::{
-    blur_row_f32_fast, blur_row_u8_fast, blur_rows_v_f32_fast, blur_rows_v_u8_fast, pack_row_fast, Isa,
-};
+use crate::kernels::{blur_row_fast, blur_rows_v_fast, pack_row_fast, BlurOutput, Isa};
 use crate::key::{is_background_key, pack_visibility, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
@@ -113,25 +111,38 @@ fn row_pairs<T>(
         .map(move |(j, first)| (j, first, seconds.next()))
 }
 
+/// Blurs the rows of task `g` (rows from `g·group`) into `rows`, with the kernels of `isa`.
+#[allow(clippy::too_many_arguments)]
+fn blur_group<O: BlurOutput>(
+    isa: Isa,
+    u: &SaoUniforms,
+    visibility: &[u8],
+    keys: &[u16],
+    axis: Axis,
+    (g, group, stride): (usize, usize, Option<usize>),
+    rows: &mut [O],
+) {
+    for (j, first, second) in row_pairs(rows, u.width(), stride) {
+        let y = g * group + j;
+        if isa == Isa::Reference {
+            for (x, o) in first.iter_mut().enumerate() {
+                *o = O::from_visibility(blur_pixel(u, visibility, keys, axis, x, y));
+            }
+        } else if stride.is_some() {
+            blur_rows_v_fast(isa, u, visibility, keys, y, first, second);
+        } else {
+            blur_row_fast(isa, u, visibility, keys, axis, y, first);
+        }
+    }
+}
+
 /// [`blur_u8`] with the kernels of `isa` (every choice gives the same bytes).
 pub fn blur_u8_with(isa: Isa, u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [u8]) {
     check(u, visibility, keys, out.len());
-    let w = u.width();
     let (group, stride) = row_groups(isa, u, axis);
-    out.par_chunks_mut(group * w).enumerate().for_each(|(g, rows)| {
-        for (j, first, second) in row_pairs(rows, w, stride) {
-            let y = g * group + j;
-            if isa == Isa::Reference {
-                for (x, o) in first.iter_mut().enumerate() {
-                    *o = pack_visibility(blur_pixel(u, visibility, keys, axis, x, y));
-                }
-            } else if stride.is_some() {
-                blur_rows_v_u8_fast(isa, u, visibility, keys, y, first, second);
-            } else {
-                blur_row_u8_fast(isa, u, visibility, keys, axis, y, first);
-            }
-        }
-    });
+    out.par_chunks_mut(group * u.width())
+        .enumerate()
+        .for_each(|(g, rows)| blur_group(isa, u, visibility, keys, axis, (g, group, stride), rows));
 }
 
 /// [`blur_f32`] with the kernels of `isa` (every choice gives the same bits); with
@@ -149,18 +160,7 @@ pub fn blur_f32_with(
     let w = u.width();
     let (group, stride) = row_groups(isa, u, axis);
     let run = |g: usize, rows: &mut [f32], bytes: Option<&mut [u8]>| {
-        for (j, first, second) in row_pairs(rows, w, stride) {
-            let y = g * group + j;
-            if isa == Isa::Reference {
-                for (x, o) in first.iter_mut().enumerate() {
-                    *o = blur_pixel(u, visibility, keys, axis, x, y);
-                }
-            } else if stride.is_some() {
-                blur_rows_v_f32_fast(isa, u, visibility, keys, y, first, second);
-            } else {
-                blur_row_f32_fast(isa, u, visibility, keys, axis, y, first);
-            }
-        }
+        blur_group(isa, u, visibility, keys, axis, (g, group, stride), rows);
         match bytes {
             Some(bytes) if isa == Isa::Reference => {
                 for (o, &v) in bytes.iter_mut().zip(rows.iter()) {

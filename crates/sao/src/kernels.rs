@@ -118,24 +118,31 @@ const PORTABLE: u8 = 0;
 const AVX2: u8 = 1;
 const AVX512: u8 = 2;
 
-/// Defines `$name(isa, args…)`, which runs the lane kernel `$kernel::<L>(args…)` compiled
-/// for `isa`: 8 lanes for the baseline and AVX2, 16 for AVX-512.
+/// Defines `$name(isa, args…)`, which runs the lane kernel `$kernel::<L, K>(args…)` compiled
+/// for `isa`: 8 lanes for the baseline and AVX2, 16 for AVX-512. With `<O>` after the names,
+/// both are generic over the blur's output type `O` as well.
 macro_rules! dispatch {
     ($(#[$doc:meta])* $name:ident => $kernel:ident($($arg:ident: $ty:ty),*)) => {
+        dispatch!(@ $(#[$doc])* $name [] => $kernel($($arg: $ty),*));
+    };
+    ($(#[$doc:meta])* $name:ident<O> => $kernel:ident($($arg:ident: $ty:ty),*)) => {
+        dispatch!(@ $(#[$doc])* $name [O: BlurOutput] => $kernel($($arg: $ty),*));
+    };
+    (@ $(#[$doc:meta])* $name:ident [$($g:ident: $bound:ident)?] => $kernel:ident($($arg:ident: $ty:ty),*)) => {
         $(#[$doc])*
         #[allow(clippy::too_many_arguments)]
-        pub fn $name(isa: Isa, $($arg: $ty),*) {
+        pub fn $name<$($g: $bound)?>(isa: Isa, $($arg: $ty),*) {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2,fma")]
             #[allow(clippy::too_many_arguments)]
-            fn avx2($($arg: $ty),*) {
-                $kernel::<8, AVX2>($($arg),*)
+            fn avx2<$($g: $bound)?>($($arg: $ty),*) {
+                $kernel::<8, AVX2 $(, $g)?>($($arg),*)
             }
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
             #[allow(clippy::too_many_arguments)]
-            fn avx512($($arg: $ty),*) {
-                $kernel::<16, AVX512>($($arg),*)
+            fn avx512<$($g: $bound)?>($($arg: $ty),*) {
+                $kernel::<16, AVX512 $(, $g)?>($($arg),*)
             }
             match isa {
                 #[cfg(target_arch = "x86_64")]
@@ -144,7 +151,7 @@ macro_rules! dispatch {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `Isa::Avx512` is only chosen where `is_available` detected it.
                 Isa::Avx512 => unsafe { avx512($($arg),*) },
-                _ => $kernel::<8, PORTABLE>($($arg),*),
+                _ => $kernel::<8, PORTABLE $(, $g)?>($($arg),*),
             }
         }
     };
@@ -655,6 +662,15 @@ fn blur_block<const L: usize>(
     out
 }
 
+/// The weights `0.3 + g[|k − radius|]` of taps k = 0..=2·radius (the rest 0).
+fn blur_weights(radius: usize) -> [f32; 2 * MAX_BLUR_RADIUS as usize + 1] {
+    let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
+    for (k, wk) in weights.iter_mut().enumerate().take(2 * radius + 1) {
+        *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[k.abs_diff(radius)];
+    }
+    weights
+}
+
 /// Blur of row `y` into `out`, lanes over x; pixels whose taps would clamp take the scalar
 /// [`blur_pixel`].
 #[inline(always)]
@@ -670,10 +686,7 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
     let radius = u.blur_radius as usize;
     let stride = u.blur_stride as usize;
     let edge = u.blur_edge_per_key;
-    let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
-    for (k, wk) in weights.iter_mut().enumerate().take(2 * radius + 1) {
-        *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[(k as isize - radius as isize).unsigned_abs()];
-    }
+    let weights = blur_weights(radius);
     let row = y * w;
     if radius == 0 {
         for (o, &v) in out.iter_mut().zip(&vis[row..row + w]) {
@@ -756,33 +769,9 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
     }
 }
 
-#[inline(always)]
-fn blur_row_u8<const L: usize, const K: u8>(
-    u: &SaoUniforms,
-    vis: &[u8],
-    keys: &[u16],
-    axis: Axis,
-    y: usize,
-    out: &mut [u8],
-) {
-    blur_row::<L, K, u8>(u, vis, keys, axis, y, out)
-}
-
-#[inline(always)]
-fn blur_row_f32<const L: usize, const K: u8>(
-    u: &SaoUniforms,
-    vis: &[u8],
-    keys: &[u16],
-    axis: Axis,
-    y: usize,
-    out: &mut [f32],
-) {
-    blur_row::<L, K, f32>(u, vis, keys, axis, y, out)
-}
-
 dispatch! {
-    /// One row of a blur pass to 8-bit visibility, with the kernels of `isa`.
-    blur_row_u8_fast => blur_row_u8(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [u8])
+    /// One row of a blur pass, to 8-bit or f32 visibility, with the kernels of `isa`.
+    blur_row_fast<O> => blur_row(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [O])
 }
 
 #[inline(always)]
@@ -801,11 +790,6 @@ fn pack_row<const L: usize, const K: u8>(src: &[f32], dst: &mut [u8]) {
 dispatch! {
     /// 8-bit unorm of a row of visibilities, with the kernels of `isa`.
     pack_row_fast => pack_row(src: &[f32], dst: &mut [u8])
-}
-
-dispatch! {
-    /// One row of a blur pass to f32 visibility, with the kernels of `isa`.
-    blur_row_f32_fast => blur_row_f32(u: &SaoUniforms, vis: &[u8], keys: &[u16], axis: Axis, y: usize, out: &mut [f32])
 }
 
 /// The vertical blur of row `y` into `first` and, with `second`, of row `y + stride` into
@@ -829,11 +813,8 @@ fn blur_rows_v<const L: usize, const K: u8, O: BlurOutput>(
         let (w, h) = (u.width(), u.height());
         let radius = u.blur_radius as isize;
         let taps = 2 * radius as usize + 1;
-        let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
+        let weights = blur_weights(radius as usize);
         let mut rows = [0usize; 2 * MAX_BLUR_RADIUS as usize + 2];
-        for (k, wk) in weights.iter_mut().enumerate().take(taps) {
-            *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[(k as isize - radius).unsigned_abs()];
-        }
         // Row y's tap k and row y + stride's tap k − 1 both read rows[k]: the clamp of the
         // same row index.
         for (k, row) in rows.iter_mut().enumerate().take(taps + 1) {
@@ -862,40 +843,10 @@ fn blur_rows_v<const L: usize, const K: u8, O: BlurOutput>(
     blur_row::<L, K, O>(u, vis, keys, Axis::Vertical, y + stride, second);
 }
 
-#[inline(always)]
-fn blur_rows_v_u8<const L: usize, const K: u8>(
-    u: &SaoUniforms,
-    vis: &[u8],
-    keys: &[u16],
-    y: usize,
-    first: &mut [u8],
-    second: Option<&mut [u8]>,
-) {
-    blur_rows_v::<L, K, u8>(u, vis, keys, y, first, second)
-}
-
-#[inline(always)]
-fn blur_rows_v_f32<const L: usize, const K: u8>(
-    u: &SaoUniforms,
-    vis: &[u8],
-    keys: &[u16],
-    y: usize,
-    first: &mut [f32],
-    second: Option<&mut [f32]>,
-) {
-    blur_rows_v::<L, K, f32>(u, vis, keys, y, first, second)
-}
-
 dispatch! {
-    /// The vertical blur of row `y` and, with `second`, of row `y + stride`, to 8-bit
+    /// The vertical blur of row `y` and, with `second`, of row `y + stride`, to 8-bit or f32
     /// visibility, with the kernels of `isa`.
-    blur_rows_v_u8_fast => blur_rows_v_u8(u: &SaoUniforms, vis: &[u8], keys: &[u16], y: usize, first: &mut [u8], second: Option<&mut [u8]>)
-}
-
-dispatch! {
-    /// The vertical blur of row `y` and, with `second`, of row `y + stride`, to f32
-    /// visibility, with the kernels of `isa`.
-    blur_rows_v_f32_fast => blur_rows_v_f32(u: &SaoUniforms, vis: &[u8], keys: &[u16], y: usize, first: &mut [f32], second: Option<&mut [f32]>)
+    blur_rows_v_fast<O> => blur_rows_v(u: &SaoUniforms, vis: &[u8], keys: &[u16], y: usize, first: &mut [O], second: Option<&mut [O]>)
 }
 
 /// Explicit AVX-512 and AVX2 intrinsics where the compiler leaves the lane loops scalar or
