@@ -446,19 +446,11 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             c: c[r],
             n,
         };
+        // (AVX-512 blocks take `x86::quad_rows_avx512` instead of this function.)
         let sum = match K {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: K = AVX512 is only instantiated inside the AVX-512 wrapper of
-            // `dispatch!`, which runs only where the features were detected; L = 16 there.
-            AVX512 => unsafe {
-                if levels.rule {
-                    x86::tap_sums_avx512::<L, FALLOFF, false, true>(u, taps, zs, levels, &lanes)
-                } else {
-                    x86::tap_sums_avx512::<L, FALLOFF, false, false>(u, taps, zs, levels, &lanes)
-                }
-            },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above, for AVX2 and L = 8.
+            // SAFETY: K = AVX2 is only instantiated inside the AVX2 wrapper of `dispatch!`,
+            // which runs only where the features were detected; L = 8 there.
             AVX2 => unsafe { x86::tap_sums_avx2::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
             _ => tap_sums::<L, FALLOFF>(u, taps, zs, levels, &lanes),
         };
