@@ -38,8 +38,9 @@ impl PassTimings {
 
 /// A reusable SAO context.
 ///
-/// The first [`Sao::compute`] at a size allocates the scratch images (about 15.7 bytes per
-/// pixel); later frames of the same size allocate nothing. Results are bit-identical for any
+/// The first [`Sao::compute`] at a size allocates the scratch images (about 14.3 bytes per
+/// pixel, 15.7 for the rare sizes where a pyramid level is one texel wide and the pyramid
+/// also keeps its source pixels); later frames of the same size allocate nothing. Results are bit-identical for any
 /// rayon thread count.
 ///
 /// ```

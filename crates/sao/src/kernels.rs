@@ -103,13 +103,12 @@ impl Isa {
 }
 
 /// Whether the kernels of `isa` read [`ZPyramid::sources`] for this pyramid (its size): the
-/// AVX2 taps always gather them; the lane and AVX-512 taps only where the rotated-grid rule
-/// does not hold; the scalar reference follows [`ZPyramid::source_pixel`] down the levels.
+/// lane, AVX2 and AVX-512 taps only where the rotated-grid rule does not hold; the scalar
+/// reference follows [`ZPyramid::source_pixel`] down the levels.
 pub fn needs_sources(isa: Isa, zs: &ZPyramid) -> bool {
     match isa {
         Isa::Reference => false,
-        Isa::Avx2 => true,
-        Isa::Portable | Isa::Avx512 => !zs.sources_follow_the_rule(),
+        Isa::Portable | Isa::Avx2 | Isa::Avx512 => !zs.sources_follow_the_rule(),
     }
 }
 
@@ -451,7 +450,13 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             #[cfg(target_arch = "x86_64")]
             // SAFETY: K = AVX2 is only instantiated inside the AVX2 wrapper of `dispatch!`,
             // which runs only where the features were detected; L = 8 there.
-            AVX2 => unsafe { x86::tap_sums_avx2::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
+            AVX2 => unsafe {
+                if levels.rule {
+                    x86::tap_sums_avx2::<L, FALLOFF, true>(u, taps, zs, levels, &lanes)
+                } else {
+                    x86::tap_sums_avx2::<L, FALLOFF, false>(u, taps, zs, levels, &lanes)
+                }
+            },
             _ => tap_sums::<L, FALLOFF>(u, taps, zs, levels, &lanes),
         };
         for l in 0..L {
@@ -1494,7 +1499,7 @@ mod x86 {
     /// # Safety
     /// The CPU must have AVX2, and `L` must be 8.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32>(
+    pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32, const RULE: bool>(
         u: &SaoUniforms,
         taps: &[SpiralTap],
         zs: &ZPyramid,
@@ -1502,8 +1507,8 @@ mod x86 {
         p: &TapLanes<L>,
     ) -> [f32; L] {
         assert_eq!(L, 8);
-        // The source gather below reads `sources`.
-        assert!(zs.has_sources());
+        // The source gather below reads `sources` only without the rule.
+        assert!(if RULE { levels.rule } else { zs.has_sources() });
         // SAFETY (loads and stores below): L = 8 f32 lanes, one __m256.
         let ld = |a: &[f32; L]| unsafe { _mm256_loadu_ps(a.as_ptr()) };
         let (disk_cos, disk_sin, disk) = (ld(&p.disk_cos), ld(&p.disk_sin), ld(&p.disk));
@@ -1539,6 +1544,16 @@ mod x86 {
         let eps = _mm256_set1_ps(EPSILON);
         let all = zs.all_levels().as_ptr();
         let sources = zs.sources().as_ptr();
+        // SOURCE_OFFSETS of level m for parities (x, y) = (0, 1) and (1, 0), as (x, y)
+        // halves: the rule's constant is their sum weighted by the parities (that of (1, 1)
+        // is the sum of both).
+        let rule_table = |k: usize| {
+            let t: [i32; 8] = std::array::from_fn(|m| SOURCE_OFFSETS.get(4 * m + k).map_or(0, |&o| o as i32));
+            // SAFETY: 8 i32 are one __m256i.
+            unsafe { _mm256_loadu_si256(t.as_ptr().cast()) }
+        };
+        let (rule_y, rule_x) = (rule_table(1), rule_table(2));
+        let one_i = _mm256_set1_epi32(1);
         // As in the AVX-512 version: truncation alone equals tap_offset here.
         let offset = |v: __m256| _mm256_cvttps_epi32(v);
         // Tap t's z and source pixel, gathered two taps ahead of the arithmetic (as in the
@@ -1583,10 +1598,23 @@ mod x86 {
             // SAFETY: mx < lw and my < lh, so idx lies inside level m of `all`.
             let zq = unsafe { _mm256_i32gather_ps::<4>(all, idx) };
             let own = _mm256_or_si256(mx, _mm256_slli_epi32::<16>(my));
-            let deep = _mm256_cmpgt_epi32(m, izero);
-            // SAFETY: for m ≥ 1, idx − offset(1) indexes `sources` (levels 1..=5).
-            let packed = unsafe {
-                _mm256_mask_i32gather_epi32::<4>(own, sources.cast(), _mm256_sub_epi32(idx, base), deep)
+            let packed = if RULE {
+                // The source by the rotated-grid rule (the caller checked that it holds), on
+                // (x, y) halves: (x, y)·2^m (each stays below 2¹⁶) plus the level's constant
+                // for (x & 1, y & 1).
+                let odd_x = _mm256_sub_epi32(izero, _mm256_and_si256(mx, one_i));
+                let odd_y = _mm256_sub_epi32(izero, _mm256_and_si256(my, one_i));
+                let rule = _mm256_add_epi32(
+                    _mm256_and_si256(_mm256_permutevar8x32_epi32(rule_y, m), odd_y),
+                    _mm256_and_si256(_mm256_permutevar8x32_epi32(rule_x, m), odd_x),
+                );
+                _mm256_add_epi32(_mm256_sllv_epi32(own, m), rule)
+            } else {
+                let deep = _mm256_cmpgt_epi32(m, izero);
+                // SAFETY: for m ≥ 1, idx − offset(1) indexes `sources` (levels 1..=5).
+                unsafe {
+                    _mm256_mask_i32gather_epi32::<4>(own, sources.cast(), _mm256_sub_epi32(idx, base), deep)
+                }
             };
             (zq, packed)
         };
