@@ -9,8 +9,9 @@ use std::mem::{offset_of, size_of};
 
 use sao::constants::{
     BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, EPSILON,
-    HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES,
-    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, WORKGROUP_SIZE,
+    FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET,
+    MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES, QUAD_FILTER_MAX_DZ,
+    ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, WORKGROUP_SIZE,
 };
 use sao::obscurance::SpiralTap;
 use sao::uniforms::{FLAG_ORTHOGRAPHIC, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -187,6 +188,13 @@ pub fn wgsl_prelude() -> String {
         "const EPSILON: f32 = {}; // {EPSILON}",
         wgsl_f32(EPSILON)
     ));
+    for (name, value) in [
+        ("FALLOFF_A_SCALE", FALLOFF_A_SCALE),
+        ("FALLOFF_C_SCALE", FALLOFF_C_SCALE),
+        ("FALLOFF_D_SCALE", FALLOFF_D_SCALE),
+    ] {
+        line(format!("const {name}: f32 = {}; // {value}", wgsl_f32(value)));
+    }
     line(format!(
         "const QUAD_FILTER_MAX_DZ: f32 = {}; // {QUAD_FILTER_MAX_DZ}",
         wgsl_f32(QUAD_FILTER_MAX_DZ)

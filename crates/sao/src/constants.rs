@@ -23,6 +23,15 @@ pub const MAX_DISK_RADIUS: f32 = 16_777_216.0;
 /// ε of the falloff kernels A and B, in square metres (the paper's 1 cm, DESIGN §3.3).
 pub const EPSILON: f32 = 0.01;
 
+/// The slides' scale of falloff kernel A: `[vv < r²]·max((vn − β)/(ε + vv), 0)·r²·0.6`.
+pub const FALLOFF_A_SCALE: f32 = 0.6;
+
+/// The slides' scale of falloff kernel C: `4·max(1 − vv/r², 0)·max(vn − β, 0)`.
+pub const FALLOFF_C_SCALE: f32 = 4.0;
+
+/// The slides' scale of falloff kernel D: `2·[vv < r²]·max(vn − β, 0)`.
+pub const FALLOFF_D_SCALE: f32 = 2.0;
+
 /// The `5 ≈ 2σ` (σ = 2.25) numerator of the visibility estimate `1 − S·intensity·5/s`.
 pub const TWO_SIGMA: f32 = 5.0;
 

@@ -856,9 +856,10 @@ mod x86 {
 
     use super::{BlurOutput, Levels, TapLanes};
     use crate::constants::{
-        BACKGROUND_Z, BLUR_WEIGHT_EPSILON, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET,
-        MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
-        ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
+        BACKGROUND_Z, BLUR_WEIGHT_EPSILON, EPSILON, FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE,
+        HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_DISK_RADIUS,
+        MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS,
+        TURN_TO_RADIANS,
     };
     use crate::depth::DepthFormat;
     use crate::obscurance::SpiralTap;
@@ -1444,7 +1445,7 @@ mod x86 {
                     let term = _mm512_max_ps(_mm512_div_ps(vn_b, _mm512_add_ps(eps, vv)), zero);
                     (
                         _mm512_mul_ps(_mm512_mul_ps(inside, term), r2),
-                        _mm512_set1_ps(0.6),
+                        _mm512_set1_ps(FALLOFF_A_SCALE),
                     )
                 }
                 1 => {
@@ -1454,12 +1455,15 @@ mod x86 {
                 }
                 2 => {
                     let g = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(vv, inv_r2)), zero);
-                    (_mm512_mul_ps(_mm512_set1_ps(4.0), g), _mm512_max_ps(vn_b, zero))
+                    (
+                        _mm512_mul_ps(_mm512_set1_ps(FALLOFF_C_SCALE), g),
+                        _mm512_max_ps(vn_b, zero),
+                    )
                 }
                 _ => {
                     let inside = _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
                     (
-                        _mm512_mul_ps(_mm512_set1_ps(2.0), inside),
+                        _mm512_mul_ps(_mm512_set1_ps(FALLOFF_D_SCALE), inside),
                         _mm512_max_ps(vn_b, zero),
                     )
                 }
@@ -1647,7 +1651,7 @@ mod x86 {
                     let term = _mm256_max_ps(_mm256_div_ps(vn_b, _mm256_add_ps(eps, vv)), zero);
                     (
                         _mm256_mul_ps(_mm256_mul_ps(inside, term), r2),
-                        _mm256_set1_ps(0.6),
+                        _mm256_set1_ps(FALLOFF_A_SCALE),
                     )
                 }
                 1 => {
@@ -1657,12 +1661,15 @@ mod x86 {
                 }
                 2 => {
                     let g = _mm256_max_ps(_mm256_sub_ps(one, _mm256_mul_ps(vv, inv_r2)), zero);
-                    (_mm256_mul_ps(_mm256_set1_ps(4.0), g), _mm256_max_ps(vn_b, zero))
+                    (
+                        _mm256_mul_ps(_mm256_set1_ps(FALLOFF_C_SCALE), g),
+                        _mm256_max_ps(vn_b, zero),
+                    )
                 }
                 _ => {
                     let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
                     (
-                        _mm256_mul_ps(_mm256_set1_ps(2.0), inside),
+                        _mm256_mul_ps(_mm256_set1_ps(FALLOFF_D_SCALE), inside),
                         _mm256_max_ps(vn_b, zero),
                     )
                 }

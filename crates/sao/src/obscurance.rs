@@ -30,8 +30,9 @@
 use rayon::prelude::*;
 
 use crate::constants::{
-    BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL,
-    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
+    BACKGROUND_Z, EPSILON, FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE, HASH_MULTIPLIER, KEY_MAX,
+    LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS,
+    ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
 };
 use crate::kernels::{obscurance_quad_row_fast, Isa};
 use crate::key::{pack_key, pack_visibility};
@@ -158,16 +159,22 @@ pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32
     match F {
         0 => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
-            (inside * (vn_b / (EPSILON + vv)).max(0.0) * u.radius_sq, 0.6)
+            (
+                inside * (vn_b / (EPSILON + vv)).max(0.0) * u.radius_sq,
+                FALLOFF_A_SCALE,
+            )
         }
         1 => {
             let f = (u.radius_sq - vv).max(0.0);
             (f * f * f, (vn_b / (EPSILON + vv)).max(0.0))
         }
-        2 => (4.0 * (1.0 - vv * u.inv_radius_sq).max(0.0), vn_b.max(0.0)),
+        2 => (
+            FALLOFF_C_SCALE * (1.0 - vv * u.inv_radius_sq).max(0.0),
+            vn_b.max(0.0),
+        ),
         _ => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
-            (2.0 * inside, vn_b.max(0.0))
+            (FALLOFF_D_SCALE * inside, vn_b.max(0.0))
         }
     }
 }

@@ -131,18 +131,18 @@ fn falloff(vv: f32, vn_b: f32) -> vec2<f32> {
     switch FALLOFF {
         case FALLOFF_A: {
             let inside = select(0.0, 1.0, vv < u.radius_sq);
-            return vec2<f32>(inside * max(vn_b / (EPSILON + vv), 0.0) * u.radius_sq, 0.6);
+            return vec2<f32>(inside * max(vn_b / (EPSILON + vv), 0.0) * u.radius_sq, FALLOFF_A_SCALE);
         }
         case FALLOFF_B: {
             let f = max(u.radius_sq - vv, 0.0);
             return vec2<f32>(f * f * f, max(vn_b / (EPSILON + vv), 0.0));
         }
         case FALLOFF_C: {
-            return vec2<f32>(4.0 * max(1.0 - vv * u.inv_radius_sq, 0.0), max(vn_b, 0.0));
+            return vec2<f32>(FALLOFF_C_SCALE * max(1.0 - vv * u.inv_radius_sq, 0.0), max(vn_b, 0.0));
         }
         default: {
             let inside = select(0.0, 1.0, vv < u.radius_sq);
-            return vec2<f32>(2.0 * inside, max(vn_b, 0.0));
+            return vec2<f32>(FALLOFF_D_SCALE * inside, max(vn_b, 0.0));
         }
     }
 }
