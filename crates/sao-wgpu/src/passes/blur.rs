@@ -7,7 +7,7 @@ use std::mem::size_of;
 
 use sao::SaoUniforms;
 
-use super::{compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
+use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
 
 /// Format of the final visibility target.
 pub(crate) const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
@@ -87,24 +87,16 @@ impl BlurPass {
         src: &wgpu::TextureView,
         dst: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sao.blur_h"),
-            layout: &self.h_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(src),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(dst),
-                },
+        bind_group(
+            device,
+            "sao.blur_h",
+            &self.h_layout,
+            [
+                uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(src),
+                wgpu::BindingResource::TextureView(dst),
             ],
-        })
+        )
     }
 
     pub(crate) fn v_bind_group(
@@ -113,20 +105,15 @@ impl BlurPass {
         uniforms: &wgpu::Buffer,
         src: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sao.blur_v"),
-            layout: &self.v_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(src),
-                },
+        bind_group(
+            device,
+            "sao.blur_v",
+            &self.v_layout,
+            [
+                uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(src),
             ],
-        })
+        )
     }
 
     pub(crate) fn record_h(

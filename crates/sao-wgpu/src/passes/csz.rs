@@ -7,7 +7,7 @@ use std::mem::size_of;
 
 use sao::SaoUniforms;
 
-use super::{compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
+use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
 
 /// How the depth texture is bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -86,24 +86,16 @@ impl CszPass {
         level0: &wgpu::TextureView,
         depth: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sao.csz"),
-            layout: &self.variant(binding).layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(level0),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(depth),
-                },
+        bind_group(
+            device,
+            "sao.csz",
+            &self.variant(binding).layout,
+            [
+                uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(level0),
+                wgpu::BindingResource::TextureView(depth),
             ],
-        })
+        )
     }
 
     pub(crate) fn record(

@@ -1,7 +1,7 @@
 //! Pass 2, the z pyramid (DESIGN.md §3.2), driving `minify.wgsl`: one dispatch per level
 //! 1..=5, each reading the level below through a single-mip view.
 
-use super::{compute_pipeline, groups, shader, storage_entry, texture_entry};
+use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry};
 
 /// Layout and pipeline of the minify pass.
 #[derive(Debug)]
@@ -35,20 +35,15 @@ impl MinifyPass {
         src: &wgpu::TextureView,
         dst: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sao.minify"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(src),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(dst),
-                },
+        bind_group(
+            device,
+            "sao.minify",
+            &self.layout,
+            [
+                wgpu::BindingResource::TextureView(src),
+                wgpu::BindingResource::TextureView(dst),
             ],
-        })
+        )
     }
 
     /// Records one level; `dst_size` is that level's size.

@@ -8,7 +8,7 @@ use sao::constants::MAX_SAMPLES;
 use sao::obscurance::SpiralTap;
 use sao::{Falloff, SaoUniforms};
 
-use super::{compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
+use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
 
 /// Bytes of the spiral-tap uniform array (`array<SpiralTap, MAX_SAMPLES>`).
 pub(crate) const TAPS_BYTES: u64 = (MAX_SAMPLES as usize * size_of::<SpiralTap>()) as u64;
@@ -62,28 +62,17 @@ impl ObscurancePass {
         pyramid: &wgpu::TextureView,
         ao_key: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sao.obscurance"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: taps.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(pyramid),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(ao_key),
-                },
+        bind_group(
+            device,
+            "sao.obscurance",
+            &self.layout,
+            [
+                uniforms.as_entire_binding(),
+                taps.as_entire_binding(),
+                wgpu::BindingResource::TextureView(pyramid),
+                wgpu::BindingResource::TextureView(ao_key),
             ],
-        })
+        )
     }
 
     /// Records the pass over a `size` image: one invocation per quad.
