@@ -866,6 +866,37 @@ mod x86 {
     use crate::pyramid::{ZPyramid, SOURCE_OFFSETS};
     use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 
+    /// [`crate::obscurance::falloff_kernel`]'s two factors for falloff `$f` on a vector of
+    /// lanes, in the same operations and order, written once for both instruction sets: the
+    /// set's add, sub, mul, div, max and splat, and `$inside(vv)`, 1 where vv < r² and 0
+    /// elsewhere. `max(x, 0)` gives 0 for NaN on both, as `f32::max(x, 0.0)` does.
+    macro_rules! falloff_factors {
+        (
+            $f:expr,
+            ($vv:expr, $vn_b:expr),
+            ($r2:expr, $inv_r2:expr, $eps:expr, $zero:expr, $one:expr),
+            [$add:ident, $sub:ident, $mul:ident, $div:ident, $max:ident, $splat:ident],
+            $inside:expr
+        ) => {{
+            let (vv, vn_b) = ($vv, $vn_b);
+            match $f {
+                0 => {
+                    let term = $max($div(vn_b, $add($eps, vv)), $zero);
+                    ($mul($mul($inside(vv), term), $r2), $splat(FALLOFF_A_SCALE))
+                }
+                1 => {
+                    let g = $max($sub($r2, vv), $zero);
+                    ($mul($mul(g, g), g), $max($div(vn_b, $add($eps, vv)), $zero))
+                }
+                2 => {
+                    let g = $max($sub($one, $mul(vv, $inv_r2)), $zero);
+                    ($mul($splat(FALLOFF_C_SCALE), g), $max(vn_b, $zero))
+                }
+                _ => ($mul($splat(FALLOFF_D_SCALE), $inside(vv)), $max(vn_b, $zero)),
+            }
+        }};
+    }
+
     /// AVX-512 version of [`super::quad_rows`] for L = 16: the same operations in the same
     /// order (positions, fine derivatives, normals, disk, rotation, taps, quad filter).
     ///
@@ -1438,36 +1469,21 @@ mod x86 {
             (vv, vn_b)
         };
         let accumulate = |sum: __m512, (vv, vn_b): (__m512, __m512)| {
-            // max(x, 0) returns 0 for NaN, as f32::max(x, 0.0) does.
-            let (a, b) = match F {
-                0 => {
-                    let inside = _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
-                    let term = _mm512_max_ps(_mm512_div_ps(vn_b, _mm512_add_ps(eps, vv)), zero);
-                    (
-                        _mm512_mul_ps(_mm512_mul_ps(inside, term), r2),
-                        _mm512_set1_ps(FALLOFF_A_SCALE),
-                    )
-                }
-                1 => {
-                    let g = _mm512_max_ps(_mm512_sub_ps(r2, vv), zero);
-                    let term = _mm512_max_ps(_mm512_div_ps(vn_b, _mm512_add_ps(eps, vv)), zero);
-                    (_mm512_mul_ps(_mm512_mul_ps(g, g), g), term)
-                }
-                2 => {
-                    let g = _mm512_max_ps(_mm512_sub_ps(one, _mm512_mul_ps(vv, inv_r2)), zero);
-                    (
-                        _mm512_mul_ps(_mm512_set1_ps(FALLOFF_C_SCALE), g),
-                        _mm512_max_ps(vn_b, zero),
-                    )
-                }
-                _ => {
-                    let inside = _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
-                    (
-                        _mm512_mul_ps(_mm512_set1_ps(FALLOFF_D_SCALE), inside),
-                        _mm512_max_ps(vn_b, zero),
-                    )
-                }
-            };
+            let inside = |vv| _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
+            let (a, b) = falloff_factors!(
+                F,
+                (vv, vn_b),
+                (r2, inv_r2, eps, zero, one),
+                [
+                    _mm512_add_ps,
+                    _mm512_sub_ps,
+                    _mm512_mul_ps,
+                    _mm512_div_ps,
+                    _mm512_max_ps,
+                    _mm512_set1_ps
+                ],
+                inside
+            );
             // falloff_kernel's factors, the product fused into the sum.
             _mm512_fmadd_ps(a, b, sum)
         };
@@ -1645,35 +1661,21 @@ mod x86 {
             let vz = _mm256_sub_ps(zq, cz);
             let vv = _mm256_fmadd_ps(vx, vx, _mm256_fmadd_ps(vy, vy, _mm256_mul_ps(vz, vz)));
             let vn_b = _mm256_fmadd_ps(vx, nx, _mm256_fmadd_ps(vy, ny, _mm256_fmsub_ps(vz, nz, bias)));
-            let (a, b) = match F {
-                0 => {
-                    let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
-                    let term = _mm256_max_ps(_mm256_div_ps(vn_b, _mm256_add_ps(eps, vv)), zero);
-                    (
-                        _mm256_mul_ps(_mm256_mul_ps(inside, term), r2),
-                        _mm256_set1_ps(FALLOFF_A_SCALE),
-                    )
-                }
-                1 => {
-                    let g = _mm256_max_ps(_mm256_sub_ps(r2, vv), zero);
-                    let term = _mm256_max_ps(_mm256_div_ps(vn_b, _mm256_add_ps(eps, vv)), zero);
-                    (_mm256_mul_ps(_mm256_mul_ps(g, g), g), term)
-                }
-                2 => {
-                    let g = _mm256_max_ps(_mm256_sub_ps(one, _mm256_mul_ps(vv, inv_r2)), zero);
-                    (
-                        _mm256_mul_ps(_mm256_set1_ps(FALLOFF_C_SCALE), g),
-                        _mm256_max_ps(vn_b, zero),
-                    )
-                }
-                _ => {
-                    let inside = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
-                    (
-                        _mm256_mul_ps(_mm256_set1_ps(FALLOFF_D_SCALE), inside),
-                        _mm256_max_ps(vn_b, zero),
-                    )
-                }
-            };
+            let inside = |vv| _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
+            let (a, b) = falloff_factors!(
+                F,
+                (vv, vn_b),
+                (r2, inv_r2, eps, zero, one),
+                [
+                    _mm256_add_ps,
+                    _mm256_sub_ps,
+                    _mm256_mul_ps,
+                    _mm256_div_ps,
+                    _mm256_max_ps,
+                    _mm256_set1_ps
+                ],
+                inside
+            );
             // falloff_kernel's factors, the product fused into the sum.
             sum = _mm256_fmadd_ps(a, b, sum);
         }
