@@ -542,6 +542,10 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
                     // SAFETY: as above; the rows hold L values each.
                     unsafe { x86::store_block_avx512::<L>(row, zs_row, u.key_far_z, vis_row, key_row) };
                     continue;
+                } else if K == AVX2 {
+                    // SAFETY: K = AVX2 only inside the AVX2 wrapper (features detected, L = 8).
+                    unsafe { x86::store_block_avx2::<L>(row, zs_row, u.key_far_z, vis_row, key_row) };
+                    continue;
                 }
                 for l in 0..L {
                     let background = zs_row[l] <= BACKGROUND_Z;
@@ -755,6 +759,14 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
             _ => blur_block::<L>(vis, keys, centre, bases, weights, edge),
         };
         let dst: &mut [O; L] = (&mut out[x..x + L]).try_into().expect("L outputs");
+        #[cfg(target_arch = "x86_64")]
+        if K == AVX2 && O::PACKED {
+            let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
+            // SAFETY: instantiated only inside the AVX2 wrapper (features detected, L = 8).
+            unsafe { x86::pack_visibility_avx2(blurred[..8].try_into().expect("8 lanes"), bytes) };
+            x += L;
+            continue;
+        }
         for l in 0..L {
             dst[l] = O::from_visibility(blurred[l]);
         }
@@ -778,6 +790,12 @@ fn pack_row<const L: usize, const K: u8>(src: &[f32], dst: &mut [u8]) {
     if K == AVX512 {
         // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected).
         done = unsafe { x86::pack_row_avx512(src, dst) };
+    } else if K == AVX2 {
+        for (o, v) in dst.chunks_exact_mut(8).zip(src.chunks_exact(8)) {
+            // SAFETY: K = AVX2 only inside the AVX2 wrapper (features detected).
+            unsafe { x86::pack_visibility_avx2(v.try_into().expect("8 values"), o) };
+            done += 8;
+        }
     }
     for (o, &v) in dst[done..].iter_mut().zip(&src[done..]) {
         *o = pack_visibility(v);
@@ -2092,6 +2110,83 @@ mod x86 {
             clamped,
             _mm512_set1_ps(255.0),
         )))
+    }
+
+    /// `round_unit_range` of 8 lanes in [0, 2²³]: the whole part plus one where the fraction
+    /// is at least ½ (the comparison's all-ones lanes are −1).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn round_unit_range_avx2(v: __m256) -> __m256i {
+        let whole = _mm256_cvttps_epi32(v);
+        let fraction = _mm256_sub_ps(v, _mm256_cvtepi32_ps(whole));
+        let up = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(fraction, _mm256_set1_ps(0.5)));
+        _mm256_sub_epi32(whole, up)
+    }
+
+    /// `clamp(v, 0, 1)·scale` lane-wise, NaN to 0 (`max` returns its second operand for
+    /// NaN), which the reference's rounding of NaN (0) agrees with.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn unit_scaled_avx2(v: __m256, scale: f32) -> __m256 {
+        let clamped = _mm256_min_ps(_mm256_max_ps(v, _mm256_setzero_ps()), _mm256_set1_ps(1.0));
+        _mm256_mul_ps(clamped, _mm256_set1_ps(scale))
+    }
+
+    /// `pack_visibility` of 8 values into the first 8 bytes of `dst`, lane-wise.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn pack_visibility_avx2(v: &[f32; 8], dst: &mut [u8]) {
+        assert!(dst.len() >= 8);
+        // SAFETY: `v` holds 8 f32.
+        let v = round_unit_range_avx2(unit_scaled_avx2(unsafe { _mm256_loadu_ps(v.as_ptr()) }, 255.0));
+        // 8 × i32 in 0..=255 to bytes: the packs work per 128-bit half, so gather the two
+        // halves' first four bytes.
+        let words = _mm256_packus_epi32(v, v);
+        let bytes = _mm256_packus_epi16(words, words);
+        let joined = _mm256_permutevar8x32_epi32(bytes, _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0));
+        // SAFETY: `dst` holds at least 8 bytes.
+        unsafe { _mm_storel_epi64(dst.as_mut_ptr().cast(), _mm256_castsi256_si128(joined)) };
+    }
+
+    /// The interior store of [`super::obscurance_quad_row`] for L = 8: `pack_visibility` and
+    /// `pack_key` lane-wise, background pixels keep 255 and 65535.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `L` must be 8.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn store_block_avx2<const L: usize>(
+        a: &[f32; L],
+        z: &[f32; L],
+        key_far_z: f32,
+        vis: &mut [u8; L],
+        key: &mut [u16; L],
+    ) {
+        assert_eq!(L, 8);
+        // SAFETY: both hold 8 f32.
+        let (av, zv) = unsafe { (_mm256_loadu_ps(a.as_ptr()), _mm256_loadu_ps(z.as_ptr())) };
+        let background = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(zv, _mm256_set1_ps(BACKGROUND_Z)));
+        let v = round_unit_range_avx2(unit_scaled_avx2(av, 255.0));
+        let k = round_unit_range_avx2(unit_scaled_avx2(
+            _mm256_div_ps(zv, _mm256_set1_ps(key_far_z)),
+            65535.0,
+        ));
+        let v = _mm256_blendv_epi8(v, _mm256_set1_epi32(255), background);
+        let k = _mm256_blendv_epi8(k, _mm256_set1_epi32(KEY_MAX as i32), background);
+        // To 16 and 8 bits; the packs work per 128-bit half.
+        let order = _mm256_setr_epi32(0, 1, 4, 5, 0, 0, 0, 0);
+        let keys = _mm256_permutevar8x32_epi32(_mm256_packus_epi32(k, k), order);
+        let words = _mm256_packus_epi32(v, v);
+        let bytes = _mm256_permutevar8x32_epi32(
+            _mm256_packus_epi16(words, words),
+            _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
+        );
+        // SAFETY: `key` holds 8 u16 and `vis` 8 bytes.
+        unsafe {
+            _mm_storeu_si128(key.as_mut_ptr().cast(), _mm256_castsi256_si128(keys));
+            _mm_storel_epi64(vis.as_mut_ptr().cast(), _mm256_castsi256_si128(bytes));
+        }
     }
 
     /// AVX2 version of [`super::blur_block`] for L = 8.
