@@ -24,7 +24,7 @@
 use crate::blur::{blur_pixel, Axis};
 use crate::constants::{
     BACKGROUND_Z, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, KEY_MAX, MAX_BLUR_RADIUS,
-    MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ, Z_LEVELS,
+    MAX_BLUR_STRIDE, MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ, Z_LEVELS,
 };
 use crate::depth::DepthFormat;
 use crate::key::{pack_key, pack_visibility, unpack_visibility};
@@ -672,6 +672,76 @@ fn blur_weights(radius: usize) -> [f32; 2 * MAX_BLUR_RADIUS as usize + 1] {
     weights
 }
 
+/// The horizontal blur of the `w`-pixel row at `row` in L-pixel blocks from x = 0: tap k of
+/// the pixel at x reads `x − back + k·stride` clamped to the row (as [`blur_pixel`]), from
+/// the row's values and keys converted to f32, edge-replicated, once per chunk of blocks
+/// rather than once per tap; per pixel [`blur_block`]'s operations. Returns the first x not
+/// done (the row's last `w mod L` pixels).
+#[inline(always)]
+fn blur_row_h_lanes<const L: usize, const K: u8, O: BlurOutput>(
+    vis: &[u8],
+    keys: &[u16],
+    (row, w, stride, back): (usize, usize, usize, usize),
+    weights: &[f32],
+    edge: f32,
+    out: &mut [O],
+) -> usize {
+    /// Pixels converted at a time, and the most a row of taps adds.
+    const CHUNK: usize = 256;
+    const REACH: usize = 2 * MAX_BLUR_RADIUS as usize * MAX_BLUR_STRIDE as usize;
+    assert!((weights.len() - 1) * stride == 2 * back && 2 * back <= REACH && CHUNK.is_multiple_of(L));
+    let (vis, keys, out) = (&vis[row..row + w], &keys[row..row + w], &mut out[..w]);
+    let mut fv = [0.0f32; CHUNK + REACH];
+    let mut fk = [0.0f32; CHUNK + REACH];
+    let mut x = 0;
+    while x + L <= w {
+        let blocks = ((w - x) / L).min(CHUNK / L);
+        // Row positions x − back ..= x + L·blocks − 1 + back, clamped to the row.
+        for i in 0..L * blocks + 2 * back {
+            let p = (x + i).saturating_sub(back).min(w - 1);
+            fv[i] = vis[p] as f32;
+            fk[i] = keys[p] as f32;
+        }
+        for b in 0..blocks {
+            let at = L * b;
+            let key_c: &[f32; L] = fk[at + back..][..L].try_into().expect("L keys");
+            let mut sum = [0.0f32; L];
+            let mut total = [0.0f32; L];
+            for (k, &wk) in weights.iter().enumerate() {
+                let tv: &[f32; L] = fv[at + k * stride..][..L].try_into().expect("L values");
+                let tk: &[f32; L] = fk[at + k * stride..][..L].try_into().expect("L keys");
+                for l in 0..L {
+                    let weight = wk * (-edge).mul_add((tk[l] - key_c[l]).abs(), 1.0).max(0.0);
+                    sum[l] = weight.mul_add(tv[l], sum[l]);
+                    total[l] += weight;
+                }
+            }
+            let mut v = [0.0f32; L];
+            for l in 0..L {
+                let blurred = sum[l] / ((total[l] + BLUR_WEIGHT_EPSILON) * 255.0);
+                v[l] = if key_c[l] == KEY_MAX as f32 {
+                    fv[at + back + l] / 255.0
+                } else {
+                    blurred
+                };
+            }
+            let dst: &mut [O; L] = (&mut out[x + at..x + at + L]).try_into().expect("L outputs");
+            #[cfg(target_arch = "x86_64")]
+            if K == AVX2 && O::PACKED {
+                let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
+                // SAFETY: instantiated only inside the AVX2 wrapper (features detected, L = 8).
+                unsafe { x86::pack_visibility_avx2(v[..8].try_into().expect("8 lanes"), bytes) };
+                continue;
+            }
+            for l in 0..L {
+                dst[l] = O::from_visibility(v[l]);
+            }
+        }
+        x += L * blocks;
+    }
+    x
+}
+
 /// Blur of row `y` into `out`, lanes over x; pixels whose taps would clamp take the scalar
 /// [`blur_pixel`].
 #[inline(always)]
@@ -715,6 +785,17 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
                 out,
             )
         };
+    } else if K == AVX2 && axis == Axis::Horizontal {
+        // (The portable lanes stay per block: there each multiply-add is a libm call, and
+        // the converted row costs more than it saves.)
+        x = blur_row_h_lanes::<L, K, O>(
+            vis,
+            keys,
+            (row, w, stride, reach),
+            &weights[..2 * radius + 1],
+            edge,
+            out,
+        );
     }
     while x < lo {
         out[x] = O::from_visibility(blur_pixel(u, vis, keys, axis, x, y));
