@@ -663,6 +663,22 @@ fn blur_block<const L: usize>(
     out
 }
 
+/// Stores L blurred visibilities as `O` (8-bit through the AVX2 pack where K is AVX2).
+#[inline(always)]
+fn store_lanes<const L: usize, const K: u8, O: BlurOutput>(v: &[f32; L], dst: &mut [O]) {
+    let dst: &mut [O; L] = dst.try_into().expect("L outputs");
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX2 && O::PACKED {
+        let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
+        // SAFETY: K = AVX2 only inside the AVX2 wrapper (features detected, L = 8).
+        unsafe { x86::pack_visibility_avx2(v[..8].try_into().expect("8 lanes"), bytes) };
+        return;
+    }
+    for l in 0..L {
+        dst[l] = O::from_visibility(v[l]);
+    }
+}
+
 /// The weights `0.3 + g[|k − radius|]` of taps k = 0..=2·radius (the rest 0).
 fn blur_weights(radius: usize) -> [f32; 2 * MAX_BLUR_RADIUS as usize + 1] {
     let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
@@ -725,17 +741,7 @@ fn blur_row_h_lanes<const L: usize, const K: u8, O: BlurOutput>(
                     blurred
                 };
             }
-            let dst: &mut [O; L] = (&mut out[x + at..x + at + L]).try_into().expect("L outputs");
-            #[cfg(target_arch = "x86_64")]
-            if K == AVX2 && O::PACKED {
-                let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
-                // SAFETY: instantiated only inside the AVX2 wrapper (features detected, L = 8).
-                unsafe { x86::pack_visibility_avx2(v[..8].try_into().expect("8 lanes"), bytes) };
-                continue;
-            }
-            for l in 0..L {
-                dst[l] = O::from_visibility(v[l]);
-            }
+            store_lanes::<L, K, O>(&v, &mut out[x + at..x + at + L]);
         }
         x += L * blocks;
     }
@@ -839,18 +845,7 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
             AVX2 => unsafe { x86::blur_block_avx2::<L>(vis, keys, centre, bases, weights, edge) },
             _ => blur_block::<L>(vis, keys, centre, bases, weights, edge),
         };
-        let dst: &mut [O; L] = (&mut out[x..x + L]).try_into().expect("L outputs");
-        #[cfg(target_arch = "x86_64")]
-        if K == AVX2 && O::PACKED {
-            let bytes: &mut [u8] = bytemuck::cast_slice_mut(dst);
-            // SAFETY: instantiated only inside the AVX2 wrapper (features detected, L = 8).
-            unsafe { x86::pack_visibility_avx2(blurred[..8].try_into().expect("8 lanes"), bytes) };
-            x += L;
-            continue;
-        }
-        for l in 0..L {
-            dst[l] = O::from_visibility(blurred[l]);
-        }
+        store_lanes::<L, K, O>(&blurred, &mut out[x..x + L]);
         x += L;
     }
     while x < w {
