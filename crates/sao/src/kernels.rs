@@ -688,6 +688,11 @@ fn blur_weights(radius: usize) -> [f32; 2 * MAX_BLUR_RADIUS as usize + 1] {
     weights
 }
 
+/// Pixels of a row the horizontal blurs convert to f32 at a time, and the most its taps add
+/// to a chunk (both sides).
+const ROW_CHUNK: usize = 256;
+const ROW_REACH: usize = 2 * MAX_BLUR_RADIUS as usize * MAX_BLUR_STRIDE as usize;
+
 /// The horizontal blur of the `w`-pixel row at `row` in L-pixel blocks from x = 0: tap k of
 /// the pixel at x reads `x − back + k·stride` clamped to the row (as [`blur_pixel`]), from
 /// the row's values and keys converted to f32, edge-replicated, once per chunk of blocks
@@ -702,16 +707,13 @@ fn blur_row_h_lanes<const L: usize, const K: u8, O: BlurOutput>(
     edge: f32,
     out: &mut [O],
 ) -> usize {
-    /// Pixels converted at a time, and the most a row of taps adds.
-    const CHUNK: usize = 256;
-    const REACH: usize = 2 * MAX_BLUR_RADIUS as usize * MAX_BLUR_STRIDE as usize;
-    assert!((weights.len() - 1) * stride == 2 * back && 2 * back <= REACH && CHUNK.is_multiple_of(L));
+    assert!((weights.len() - 1) * stride == 2 * back && 2 * back <= ROW_REACH && ROW_CHUNK.is_multiple_of(L));
     let (vis, keys, out) = (&vis[row..row + w], &keys[row..row + w], &mut out[..w]);
-    let mut fv = [0.0f32; CHUNK + REACH];
-    let mut fk = [0.0f32; CHUNK + REACH];
+    let mut fv = [0.0f32; ROW_CHUNK + ROW_REACH];
+    let mut fk = [0.0f32; ROW_CHUNK + ROW_REACH];
     let mut x = 0;
     while x + L <= w {
-        let blocks = ((w - x) / L).min(CHUNK / L);
+        let blocks = ((w - x) / L).min(ROW_CHUNK / L);
         // Row positions x − back ..= x + L·blocks − 1 + back, clamped to the row.
         for i in 0..L * blocks + 2 * back {
             let p = (x + i).saturating_sub(back).min(w - 1);
@@ -948,12 +950,11 @@ dispatch! {
 mod x86 {
     use std::arch::x86_64::*;
 
-    use super::{BlurOutput, Levels, TapLanes};
+    use super::{BlurOutput, Levels, TapLanes, ROW_CHUNK, ROW_REACH};
     use crate::constants::{
         BACKGROUND_Z, BLUR_WEIGHT_EPSILON, EPSILON, FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE,
-        HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_DISK_RADIUS,
-        MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS,
-        TURN_TO_RADIANS,
+        HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL,
+        QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
     };
     use crate::depth::DepthFormat;
     use crate::obscurance::SpiralTap;
@@ -2036,11 +2037,8 @@ mod x86 {
         edge: f32,
         out: &mut [O],
     ) -> usize {
-        /// Blocks' worth of pixels converted at a time, and the most a row of taps adds.
-        const CHUNK: usize = 256;
-        const REACH: usize = 2 * MAX_BLUR_RADIUS as usize * MAX_BLUR_STRIDE as usize;
         assert!(weights.len() <= 2 * MAX_BLUR_RADIUS as usize + 1);
-        assert!((weights.len() - 1) * stride == 2 * back && 2 * back <= REACH);
+        assert!((weights.len() - 1) * stride == 2 * back && 2 * back <= ROW_REACH);
         if row + w > vis.len().min(keys.len()) || w > out.len() || w == 0 {
             return 0;
         }
@@ -2051,11 +2049,11 @@ mod x86 {
         }
         let wk = &wk[..weights.len()];
         let edge = _mm512_set1_ps(edge);
-        let mut fv = [0.0f32; CHUNK + REACH + 16];
-        let mut fk = [0.0f32; CHUNK + REACH + 16];
+        let mut fv = [0.0f32; ROW_CHUNK + ROW_REACH + 16];
+        let mut fk = [0.0f32; ROW_CHUNK + ROW_REACH + 16];
         let (vp, kp) = (vis.as_ptr(), keys.as_ptr());
         while x + 16 <= hi {
-            let blocks = ((hi - x) / 16).min(CHUNK / 16);
+            let blocks = ((hi - x) / 16).min(ROW_CHUNK / 16);
             // Row positions x − back ..= x + 16·blocks − 1 + back, clamped to the row, as f32.
             let count = 16 * blocks + 2 * back;
             let mut i = 0;
