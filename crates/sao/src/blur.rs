@@ -18,7 +18,7 @@ use rayon::prelude::*;
 
 use crate::constants::{BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
 use crate::kernels::{blur_row_fast, blur_rows_v_fast, pack_row_fast, BlurOutput, Isa};
-use crate::key::{is_background_key, pack_visibility, unpack_visibility};
+use crate::key::{is_background_key, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
 /// The direction a blur pass runs.
@@ -161,14 +161,9 @@ pub fn blur_f32_with(
     let (group, stride) = row_groups(isa, u, axis);
     let run = |g: usize, rows: &mut [f32], bytes: Option<&mut [u8]>| {
         blur_group(isa, u, visibility, keys, axis, (g, group, stride), rows);
-        match bytes {
-            Some(bytes) if isa == Isa::Reference => {
-                for (o, &v) in bytes.iter_mut().zip(rows.iter()) {
-                    *o = pack_visibility(v);
-                }
-            }
-            Some(bytes) => pack_row_fast(isa, rows, bytes),
-            None => {}
+        if let Some(bytes) = bytes {
+            // The reference takes the plain lanes: `pack_visibility` per value.
+            pack_row_fast(isa, rows, bytes);
         }
     };
     match out_u8 {
