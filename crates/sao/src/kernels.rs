@@ -2215,13 +2215,21 @@ mod x86 {
         assert!(dst.len() >= 8);
         // SAFETY: `v` holds 8 f32.
         let v = round_unit_range_avx2(unit_scaled_avx2(unsafe { _mm256_loadu_ps(v.as_ptr()) }, 255.0));
-        // 8 × i32 in 0..=255 to bytes: the packs work per 128-bit half, so gather the two
-        // halves' first four bytes.
+        // SAFETY: `dst` holds at least 8 bytes.
+        unsafe { _mm_storel_epi64(dst.as_mut_ptr().cast(), bytes_avx2(v)) };
+    }
+
+    /// 8 × i32 in 0..=255 as the low 8 bytes: the packs work per 128-bit half, so the two
+    /// halves' first four bytes are gathered.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn bytes_avx2(v: __m256i) -> __m128i {
         let words = _mm256_packus_epi32(v, v);
         let bytes = _mm256_packus_epi16(words, words);
-        let joined = _mm256_permutevar8x32_epi32(bytes, _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0));
-        // SAFETY: `dst` holds at least 8 bytes.
-        unsafe { _mm_storel_epi64(dst.as_mut_ptr().cast(), _mm256_castsi256_si128(joined)) };
+        _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(
+            bytes,
+            _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
+        ))
     }
 
     /// The interior store of [`super::obscurance_quad_row`] for L = 8: `pack_visibility` and
@@ -2248,18 +2256,14 @@ mod x86 {
         ));
         let v = _mm256_blendv_epi8(v, _mm256_set1_epi32(255), background);
         let k = _mm256_blendv_epi8(k, _mm256_set1_epi32(KEY_MAX as i32), background);
-        // To 16 and 8 bits; the packs work per 128-bit half.
+        // Keys to 16 bits: the pack works per 128-bit half, so the halves' first four words
+        // are gathered.
         let order = _mm256_setr_epi32(0, 1, 4, 5, 0, 0, 0, 0);
         let keys = _mm256_permutevar8x32_epi32(_mm256_packus_epi32(k, k), order);
-        let words = _mm256_packus_epi32(v, v);
-        let bytes = _mm256_permutevar8x32_epi32(
-            _mm256_packus_epi16(words, words),
-            _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0),
-        );
         // SAFETY: `key` holds 8 u16 and `vis` 8 bytes.
         unsafe {
             _mm_storeu_si128(key.as_mut_ptr().cast(), _mm256_castsi256_si128(keys));
-            _mm_storel_epi64(vis.as_mut_ptr().cast(), _mm256_castsi256_si128(bytes));
+            _mm_storel_epi64(vis.as_mut_ptr().cast(), bytes_avx2(v));
         }
     }
 
