@@ -8,10 +8,9 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use glam::DVec3;
 use sao::blur::{blur_f32_with, blur_u8_with, Axis};
-use sao::kernels::Isa;
 use sao::obscurance::{raw_obscurance, raw_obscurance_with, spiral_taps};
 use sao::pyramid::ZPyramid;
-use sao::{csz, DepthFormat, DepthImage, Sao, SaoUniforms, Settings};
+use sao::{csz, DepthFormat, DepthImage, Isa, Sao, SaoUniforms, Settings};
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -67,7 +66,8 @@ fn passes(c: &mut Criterion) {
                 group.bench_function("csz", |b| {
                     b.iter(|| csz::reconstruct_with(isa, &image, &u, zs.level0_mut()).unwrap())
                 });
-                group.bench_function("pyramid", |b| b.iter(|| zs.build()));
+                group.bench_function("pyramid", |b| b.iter(|| zs.build_with(isa)));
+                zs.build(); // with the source pixels, for the reference below
                 let mut out = vec![0u8; w * h];
                 group.bench_function("blur_h", |b| {
                     b.iter(|| blur_u8_with(isa, &u, &vis, &keys, Axis::Horizontal, &mut out))

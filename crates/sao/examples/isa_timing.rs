@@ -1,6 +1,5 @@
 //! Times one 1920×1080 frame per instruction set: `cargo run --release -p sao --example isa_timing`.
-use sao::kernels::Isa;
-use sao::{DepthFormat, DepthImage, Projection, Sao, Settings};
+use sao::{DepthFormat, DepthImage, Isa, Projection, Sao, Settings};
 
 /// CPU time of all of this process's threads, from /proc (Linux), in ns.
 fn cpu_ns() -> u64 {
@@ -26,10 +25,10 @@ fn main() {
         .collect();
     let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
     let only = std::env::args().nth(1);
-    for isa in Isa::available().into_iter().filter(|i| {
-        only.as_deref()
-            .is_none_or(|o| format!("{i:?}").eq_ignore_ascii_case(o))
-    }) {
+    for isa in Isa::available()
+        .into_iter()
+        .filter(|i| only.as_deref().is_none_or(|o| i.name().eq_ignore_ascii_case(o)))
+    {
         let mut sao = Sao::new(Settings::pc()).unwrap();
         sao.set_isa(isa);
         let mut frames = Vec::new();
@@ -43,7 +42,7 @@ fn main() {
         frames.sort_by_key(|t| t.total());
         let t = frames[3];
         println!(
-            "{isa:?}: cpu {cpu:.1} ms/frame; wall total {:.1} ms (csz {:.1}, pyramid {:.1}, ao {:.1}, blur h {:.1}, blur v {:.1})",
+            "{isa}: cpu {cpu:.1} ms/frame; wall total {:.1} ms (csz {:.1}, pyramid {:.1}, ao {:.1}, blur h {:.1}, blur v {:.1})",
             t.total().as_secs_f64() * 1e3,
             t.csz.as_secs_f64() * 1e3,
             t.pyramid.as_secs_f64() * 1e3,

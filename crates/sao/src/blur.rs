@@ -17,7 +17,8 @@
 use rayon::prelude::*;
 
 use crate::constants::{BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR};
-use crate::kernels::{blur_row_fast, blur_rows_v_fast, pack_row_fast, BlurOutput, Isa};
+use crate::isa::Isa;
+use crate::kernels::{blur_row_fast, blur_rows_v_fast, pack_row_fast, BlurOutput};
 use crate::key::{is_background_key, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
@@ -32,7 +33,14 @@ pub enum Axis {
 
 /// The blurred visibility of pixel (x, y): f32 in [0, 1], before 8-bit rounding.
 #[inline]
-pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, x: usize, y: usize) -> f32 {
+pub(crate) fn blur_pixel(
+    u: &SaoUniforms,
+    visibility: &[u8],
+    keys: &[u16],
+    axis: Axis,
+    x: usize,
+    y: usize,
+) -> f32 {
     let (w, h) = (u.width(), u.height());
     let i = y * w + x;
     let key = keys[i];
@@ -68,13 +76,13 @@ pub fn blur_pixel(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, 
 
 /// One blur pass to 8-bit visibility (the RGBA8 intermediate of pass 4), scalar reference.
 pub fn blur_u8(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [u8]) {
-    blur_u8_with(Isa::Reference, u, visibility, keys, axis, out)
+    blur_u8_with(Isa::REFERENCE, u, visibility, keys, axis, out)
 }
 
 /// One blur pass to f32 visibility (the final pass 5, which the 8-bit form rounds), scalar
 /// reference.
 pub fn blur_f32(u: &SaoUniforms, visibility: &[u8], keys: &[u16], axis: Axis, out: &mut [f32]) {
-    blur_f32_with(Isa::Reference, u, visibility, keys, axis, out, None)
+    blur_f32_with(Isa::REFERENCE, u, visibility, keys, axis, out, None)
 }
 
 fn check(u: &SaoUniforms, visibility: &[u8], keys: &[u16], out_len: usize) {
@@ -88,7 +96,7 @@ fn check(u: &SaoUniforms, visibility: &[u8], keys: &[u16], out_len: usize) {
 /// a task takes `2·stride` rows; otherwise one row.
 fn row_groups(isa: Isa, u: &SaoUniforms, axis: Axis) -> (usize, Option<usize>) {
     let stride = u.blur_stride as usize;
-    if isa != Isa::Reference && axis == Axis::Vertical && stride > 0 {
+    if isa != Isa::REFERENCE && axis == Axis::Vertical && stride > 0 {
         (2 * stride, Some(stride))
     } else {
         (1, None)
@@ -124,7 +132,7 @@ fn blur_group<O: BlurOutput>(
 ) {
     for (j, first, second) in row_pairs(rows, u.width(), stride) {
         let y = g * group + j;
-        if isa == Isa::Reference {
+        if isa == Isa::REFERENCE {
             for (x, o) in first.iter_mut().enumerate() {
                 *o = O::from_visibility(blur_pixel(u, visibility, keys, axis, x, y));
             }

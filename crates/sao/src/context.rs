@@ -8,7 +8,7 @@ use crate::camera::Projection;
 use crate::csz;
 use crate::depth::DepthImage;
 use crate::error::{DepthError, Error, SettingsError};
-use crate::kernels::{needs_sources, Isa};
+use crate::isa::Isa;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
 use crate::settings::Settings;
@@ -155,8 +155,7 @@ impl Sao {
             return Err(e.into());
         }
         let t1 = Instant::now();
-        let with_sources = needs_sources(self.isa, &self.pyramid);
-        self.pyramid.build_with(self.isa, with_sources);
+        self.pyramid.build_with(self.isa);
         let t2 = Instant::now();
         raw_obscurance_with(
             self.isa,
@@ -196,18 +195,16 @@ impl Sao {
         Ok(&self.visibility)
     }
 
-    /// The instruction set the passes run with (the fastest this CPU has, or `SAO_ISA`).
+    /// The instruction set the passes run with ([`Isa::best`] unless set).
     pub fn isa(&self) -> Isa {
         self.isa
     }
 
-    /// Chooses the instruction set; every choice gives the same bits. An unavailable one is
-    /// refused (returns false) and the current choice stays.
-    pub fn set_isa(&mut self, isa: Isa) -> bool {
-        if isa.is_available() {
-            self.isa = isa;
-        }
-        self.isa == isa
+    /// Chooses the instruction set; every choice gives the same bits. An [`Isa`] exists only
+    /// for kernels this CPU runs, so there is nothing to refuse here: [`Isa::new`] is where
+    /// an unavailable kind is turned away.
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
     }
 
     /// `(width, height)` of the last frame.

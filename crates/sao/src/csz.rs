@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use crate::constants::BACKGROUND_Z;
 use crate::depth::{DepthFormat, DepthImage};
 use crate::error::DepthError;
-use crate::kernels::{csz_row_fast, Isa};
+use crate::isa::Isa;
+use crate::kernels::csz_row_fast;
 use crate::uniforms::SaoUniforms;
 
 /// Camera-space z of one window-depth value (f32, as the shader computes it).
@@ -83,7 +84,7 @@ pub fn csz_value(
 ///
 /// `u` must have been made for this image's size and format.
 pub fn reconstruct(depth: &DepthImage<'_>, u: &SaoUniforms, out: &mut [f32]) -> Result<(), DepthError> {
-    reconstruct_with(Isa::Reference, depth, u, out)
+    reconstruct_with(Isa::REFERENCE, depth, u, out)
 }
 
 /// [`reconstruct`] with the kernels of `isa` (every choice gives the same bits and errors).
@@ -110,7 +111,7 @@ pub fn reconstruct_with(
         .zip(depth.data.par_chunks(w))
         .enumerate()
         .map(|(y, (dst, src))| {
-            if isa != Isa::Reference {
+            if isa != Isa::REFERENCE {
                 let mut ok = false;
                 csz_row_fast(isa, u, depth.format, y, src, dst, &mut ok);
                 if ok {

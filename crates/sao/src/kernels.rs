@@ -3,7 +3,7 @@
 //! Each kernel is written once over fixed-size lane arrays (`[f32; L]`) with exactly the
 //! operations, in exactly the order, of the scalar reference path in [`crate::csz`],
 //! [`crate::obscurance`] and [`crate::blur`], and is compiled three times: plain, with AVX2
-//! (L = 8) and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]). The compiler turns
+//! (L = 8) and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]; an [`Isa`] value is proof of detection). The compiler turns
 //! the lane loops into vector instructions; where it does not do that well (the taps' gathers,
 //! and on AVX-512 CSZ, the pyramid rows, the obscurance block set-up, the taps and the blur
 //! rows) the `x86` module writes the same operations with intrinsics. Nothing reassociates
@@ -27,6 +27,7 @@ use crate::constants::{
     MAX_BLUR_STRIDE, MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ, Z_LEVELS,
 };
 use crate::depth::DepthFormat;
+use crate::isa::{Isa, IsaKind};
 use crate::key::{pack_key, pack_visibility, unpack_visibility};
 use crate::obscurance::{
     cos_sin_turns, falloff_kernel, mip_level, quads_from, rotation_turns, store_pixel, tap_dots, tap_offset,
@@ -35,81 +36,11 @@ use crate::obscurance::{
 use crate::pyramid::{source_by_rule, ZPyramid};
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 
-/// An instruction set the kernels are compiled for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Isa {
-    /// The plain scalar reference functions, one pixel at a time.
-    Reference,
-    /// Lane code compiled for the baseline target (SSE2 on x86-64), 8 lanes.
-    Portable,
-    /// AVX2, 8 lanes.
-    Avx2,
-    /// AVX-512 (F, BW, CD, DQ, VL), 16 lanes.
-    Avx512,
-}
-
-impl Isa {
-    /// The fastest instruction set this CPU has. `SAO_ISA=reference|portable|avx2|avx512`
-    /// overrides the choice (an unavailable one falls back to the best available).
-    pub fn best() -> Isa {
-        let detected = Isa::detect();
-        match std::env::var("SAO_ISA").ok().as_deref() {
-            Some("reference") => Isa::Reference,
-            Some("portable") => Isa::Portable,
-            Some("avx2") if Isa::Avx2.is_available() => Isa::Avx2,
-            _ => detected,
-        }
-    }
-
-    fn detect() -> Isa {
-        if Isa::Avx512.is_available() {
-            Isa::Avx512
-        } else if Isa::Avx2.is_available() {
-            Isa::Avx2
-        } else {
-            Isa::Portable
-        }
-    }
-
-    /// Whether this CPU can run the kernels compiled for `self`.
-    pub fn is_available(self) -> bool {
-        match self {
-            Isa::Reference | Isa::Portable => true,
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => {
-                std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-            }
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => {
-                std::arch::is_x86_feature_detected!("avx512f")
-                    && std::arch::is_x86_feature_detected!("fma")
-                    && std::arch::is_x86_feature_detected!("avx512bw")
-                    && std::arch::is_x86_feature_detected!("avx512cd")
-                    && std::arch::is_x86_feature_detected!("avx512dq")
-                    && std::arch::is_x86_feature_detected!("avx512vl")
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => false,
-        }
-    }
-
-    /// Every instruction set this CPU can run, slowest first.
-    pub fn available() -> Vec<Isa> {
-        [Isa::Reference, Isa::Portable, Isa::Avx2, Isa::Avx512]
-            .into_iter()
-            .filter(|i| i.is_available())
-            .collect()
-    }
-}
-
 /// Whether the kernels of `isa` read [`ZPyramid::sources`] for this pyramid (its size): the
 /// lane, AVX2 and AVX-512 taps only where the rotated-grid rule does not hold; the scalar
 /// reference follows [`ZPyramid::source_pixel`] down the levels.
-pub fn needs_sources(isa: Isa, zs: &ZPyramid) -> bool {
-    match isa {
-        Isa::Reference => false,
-        Isa::Portable | Isa::Avx2 | Isa::Avx512 => !zs.sources_follow_the_rule(),
-    }
+pub(crate) fn needs_sources(isa: Isa, zs: &ZPyramid) -> bool {
+    isa.kind() != IsaKind::Reference && !zs.sources_follow_the_rule()
 }
 
 /// Kernel flavours, the `K` parameter of the lane kernels.
@@ -143,13 +74,14 @@ macro_rules! dispatch {
             fn avx512<$($g: $bound)?>($($arg: $ty),*) {
                 $kernel::<16, AVX512 $(, $g)?>($($arg),*)
             }
-            match isa {
+            match isa.kind() {
                 #[cfg(target_arch = "x86_64")]
-                // SAFETY: `Isa::Avx2` is only chosen where `is_available` detected AVX2.
-                Isa::Avx2 => unsafe { avx2($($arg),*) },
+                // SAFETY: an `Isa` of kind AVX2 exists only where detection found AVX2 and
+                // FMA (its field is private; `Isa::new` checks).
+                IsaKind::Avx2 => unsafe { avx2($($arg),*) },
                 #[cfg(target_arch = "x86_64")]
-                // SAFETY: `Isa::Avx512` is only chosen where `is_available` detected it.
-                Isa::Avx512 => unsafe { avx512($($arg),*) },
+                // SAFETY: likewise, an AVX-512 `Isa` exists only where detection found it.
+                IsaKind::Avx512 => unsafe { avx512($($arg),*) },
                 _ => $kernel::<8, PORTABLE $(, $g)?>($($arg),*),
             }
         }

@@ -10,7 +10,7 @@ use crate::constants::KEY_MAX;
 /// (`f32::round` is a libm call): the integer part, plus one where the fraction is ≥ ½.
 /// Both parts are exact, so this equals `v.round()` bit for bit.
 #[inline(always)]
-pub fn round_unit_range(v: f32) -> u32 {
+pub(crate) fn round_unit_range(v: f32) -> u32 {
     let whole = v as u32;
     let fraction = v - whole as f32;
     whole + (fraction >= 0.5) as u32

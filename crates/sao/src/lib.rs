@@ -12,7 +12,9 @@
 //!
 //! The five passes, each usable alone: [`csz`] (camera-space z), [`pyramid`] (rotated-grid
 //! z levels), [`obscurance`] (raw AO and key), [`blur`] (bilateral, horizontal then
-//! vertical). [`Sao`] runs them with reusable storage.
+//! vertical). [`Sao`] runs them with reusable storage. Each pass has a `*_with(isa, …)`
+//! form that picks the SIMD kernels: an [`Isa`] can only come from run-time detection, so
+//! safe code never runs instructions the CPU lacks.
 //!
 //! ```
 //! use sao::{DepthFormat, DepthImage, Projection, Settings};
@@ -28,23 +30,25 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod blur;
-pub mod camera;
+mod camera;
 pub mod constants;
 mod context;
 pub mod csz;
 pub mod depth;
-pub mod error;
-pub mod kernels;
+mod error;
+mod isa;
+mod kernels;
 pub mod key;
 pub mod obscurance;
 pub mod pyramid;
-pub mod settings;
+mod settings;
 pub mod uniforms;
 
 pub use camera::{ClipConstants, ClipDepth, Intrinsics, Projection, ProjectionKind};
 pub use context::{compute, PassTimings, Sao};
 pub use depth::{DepthFormat, DepthImage};
 pub use error::{DepthError, Error, ProjectionError, SettingsError};
+pub use isa::{Isa, IsaKind};
 pub use settings::{Falloff, Preset, Settings};
 pub use uniforms::SaoUniforms;
 

@@ -22,7 +22,7 @@
 //! `disk·(cos φ, sin φ)` (the same product as DESIGN's `ssR·unit`, associated so that the
 //! disk scales once per pixel), unfused. The tap vector `v = Q − C` and the dot products
 //! `v·v`, `v·n − β` are chains of fused multiply-adds ([`SaoUniforms::tap_vector`],
-//! [`tap_dots`]): fewer roundings and fewer instructions in the SIMD tap loop. Only
+//! `tap_dots`): fewer roundings and fewer instructions in the SIMD tap loop. Only
 //! continuous terms are fused, so a GPU that rounds otherwise stays within a step.
 //!
 //! This module is the plain scalar reference path: every other path must equal it.
@@ -34,7 +34,8 @@ use crate::constants::{
     LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS,
     ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
 };
-use crate::kernels::{obscurance_quad_row_fast, Isa};
+use crate::isa::Isa;
+use crate::kernels::obscurance_quad_row_fast;
 use crate::key::{pack_key, pack_visibility};
 use crate::pyramid::ZPyramid;
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -72,13 +73,13 @@ pub fn spiral_taps(samples: u32, turns: u32) -> Vec<SpiralTap> {
 
 /// The HPG12 rotation hash `(3x) XOR (y + x·y)`, wrapping.
 #[inline(always)]
-pub fn rotation_hash(x: u32, y: u32) -> u32 {
+pub(crate) fn rotation_hash(x: u32, y: u32) -> u32 {
     (3u32.wrapping_mul(x)) ^ y.wrapping_add(x.wrapping_mul(y))
 }
 
 /// The per-pixel rotation φ = 10·h mod 2π as a 32-bit fraction of a turn (exact).
 #[inline(always)]
-pub fn rotation_turns(x: u32, y: u32) -> u32 {
+pub(crate) fn rotation_turns(x: u32, y: u32) -> u32 {
     rotation_hash(x, y).wrapping_mul(HASH_MULTIPLIER)
 }
 
@@ -94,7 +95,7 @@ pub fn rotation_angle(x: u32, y: u32) -> f32 {
 /// thread agree to the bit: the turn is split into a quadrant and an offset in [−π/4, π/4),
 /// where degree-8/9 Taylor polynomials are within 4e-8 of cos and sin.
 #[inline(always)]
-pub fn cos_sin_turns(turns: u32) -> (f32, f32) {
+pub(crate) fn cos_sin_turns(turns: u32) -> (f32, f32) {
     let shifted = turns.wrapping_add(1 << 29);
     let quadrant = shifted >> 30;
     let offset = (shifted & 0x3FFF_FFFF) as i32 - (1 << 29);
@@ -119,7 +120,7 @@ pub fn cos_sin_turns(turns: u32) -> (f32, f32) {
 /// ⌊log2(ssR)⌋ is the float's exponent, exactly (the GPU's `firstLeadingBit(u32(ssR))`
 /// agrees for ssR ≥ 1); below 1 the exponent is negative and the clamp gives 0.
 #[inline(always)]
-pub fn mip_level(ss_r: f32) -> usize {
+pub(crate) fn mip_level(ss_r: f32) -> usize {
     let exponent = ((ss_r.to_bits() >> 23) & 0xFF) as i32 - 127;
     (exponent - LOG_MAX_OFFSET).clamp(0, MAX_MIP_LEVEL as i32) as usize
 }
@@ -127,21 +128,13 @@ pub fn mip_level(ss_r: f32) -> usize {
 /// A tap's pixel offset: `trunc(ssR·unit)`, toward zero, bounded to ±[`MAX_DISK_RADIUS`] so that adding it
 /// to a pixel coordinate cannot overflow (a disk that large reads clamped texels anyway).
 #[inline(always)]
-pub fn tap_offset(offset: f32) -> i32 {
+pub(crate) fn tap_offset(offset: f32) -> i32 {
     offset.clamp(-MAX_DISK_RADIUS, MAX_DISK_RADIUS) as i32
-}
-
-/// The falloff kernel `u.falloff` (0 = A … 3 = D) of one tap, before normalisation, with
-/// `vv = v·v` and `vn_b = v·n − β` ([`tap_dots`]): the product of [`falloff_factors`].
-#[inline(always)]
-pub fn falloff(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
-    let (a, b) = falloff_factors(u, vv, vn_b);
-    a * b
 }
 
 /// [`falloff_kernel`] for `u.falloff`.
 #[inline(always)]
-pub fn falloff_factors(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32, f32) {
+pub(crate) fn falloff_factors(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32, f32) {
     match u.falloff {
         0 => falloff_kernel::<0>(u, vv, vn_b),
         1 => falloff_kernel::<1>(u, vv, vn_b),
@@ -155,7 +148,7 @@ pub fn falloff_factors(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32, f32) {
 /// product is the term: its last multiplication is fused into the sum over the taps,
 /// `sum = a·b + sum`.
 #[inline(always)]
-pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32, f32) {
+pub(crate) fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32, f32) {
     match F {
         0 => {
             let inside = if vv < u.radius_sq { 1.0 } else { 0.0 };
@@ -182,7 +175,7 @@ pub fn falloff_kernel<const F: u32>(u: &SaoUniforms, vv: f32, vn_b: f32) -> (f32
 /// `(v·v, v·n − β)` of a tap vector v, each one chain of fused multiply-adds from z
 /// inwards: `vx·vx + (vy·vy + vz·vz)` and `vx·nx + (vy·ny + (vz·nz − β))`.
 #[inline(always)]
-pub fn tap_dots(u: &SaoUniforms, v: [f32; 3], n: [f32; 3]) -> (f32, f32) {
+pub(crate) fn tap_dots(u: &SaoUniforms, v: [f32; 3], n: [f32; 3]) -> (f32, f32) {
     let vv = v[0].mul_add(v[0], v[1].mul_add(v[1], v[2] * v[2]));
     let vn_b = v[0].mul_add(n[0], v[1].mul_add(n[1], v[2].mul_add(n[2], -u.bias)));
     (vv, vn_b)
@@ -200,7 +193,7 @@ fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
 
 /// `normalize(cross(dy, dx))`, the face normal of DESIGN §3.3 (facing the camera).
 #[inline(always)]
-pub fn normal_from_derivatives(dy: [f32; 3], dx: [f32; 3]) -> [f32; 3] {
+pub(crate) fn normal_from_derivatives(dy: [f32; 3], dx: [f32; 3]) -> [f32; 3] {
     let c = [
         dy[1] * dx[2] - dy[2] * dx[1],
         dy[2] * dx[0] - dy[0] * dx[2],
@@ -223,7 +216,7 @@ fn pixel_position(u: &SaoUniforms, zs: &ZPyramid, x: i32, y: i32) -> [f32; 3] {
 
 /// Unfiltered visibility of the pixel at (x, y) with position `c` and normal `n`.
 #[inline]
-pub fn pixel_visibility(
+pub(crate) fn pixel_visibility(
     u: &SaoUniforms,
     taps: &[SpiralTap],
     zs: &ZPyramid,
@@ -259,7 +252,13 @@ pub fn pixel_visibility(
 
 /// Computes one quad's four visibilities (row-major: (x0,y0), (x0+1,y0), (x0,y0+1),
 /// (x0+1,y0+1)) after the quad filter. Background pixels come out as 1.
-pub fn quad_visibility(u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, x0: i32, y0: i32) -> [f32; 4] {
+pub(crate) fn quad_visibility(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    x0: i32,
+    y0: i32,
+) -> [f32; 4] {
     let (w, h) = (u.width() as i32, u.height() as i32);
     let p = [
         pixel_position(u, zs, x0, y0),
@@ -312,7 +311,7 @@ pub fn quad_visibility(u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, x0: i
 /// Stores pixel (x, y0 + dy)'s visibility `a` and key into one quad row's slices `vis`/`key`,
 /// unless it lies in the guard band, past the image or on background (those keep 255/65535).
 #[inline]
-pub fn store_pixel(
+pub(crate) fn store_pixel(
     u: &SaoUniforms,
     zs: &ZPyramid,
     y0: usize,
@@ -338,7 +337,7 @@ pub fn store_pixel(
 /// Computes and stores the quads of one quad row from `x0` (even) to the interior's right
 /// edge, one [`quad_visibility`] at a time: the whole row on the reference path, the tail
 /// a SIMD block cannot cover on the fast path.
-pub fn quads_from(
+pub(crate) fn quads_from(
     u: &SaoUniforms,
     taps: &[SpiralTap],
     zs: &ZPyramid,
@@ -366,12 +365,13 @@ pub fn raw_obscurance(
     visibility: &mut [u8],
     keys: &mut [u16],
 ) {
-    raw_obscurance_with(Isa::Reference, u, taps, zs, visibility, keys)
+    raw_obscurance_with(Isa::REFERENCE, u, taps, zs, visibility, keys)
 }
 
 /// [`raw_obscurance`] with the kernels of `isa` (every choice gives the same bytes). The
-/// pyramid must hold its source pixels where [`crate::kernels::needs_sources`] says `isa`
-/// reads them (a pyramid from [`ZPyramid::build`] always does); otherwise this panics.
+/// pyramid must come from [`ZPyramid::build`] or from [`ZPyramid::build_with`] with the same
+/// `isa`; one built for another `isa` may lack the source pixels these taps read, and then
+/// this panics.
 pub fn raw_obscurance_with(
     isa: Isa,
     u: &SaoUniforms,
@@ -392,7 +392,7 @@ pub fn raw_obscurance_with(
     // every pyramid level that a strip's taps read stay in L2 (at 8K the small radii read a
     // 130 MB level 0). Strip edges lie on the 16-pixel block grid.
     let start = g & !1;
-    let strip = if isa == Isa::Reference {
+    let strip = if isa == Isa::REFERENCE {
         usize::MAX
     } else {
         OBSCURANCE_STRIP
@@ -414,7 +414,7 @@ pub fn raw_obscurance_with(
                 if y0 + rows <= y_lo || y0 >= y_hi {
                     return;
                 }
-                if isa != Isa::Reference {
+                if isa != Isa::REFERENCE {
                     return obscurance_quad_row_fast(isa, u, taps, zs, y0, (begin, end), vis, key);
                 }
                 quads_from(u, taps, zs, y0, start, vis, key);
@@ -433,6 +433,12 @@ const OBSCURANCE_STRIP: usize = 2048;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One tap's falloff term, the product of its two factors.
+    fn falloff(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
+        let (a, b) = falloff_factors(u, vv, vn_b);
+        a * b
+    }
 
     #[test]
     fn hash_and_angle_at_fixed_pixels() {

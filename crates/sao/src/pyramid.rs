@@ -8,7 +8,8 @@
 use rayon::prelude::*;
 
 use crate::constants::Z_LEVELS;
-use crate::kernels::{downsample_row_fast, Isa};
+use crate::isa::Isa;
+use crate::kernels::{downsample_row_fast, needs_sources};
 
 /// Size of the level below a `(w, h)` level.
 pub fn next_level_size(w: usize, h: usize) -> (usize, usize) {
@@ -16,7 +17,8 @@ pub fn next_level_size(w: usize, h: usize) -> (usize, usize) {
 }
 
 /// Fills `dst` (`dw×dh`, the size [`next_level_size`] gives) from `src` (`sw×sh`).
-pub fn downsample(src: &[f32], sw: usize, sh: usize, dst: &mut [f32], dw: usize, dh: usize) {
+#[cfg(test)]
+fn downsample(src: &[f32], sw: usize, sh: usize, dst: &mut [f32], dw: usize, dh: usize) {
     assert_eq!(src.len(), sw * sh);
     assert_eq!(dst.len(), dw * dh);
     dst.par_chunks_mut(dw)
@@ -33,7 +35,7 @@ fn sample_of(px: usize, py: usize, sw: usize, sh: usize) -> (usize, usize) {
 /// Texels `from..` of row `py` of the level below an `sw`×`sh` level `src`, and unless
 /// `source_row` is empty their source pixels: level 0's texels sampled, or the `inherited`
 /// sources of a deeper `src` (as [`downsample_row_fast`] takes them).
-pub fn downsample_row_from(
+pub(crate) fn downsample_row_from(
     src: &[f32],
     inherited: Option<&[u32]>,
     (sw, sh): (usize, usize),
@@ -61,7 +63,7 @@ pub fn downsample_row_from(
 /// pixel `(x·2^m, y·2^m)` plus that entry, p = x & 1 and q = y & 1. (Each step down maps
 /// (x, y) to (2x + (y & 1), 2y + (x & 1)), swapping the parities.) Entries past level 7 are
 /// zero.
-pub const SOURCE_OFFSETS: [u32; 32] = {
+pub(crate) const SOURCE_OFFSETS: [u32; 32] = {
     let mut t = [0u32; 32];
     let mut i = 0;
     while i < 32 {
@@ -84,14 +86,14 @@ pub const SOURCE_OFFSETS: [u32; 32] = {
 /// The level-0 pixel texel (x, y) of level `m` holds, by [`SOURCE_OFFSETS`]: exact for
 /// texels inside their level where [`ZPyramid::sources_follow_the_rule`].
 #[inline(always)]
-pub fn source_by_rule(m: usize, x: i32, y: i32) -> (i32, i32) {
+pub(crate) fn source_by_rule(m: usize, x: i32, y: i32) -> (i32, i32) {
     let add = SOURCE_OFFSETS[4 * m + 2 * (x & 1) as usize + (y & 1) as usize];
     ((x << m) + (add & 0xFFFF) as i32, (y << m) + (add >> 16) as i32)
 }
 
 /// Packs a level-0 pixel for [`ZPyramid::sources`]: `x | y << 16`.
 #[inline(always)]
-pub fn pack_source(x: usize, y: usize) -> u32 {
+pub(crate) fn pack_source(x: usize, y: usize) -> u32 {
     x as u32 | (y as u32) << 16
 }
 
@@ -171,25 +173,33 @@ impl ZPyramid {
     /// For each texel of levels 1..=5 (indexed like [`ZPyramid::all_levels`] minus
     /// `offset(1)`), the level-0 pixel it holds, packed by [`pack_source`]; empty unless the
     /// last build made them ([`ZPyramid::has_sources`]).
-    pub fn sources(&self) -> &[u32] {
+    pub(crate) fn sources(&self) -> &[u32] {
         &self.sources
     }
 
     /// Whether [`ZPyramid::sources`] holds every texel's source pixel.
-    pub fn has_sources(&self) -> bool {
+    pub(crate) fn has_sources(&self) -> bool {
         self.sources.len() == self.offsets[Z_LEVELS] - self.offsets[1]
     }
 
-    /// Builds levels 1..=MAX_MIP_LEVEL from level 0, and their source pixels (the scalar
-    /// reference path).
+    /// Builds levels 1..=MAX_MIP_LEVEL from level 0 with the scalar reference path, and the
+    /// level-0 pixel each texel holds: obscurance with any [`Isa`] can read the result.
     pub fn build(&mut self) {
-        self.build_with(Isa::Reference, true)
+        self.build_levels(Isa::REFERENCE, true)
     }
 
-    /// [`ZPyramid::build`] with the kernels of `isa` (every choice gives the same bits), and
-    /// the source pixels only `with_sources` (otherwise [`ZPyramid::sources`] is empty).
-    /// Allocates the sources the first time they are wanted at this size.
-    pub fn build_with(&mut self, isa: Isa, with_sources: bool) {
+    /// [`ZPyramid::build`] with the kernels of `isa` (every choice gives the same bits),
+    /// keeping only what obscurance with the same `isa` reads: the source pixels only where
+    /// its taps cannot derive them from the rotated-grid rule (a level one texel wide).
+    pub fn build_with(&mut self, isa: Isa) {
+        let with_sources = needs_sources(isa, self);
+        self.build_levels(isa, with_sources)
+    }
+
+    /// The build, with the source pixels only `with_sources` (otherwise
+    /// [`ZPyramid::sources`] is empty). Allocates the sources the first time they are
+    /// wanted at this size.
+    fn build_levels(&mut self, isa: Isa, with_sources: bool) {
         let base = self.offsets[1];
         let n = self.offsets[Z_LEVELS] - base;
         if !with_sources {
@@ -210,7 +220,7 @@ impl ZPyramid {
             // One row, with its sources unless `source_row` is empty.
             let row = |py: usize, z_row: &mut [f32], inherited: Option<&[u32]>, source_row: &mut [u32]| {
                 let mut done = 0;
-                if isa != Isa::Reference {
+                if isa != Isa::REFERENCE {
                     downsample_row_fast(isa, src, inherited, (sw, sh), py, z_row, source_row, &mut done);
                 }
                 downsample_row_from(src, inherited, (sw, sh), py, done, z_row, source_row);
@@ -239,7 +249,7 @@ impl ZPyramid {
     }
 
     /// The level-0 pixel whose z texel (x, y) of level `m` holds (coordinates clamped to
-    /// level m first): the rotated-grid offsets and edge clamps of [`downsample`], followed
+    /// level m first): the rotated-grid offsets and edge clamps of the downsampling, followed
     /// down the levels.
     #[inline(always)]
     pub fn source_pixel(&self, m: usize, x: i32, y: i32) -> (i32, i32) {
@@ -258,7 +268,7 @@ impl ZPyramid {
     /// Whether [`SOURCE_OFFSETS`] gives every texel's source pixel exactly: no level above
     /// the last has a side of one texel, the only case where the sampling clamps (a level
     /// has ⌊side/2⌋ texels otherwise, so 2x + 1 stays inside its parent).
-    pub fn sources_follow_the_rule(&self) -> bool {
+    pub(crate) fn sources_follow_the_rule(&self) -> bool {
         self.sizes[..Z_LEVELS - 1].iter().all(|&(w, h)| w >= 2 && h >= 2)
     }
 
@@ -353,6 +363,30 @@ mod tests {
                             assert_eq!(packed, pack_source(sx as usize, sy as usize));
                         }
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_isa_builds_the_same_levels_and_true_sources() {
+        // 40x20 has a one-texel level (the fast taps then read sources), 64x48 has none.
+        for (w, h) in [(40, 20), (64, 48), (3, 70), (131, 77)] {
+            let mut reference = ZPyramid::new();
+            reference.resize(w, h);
+            for (i, z) in reference.level0_mut().iter_mut().enumerate() {
+                *z = -1.0 - (i as f32 * 0.37).sin();
+            }
+            let mut fast = reference.clone();
+            reference.build();
+            for isa in Isa::available() {
+                fast.build_with(isa);
+                assert_eq!(fast.all_levels(), reference.all_levels(), "{isa} {w}x{h}");
+                assert_eq!(fast.has_sources(), needs_sources(isa, &fast), "{isa} {w}x{h}");
+                if fast.has_sources() {
+                    assert_eq!(fast.sources(), reference.sources(), "{isa} {w}x{h}");
+                } else {
+                    assert!(fast.sources().is_empty());
                 }
             }
         }

@@ -1,32 +1,15 @@
 //! The SIMD kernels equal the scalar reference path bit for bit (CPU speed issue).
 
 use glam::DVec3;
-use sao::kernels::Isa;
-use sao::{DepthFormat, DepthImage, Falloff, Projection, Sao, Settings};
+use sao::{DepthFormat, DepthImage, Falloff, Isa, Projection, Sao, Settings};
 
-use crate::common::{floor, perspective, render, Camera, Rng, Shape};
+use crate::common::{floor, isas_under_test, perspective, render, Camera, Rng, Shape};
 
-type Frame = (Vec<u8>, Vec<u16>, Vec<u8>, Vec<u32>, Vec<u32>, bool);
+/// Every output of a frame: raw visibility, keys, horizontal blur, final visibility (bits),
+/// its 8-bit copy, and the z pyramid (bits).
+type Frame = (Vec<u8>, Vec<u16>, Vec<u8>, Vec<u32>, Vec<u8>, Vec<u32>);
 
-/// Whether the pyramid's source pixels, where a path built them, are every texel's
-/// `source_pixel` (the paths that skip them follow the rotated-grid rule instead).
-fn sources_hold(zs: &sao::pyramid::ZPyramid) -> bool {
-    if !zs.has_sources() {
-        return zs.sources().is_empty();
-    }
-    (1..6).all(|m| {
-        let (lw, lh) = zs.size(m);
-        (0..lh).all(|y| {
-            (0..lw).all(|x| {
-                let (sx, sy) = zs.source_pixel(m, x as i32, y as i32);
-                zs.sources()[zs.offset(m) - zs.offset(1) + y * lw + x]
-                    == sao::pyramid::pack_source(sx as usize, sy as usize)
-            })
-        })
-    })
-}
-
-fn frame(
+pub fn frame(
     isa: Isa,
     depth: &[f32],
     w: usize,
@@ -36,7 +19,7 @@ fn frame(
     s: Settings,
 ) -> Frame {
     let mut sao = Sao::new(s).unwrap();
-    assert!(sao.set_isa(isa));
+    sao.set_isa(isa);
     sao.compute(&DepthImage::new(depth, w, h, format).unwrap(), p)
         .unwrap();
     (
@@ -44,12 +27,20 @@ fn frame(
         sao.keys().to_vec(),
         sao.blurred_h().to_vec(),
         sao.visibility().iter().map(|v| v.to_bits()).collect(),
+        sao.visibility_u8().to_vec(),
         sao.pyramid().all_levels().iter().map(|v| v.to_bits()).collect(),
-        sources_hold(sao.pyramid()),
     )
 }
 
-fn assert_all_paths_equal(
+/// The first pixel where two images differ, as "(x, y): a vs b".
+fn first_difference<T: PartialEq + std::fmt::Debug>(a: &[T], b: &[T], w: usize) -> Option<String> {
+    assert_eq!(a.len(), b.len());
+    (0..a.len())
+        .find(|&i| a[i] != b[i])
+        .map(|i| format!("({}, {}): {:?} vs {:?}", i % w, i / w, a[i], b[i]))
+}
+
+pub fn assert_all_paths_equal(
     what: &str,
     depth: &[f32],
     w: usize,
@@ -58,26 +49,40 @@ fn assert_all_paths_equal(
     p: &Projection,
     s: Settings,
 ) {
-    let reference = frame(Isa::Reference, depth, w, h, format, p, s);
-    for isa in Isa::available() {
+    let reference = frame(Isa::REFERENCE, depth, w, h, format, p, s);
+    for isa in isas_under_test() {
         let fast = frame(isa, depth, w, h, format, p, s);
-        if let Some(i) = (0..fast.0.len()).find(|&i| fast.0[i] != reference.0[i]) {
+        // The 8-bit copy is round(255·v) of the f32 result, by a formula of its own here:
+        // every path shares the copy's row tail, so equality alone would not see it slip.
+        if let Some(i) = (0..w * h).find(|&i| fast.4[i] as f32 != (f32::from_bits(fast.3[i]) * 255.0).round())
+        {
             panic!(
-                "{what} {isa:?}: raw visibility differs first at ({}, {}): {} vs {}",
+                "{what}, {isa}: 8-bit visibility at ({}, {}) is {}, not round(255·{})",
                 i % w,
                 i / w,
-                fast.0[i],
-                reference.0[i]
+                fast.4[i],
+                f32::from_bits(fast.3[i])
             );
         }
-        assert!(fast.1 == reference.1, "{what} {isa:?}: keys differ");
-        assert!(fast.2 == reference.2, "{what} {isa:?}: horizontal blur differs");
-        assert!(fast.3 == reference.3, "{what} {isa:?}: final visibility differs");
-        assert!(fast.4 == reference.4, "{what} {isa:?}: z pyramid differs");
-        assert!(
-            fast.5 && reference.5,
-            "{what} {isa:?}: pyramid sources differ from source_pixel"
-        );
+        let outputs = [
+            ("raw visibility", first_difference(&fast.0, &reference.0, w)),
+            ("keys", first_difference(&fast.1, &reference.1, w)),
+            ("horizontal blur", first_difference(&fast.2, &reference.2, w)),
+            ("final visibility", first_difference(&fast.3, &reference.3, w)),
+            (
+                "8-bit final visibility",
+                first_difference(&fast.4, &reference.4, w),
+            ),
+            (
+                "z pyramid",
+                (fast.5 != reference.5).then(|| "somewhere".to_string()),
+            ),
+        ];
+        for (name, diff) in outputs {
+            if let Some(diff) = diff {
+                panic!("{what}, {isa}: {name} differs from the reference first at {diff}");
+            }
+        }
     }
 }
 
@@ -207,13 +212,13 @@ fn kernels_report_the_same_first_bad_pixel() {
             let mut depth = vec![0.7f32; 40 * 30];
             depth[17 * 40 + first] = bad;
             depth[23 * 40 + 3] = bad;
-            let errors: Vec<String> = Isa::available()
+            let errors: Vec<String> = isas_under_test()
                 .into_iter()
                 .map(|isa| {
                     let mut sao = Sao::new(Settings::pc()).unwrap();
                     sao.set_isa(isa);
                     match sao.compute(&DepthImage::new(&depth, 40, 30, format).unwrap(), &p) {
-                        Ok(_) => panic!("{isa:?} accepted {bad} at ({first}, 17) in {format:?} depth"),
+                        Ok(_) => panic!("{isa} accepted {bad} at ({first}, 17) in {format:?} depth"),
                         Err(e) => e.to_string(),
                     }
                 })
@@ -341,5 +346,191 @@ fn kernels_equal_the_reference_on_small_images_with_wide_blurs() {
                 s,
             );
         }
+    }
+}
+
+#[test]
+fn kernels_equal_the_reference_with_bias_intensity_sharpness_key_far_and_turns() {
+    let (w, h) = (83, 61);
+    let p = perspective(w, h);
+    let depth = scene(w, h, p);
+    let base = Settings {
+        radius: 0.7,
+        ..Settings::pc()
+    };
+    let variants = [
+        Settings { bias: 0.0, ..base },
+        Settings { bias: 0.09, ..base },
+        Settings {
+            intensity: 0.0,
+            ..base
+        },
+        Settings {
+            intensity: 3.7,
+            ..base
+        },
+        Settings {
+            sharpness: 0.0,
+            ..base
+        },
+        Settings {
+            sharpness: 6.5,
+            ..base
+        },
+        // The key's far plane inside the scene: far pixels key as 1, like background.
+        Settings {
+            key_far_z: -3.0,
+            ..base
+        },
+        Settings {
+            key_far_z: -1e4,
+            ..base
+        },
+        Settings {
+            spiral_turns: Some(1),
+            ..base
+        },
+        Settings {
+            spiral_turns: Some(13),
+            samples: 23,
+            ..base
+        },
+        Settings {
+            bias: 0.03,
+            intensity: 2.0,
+            sharpness: 0.3,
+            key_far_z: -6.0,
+            spiral_turns: Some(4),
+            samples: 7,
+            falloff: Falloff::C,
+            ..base
+        },
+    ];
+    for s in variants {
+        assert_all_paths_equal(&format!("{s:?}"), &depth, w, h, DepthFormat::Window, &p, s);
+    }
+}
+
+#[test]
+fn kernels_equal_the_reference_orthographic_with_reversed_linear_and_distance_depth() {
+    let (w, h) = (72, 56);
+    let standard = Projection::orthographic(5.0, w as f64 / h as f64, 0.1, 40.0, false).unwrap();
+    let reversed = Projection::orthographic(5.0, w as f64 / h as f64, 0.1, 40.0, true).unwrap();
+    assert!(reversed.is_reversed());
+    // Camera-space z of the scene through the standard camera (orthographic: the same rays).
+    let window = scene(w, h, standard);
+    let z: Vec<f64> = window.iter().map(|&d| standard.z_from_depth(d as f64)).collect();
+    let inputs = [
+        ("standard window", standard, DepthFormat::Window, window.clone()),
+        (
+            "reversed window",
+            reversed,
+            DepthFormat::Window,
+            z.iter()
+                .map(|&z| reversed.depth_from_z(z).clamp(0.0, 1.0) as f32)
+                .collect(),
+        ),
+        // Orthographic rays are parallel: distance along the ray is −z, as linear depth.
+        (
+            "linear",
+            standard,
+            DepthFormat::Linear,
+            z.iter().map(|&z| (-z) as f32).collect(),
+        ),
+        (
+            "distance",
+            standard,
+            DepthFormat::Distance,
+            z.iter().map(|&z| (-z) as f32).collect(),
+        ),
+    ];
+    for (name, p, format, depth) in inputs {
+        for falloff in Falloff::ALL {
+            let s = Settings {
+                falloff,
+                radius: 0.6,
+                ..Settings::pc()
+            };
+            assert_all_paths_equal(&format!("ortho {name} {falloff:?}"), &depth, w, h, format, &p, s);
+        }
+    }
+}
+
+#[test]
+fn an_isa_the_cpu_lacks_cannot_be_had() {
+    for kind in sao::IsaKind::ALL {
+        match Isa::new(kind) {
+            Some(isa) => {
+                assert_eq!(isa.kind(), kind);
+                let mut sao = Sao::new(Settings::pc()).unwrap();
+                sao.set_isa(isa);
+                assert_eq!(sao.isa(), isa);
+            }
+            None => assert!(
+                !kind.is_available(),
+                "{kind} is available but Isa::new refused it"
+            ),
+        }
+    }
+    // Every Isa that exists reports an available kind, however it was obtained.
+    for isa in Isa::available().into_iter().chain([Isa::best(), Isa::detected()]) {
+        assert!(isa.kind().is_available(), "{isa}");
+    }
+}
+
+/// `SAO_ISA=name` as a child process sees it: what `Isa::best()` and a new context pick.
+fn isa_chosen_under(value: &str) -> String {
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "fast_path::sao_isa_probe",
+            "--exact",
+            "--ignored",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env("SAO_ISA", value)
+        .env("SAO_ISA_PROBE", "1")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "probe failed: {stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+        .lines()
+        .find_map(|l| Some(&l[l.find("probe chose ")? + "probe chose ".len()..]))
+        .unwrap_or_else(|| panic!("the probe printed no choice: {stdout}"))
+        .to_string()
+}
+
+#[test]
+#[ignore = "run by sao_isa_names_only_available_kernels in a child process"]
+fn sao_isa_probe() {
+    assert_eq!(
+        std::env::var("SAO_ISA_PROBE").as_deref(),
+        Ok("1"),
+        "only a child runs this"
+    );
+    let best = Isa::best();
+    assert_eq!(Sao::new(Settings::pc()).unwrap().isa(), best);
+    println!("probe chose {best}");
+}
+
+#[test]
+fn sao_isa_names_only_available_kernels() {
+    let detected = Isa::detected().name();
+    for kind in sao::IsaKind::ALL {
+        let chosen = isa_chosen_under(kind.name());
+        let want = if kind.is_available() {
+            kind.name()
+        } else {
+            detected
+        };
+        assert_eq!(chosen, want, "SAO_ISA={kind}");
+    }
+    for junk in ["", "avx1024", "AVX2 please"] {
+        assert_eq!(isa_chosen_under(junk), detected, "SAO_ISA={junk:?}");
     }
 }

@@ -1,7 +1,7 @@
 //! Property tests: for any finite depth and valid settings, outputs are in [0, 1].
 
 use proptest::prelude::*;
-use sao::{DepthFormat, DepthImage, Falloff, Projection, Sao, Settings};
+use sao::{DepthFormat, DepthImage, Falloff, Isa, Projection, Sao, Settings};
 
 fn settings() -> impl Strategy<Value = Settings> {
     (
@@ -71,5 +71,73 @@ proptest! {
         let v = sao.compute(&DepthImage::new(&data, w, h, format).unwrap(), &p).unwrap();
         prop_assert!(v.iter().all(|x| (0.0..=1.0).contains(x)));
         prop_assert!(sao.visibility_u8().len() == w * h);
+    }
+}
+
+/// `settings()` with the spiral turns and the key's far plane varied too.
+fn any_settings() -> impl Strategy<Value = Settings> {
+    (settings(), proptest::option::of(1u32..40), -500f32..-0.5).prop_map(|(s, spiral_turns, key_far_z)| {
+        Settings {
+            spiral_turns,
+            key_far_z,
+            ..s
+        }
+    })
+}
+
+/// One of the projections SAO takes, for a `w`×`h` image.
+fn projection(kind: usize, w: usize, h: usize) -> Projection {
+    let aspect = w as f64 / h as f64;
+    match kind {
+        0 => Projection::perspective(1.2, aspect, 0.05, 80.0),
+        1 => Projection::perspective_reversed(0.9, aspect, 0.05, 80.0),
+        2 => Projection::perspective_infinite_reversed(1.4, aspect, 0.05),
+        _ => Projection::orthographic(6.0, aspect, 0.05, 80.0, kind.is_multiple_of(2)),
+    }
+    .unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_fastest_kernels_equal_the_reference(
+        w in 5usize..48,
+        h in 5usize..48,
+        seed in any::<u64>(),
+        format in 0usize..3,
+        kind in 0usize..5,
+        s in any_settings(),
+    ) {
+        prop_assume!(2 * s.guard_band < w.min(h) as u32);
+        let p = projection(kind, w, h);
+        // A bumpy surface 1.5–6 m away (with a little background): real occlusion.
+        let mut rng = crate::common::Rng(seed | 1);
+        let (fx, fy) = (0.2 + rng.next_f32() as f64, 0.2 + rng.next_f32() as f64);
+        let data: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f64, (i / w) as f64);
+                let z = -(3.5 + 2.0 * (x * fx).sin() * (y * fy).cos());
+                match (format, rng.next_f32() < 0.03) {
+                    (0, true) => p.clear_depth(),
+                    (0, false) => p.depth_from_z(z).clamp(0.0, 1.0) as f32,
+                    (_, true) => 0.0,
+                    (_, false) => (-z) as f32,
+                }
+            })
+            .collect();
+        let format = [DepthFormat::Window, DepthFormat::Linear, DepthFormat::Distance][format];
+        let image = DepthImage::new(&data, w, h, format).unwrap();
+        let mut reference = Sao::new(s).unwrap();
+        reference.set_isa(Isa::REFERENCE);
+        reference.compute(&image, &p).unwrap();
+        let mut fast = Sao::new(s).unwrap();
+        fast.set_isa(Isa::detected());
+        fast.compute(&image, &p).unwrap();
+        prop_assert_eq!(fast.raw_visibility(), reference.raw_visibility());
+        prop_assert_eq!(fast.keys(), reference.keys());
+        prop_assert_eq!(fast.blurred_h(), reference.blurred_h());
+        prop_assert!(fast.visibility().iter().zip(reference.visibility()).all(|(a, b)| a.to_bits() == b.to_bits()));
+        prop_assert_eq!(fast.visibility_u8(), reference.visibility_u8());
     }
 }

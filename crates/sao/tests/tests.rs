@@ -4,6 +4,7 @@ mod common;
 
 mod analytic;
 mod bad_input;
+mod context;
 mod depth_precision;
 mod fast_path;
 mod passes;

@@ -5,6 +5,10 @@ use sao::Settings;
 
 use crate::common::{floor, perspective, render, run, Camera, Shape};
 
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|v| v.to_bits()).collect()
+}
+
 #[test]
 fn one_thread_and_many_give_identical_bytes() {
     let (w, h) = (203, 117); // odd sizes exercise partial quads and rows
@@ -33,17 +37,32 @@ fn one_thread_and_many_give_identical_bytes() {
             .unwrap();
         pool.install(|| {
             let sao = run(&depth, w, h, &p, settings);
-            (
-                sao.pyramid().level(3).to_vec(),
-                sao.raw_visibility().to_vec(),
-                sao.keys().to_vec(),
-                sao.blurred_h().to_vec(),
-                sao.visibility().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-            )
+            [
+                ("pyramid", bits(sao.pyramid().all_levels())),
+                (
+                    "raw visibility",
+                    sao.raw_visibility().iter().map(|&v| v as u32).collect(),
+                ),
+                ("keys", sao.keys().iter().map(|&k| k as u32).collect()),
+                (
+                    "horizontal blur",
+                    sao.blurred_h().iter().map(|&v| v as u32).collect(),
+                ),
+                ("final visibility", bits(sao.visibility())),
+                (
+                    "8-bit final visibility",
+                    sao.visibility_u8().iter().map(|&v| v as u32).collect(),
+                ),
+            ]
         })
     };
     let one = frame(1);
-    for threads in [2, 5] {
-        assert!(one == frame(threads), "{threads} threads differ from one");
+    // The final output is not trivial: the test would prove nothing on a white image.
+    let dark = one[5].1.iter().filter(|&&v| v < 200).count();
+    assert!(dark > w * h / 50, "only {dark} occluded pixels");
+    for threads in [2, 4, 5] {
+        for ((what, a), (_, b)) in one.iter().zip(frame(threads)) {
+            assert!(*a == b, "{what} with {threads} threads differs from one thread");
+        }
     }
 }

@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use glam::{DMat4, DVec3};
-use sao::{DepthFormat, DepthImage, Projection, Sao, Settings};
+use sao::{DepthFormat, DepthImage, Isa, IsaKind, Projection, Sao, Settings};
 
 /// A primitive of a test scene, in world space.
 #[derive(Debug, Clone, Copy)]
@@ -152,4 +152,49 @@ impl Rng {
         self.0 ^= self.0 >> 27;
         ((self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 40) as f32) / (1u64 << 24) as f32
     }
+}
+
+/// The instruction sets this CPU runs, for a test that compares them. Once per test (by its
+/// thread's name) it prints which ran and which this CPU lacks, on stderr past the test
+/// harness's capture, so that `cargo test` shows it. `SAO_REQUIRE_ISA=avx512,avx2` makes a
+/// listed set that this CPU lacks fail the test instead: CI sets it from the CPU's flags.
+pub fn isas_under_test() -> Vec<Isa> {
+    use std::io::Write;
+    use std::sync::Mutex;
+    static REPORTED: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let test = std::thread::current().name().unwrap_or("a test").to_string();
+    let available = Isa::available();
+    if let Ok(required) = std::env::var("SAO_REQUIRE_ISA") {
+        for name in required.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+            let kind = IsaKind::from_name(name).unwrap_or_else(|| {
+                panic!("SAO_REQUIRE_ISA names {name:?}; known: reference, portable, avx2, avx512")
+            });
+            assert!(
+                kind.is_available(),
+                "{test}: SAO_REQUIRE_ISA requires {name}, which this CPU does not run: its kernels went untested"
+            );
+        }
+    }
+    let mut reported = REPORTED.lock().unwrap_or_else(|e| e.into_inner());
+    if !reported.contains(&test) {
+        let ran: Vec<&str> = available.iter().map(|i| i.name()).collect();
+        let lacking: Vec<&str> = IsaKind::ALL
+            .into_iter()
+            .filter(|k| !k.is_available())
+            .map(IsaKind::name)
+            .collect();
+        let lacking = if lacking.is_empty() {
+            "none".to_string()
+        } else {
+            lacking.join(", ")
+        };
+        // Straight to stderr: the harness captures only print!/eprint!.
+        let _ = writeln!(
+            std::io::stderr(),
+            "{test}: compared instruction sets {}; not on this CPU (untested): {lacking}",
+            ran.join(", ")
+        );
+        reported.push(test);
+    }
+    available
 }
