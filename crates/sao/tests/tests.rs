@@ -6,6 +6,7 @@ mod analytic;
 mod bad_input;
 mod depth_precision;
 mod fast_path;
+mod formulas;
 mod passes;
 mod properties;
 mod threads;
