@@ -7,6 +7,7 @@ mod bad_input;
 mod context;
 mod depth_precision;
 mod fast_path;
+mod formulas;
 mod passes;
 mod properties;
 mod threads;
