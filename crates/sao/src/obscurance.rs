@@ -7,16 +7,17 @@
 //! clamped z at its own, unclamped pixel centre; a pair whose partner lies outside the image
 //! is not quad-filtered.
 //!
-//! **Departure from DESIGN §3.3 (and the reference shader).** DESIGN rebuilds a tap's
-//! position Q at the pixel centre `ssP + ½` with the z of level m at `ssP >> m`. That z
-//! belongs to another pixel, up to 2^m − 1 pixels away (the pyramid point-samples), and on any
-//! surface not facing the camera the mismatch puts Q in front of the surface: a tilted plane
-//! came out 1–2.5 % occluded at 640×360 (visibility 0.977–0.993 for falloffs A–D, worse with
-//! resolution), and taps past the image edge invented geometry. Here Q is rebuilt at the
-//! centre of the level-0 pixel the z came from ([`ZPyramid::source_pixel`], the same texel's
-//! own position), so every tap is a real surface point: planes are unoccluded at any tilt
-//! and border taps see the edge pixels. Tap directions, radii, mip selection and the z read
-//! are exactly DESIGN's; the position moves by less than 2^m pixels.
+//! **The tap position (DESIGN §3.3's rule; a departure from the reference shader).** The
+//! reference rebuilds a tap's position Q at the pixel centre `ssP + ½` with the z of level m
+//! at `ssP >> m`. That z belongs to another pixel, up to 2^m − 1 pixels away (the pyramid
+//! point-samples), and on any surface not facing the camera the mismatch puts Q in front of
+//! the surface: a tilted plane came out 1–2.5 % occluded at 640×360 (visibility 0.977–0.993
+//! for falloffs A–D, worse with resolution), and taps past the image edge invented geometry.
+//! As DESIGN states, Q is rebuilt here at the centre of the level-0 pixel the z came from
+//! ([`ZPyramid::source_pixel`], the same texel's own position), so every tap is a real
+//! surface point: planes are unoccluded at any tilt and border taps see the edge pixels.
+//! Tap directions, radii, mip selection and the z read are the reference's; the position
+//! moves by less than 2^m pixels.
 //!
 //! **Rounding.** The tap offsets are `(α cos θ, α sin θ)` rotated by the pixel's
 //! `disk·(cos φ, sin φ)` (the same product as DESIGN's `ssR·unit`, associated so that the
