@@ -18,11 +18,52 @@ use crate::scene::{LoadOptions, Scene};
 /// The environment variable that points at the shared data folder.
 pub const DATA_DIR_VAR: &str = "SAO_DATA_DIR";
 
+/// The environment variable that, set to `1`, makes tests fail instead of skip when the
+/// shared data folder is absent (CI sets it, so a lost `SAO_DATA_DIR` cannot pass silently).
+pub const REQUIRE_DATA_VAR: &str = "SAO_REQUIRE_DATA";
+
 /// `$SAO_DATA_DIR` as a path, if set and non-empty.
 pub fn data_dir() -> Option<PathBuf> {
     std::env::var_os(DATA_DIR_VAR)
         .filter(|v| !v.is_empty())
         .map(PathBuf::from)
+}
+
+/// The data folder for a test that needs it; `what` names the test (or what it reads) in
+/// the messages.
+///
+/// - `SAO_DATA_DIR` set to a directory: that directory.
+/// - Unset or empty: prints `skipped <what>: SAO_DATA_DIR is unset ...` on stderr (which
+///   `cargo test` shows only with `--nocapture`) and returns `None`, unless
+///   `SAO_REQUIRE_DATA=1`, where it panics.
+/// - Set but not a directory: panics, since setting it asks for the data tests and a wrong
+///   path must not pass as a skip.
+///
+/// ```no_run
+/// // In a test:
+/// let Some(dir) = sao_scene::shared::data_dir_for_test("loading sponza") else { return };
+/// # let _ = dir;
+/// ```
+pub fn data_dir_for_test(what: &str) -> Option<PathBuf> {
+    let required = std::env::var_os(REQUIRE_DATA_VAR).is_some_and(|v| v == "1");
+    let Some(dir) = data_dir() else {
+        assert!(
+            !required,
+            "{REQUIRE_DATA_VAR}=1 but {DATA_DIR_VAR} is unset: {what} needs the shared data \
+             folder (point {DATA_DIR_VAR} at shared/data)"
+        );
+        eprintln!(
+            "skipped {what}: {DATA_DIR_VAR} is unset (point it at shared/data; \
+             {REQUIRE_DATA_VAR}=1 makes this a failure)"
+        );
+        return None;
+    };
+    assert!(
+        dir.is_dir(),
+        "{DATA_DIR_VAR}={} is not a directory: {what} needs the shared data folder",
+        dir.display()
+    );
+    Some(dir)
 }
 
 /// Sponza's floating banner node, left out of the canonical 262,267-triangle scene.

@@ -8,17 +8,12 @@ use glam::Vec3;
 use sao_scene::shared::{self, SharedScene};
 use sao_scene::{LoadOptions, Scene, SceneError};
 
-fn data_dir() -> Option<std::path::PathBuf> {
-    let dir = shared::data_dir();
-    if dir.is_none() {
-        eprintln!("skipped: SAO_DATA_DIR is unset");
-    }
-    dir
-}
-
 #[test]
 fn every_shared_scene_loads_with_the_documented_triangle_count() {
-    let Some(dir) = data_dir() else { return };
+    let Some(dir) = shared::data_dir_for_test("every_shared_scene_loads_with_the_documented_triangle_count")
+    else {
+        return;
+    };
     for s in SharedScene::ALL {
         let scene = Scene::load(&dir.join(s.relative_path()), &LoadOptions::default())
             .unwrap_or_else(|e| panic!("{}: {e}", s.name()));
@@ -56,7 +51,9 @@ fn every_shared_scene_loads_with_the_documented_triangle_count() {
 
 #[test]
 fn cornell_box_quads_and_negative_indices() {
-    let Some(dir) = data_dir() else { return };
+    let Some(dir) = shared::data_dir_for_test("cornell_box_quads_and_negative_indices") else {
+        return;
+    };
     let scene = SharedScene::CornellBox.load(&dir).unwrap();
     assert_eq!(scene.triangle_count(), 36);
     // The light ("f -4 -3 -2 -1") is the quad at y = 548 mm.
@@ -333,7 +330,9 @@ fn bad_gltf_is_a_typed_error_never_a_panic() {
 
 #[test]
 fn truncated_shared_files_fail_cleanly() {
-    let Some(dir) = data_dir() else { return };
+    let Some(dir) = shared::data_dir_for_test("truncated_shared_files_fail_cleanly") else {
+        return;
+    };
     let bytes = std::fs::read(dir.join(SharedScene::CrytekSponza.relative_path())).unwrap();
     for frac in [0.0, 0.01, 0.5, 0.999] {
         let cut = (bytes.len() as f64 * frac) as usize;
