@@ -68,7 +68,14 @@ impl Factory {
         let _ = backend;
         #[cfg(feature = "gpu")]
         let gpu = match backend {
-            Backend::Gpu => Some(sao_wgpu::GpuSao::new().map_err(|e| anyhow::anyhow!("GPU backend: {e}"))?),
+            Backend::Gpu => Some(sao_wgpu::GpuSao::new().map_err(|e| match e {
+                // A message of its own, so a script (or a test) can tell "no GPU here" from
+                // a GPU that is there and fails.
+                sao_wgpu::Error::NoAdapter(e) => anyhow::anyhow!(
+                    "no GPU adapter ({e}): use --backend cpu, or pick another API with WGPU_BACKEND"
+                ),
+                other => anyhow::anyhow!("GPU backend: {other}"),
+            })?),
             _ => None,
         };
         Ok(Factory {

@@ -28,7 +28,8 @@ bunny; needs SAO_DATA_DIR), or a .gltf/.glb/.obj file with a camera JSON beside 
 all are compared with one truth per scene at the same radius. MAE, RMSE and SSIM are of the
 visibility (1 = unoccluded) over the pixels that show a surface.
 
-Exit codes: 0 done, 1 a variant's MAE is over --max-mae (or a file was at fault), 2 usage.")]
+Exit codes: 0 done and every variant within --max-mae, 1 a variant's MAE is over
+--max-mae (each named on stderr), 2 an error (usage, or a scene or file at fault).")]
 pub struct CompareArgs {
     /// Scenes: "builtin", a shared scene name, or a .gltf/.glb/.obj file.
     #[arg(required = true, value_name = "SCENE")]
@@ -62,7 +63,7 @@ pub struct CompareArgs {
     /// Write the results as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Exit with 1 if any variant's MAE is above X.
+    /// Exit with 1 if any variant's MAE is above X (>= 0).
     #[arg(long, value_name = "X")]
     pub max_mae: Option<f64>,
     /// No progress bar.
@@ -179,6 +180,12 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
     if a.rays == 0 {
         return Err(usage("--rays must be >= 1"));
     }
+    if let Some(max) = a.max_mae {
+        // NaN would let every variant pass.
+        if !(max.is_finite() && max >= 0.0) {
+            return Err(usage(format!("--max-mae must be a number >= 0, got {max}")));
+        }
+    }
     let factory = Factory::new(a.backend)?;
     let mut rows = Vec::new();
     for spec in &a.scenes {
@@ -269,7 +276,8 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
     if let Some(max) = a.max_mae {
         let over: Vec<String> = rows
             .iter()
-            .filter(|r| r.mae > max)
+            // A NaN MAE (nothing to compare) is over, not within.
+            .filter(|r| r.mae.is_nan() || r.mae > max)
             .map(|r| format!("{} {} (MAE {:.4})", r.scene, r.variant, r.mae))
             .collect();
         if !over.is_empty() {

@@ -6,7 +6,8 @@
 //! those crates.
 //!
 //! Exit codes: 0 on success (and when stdout is a closed pipe), 1 when a file or its data is
-//! at fault, 2 for a usage error (bad flag, missing camera, unknown extension).
+//! at fault, 2 for a usage error (bad flag, missing camera, unknown extension). `compare`
+//! splits them as ripgrep does: 1 only when a variant is over `--max-mae`, 2 for any error.
 
 mod ao;
 mod args;
@@ -67,16 +68,7 @@ pub enum Command {
     Bench(bench::BenchArgs),
 }
 
-fn run() -> anyhow::Result<ExitCode> {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => {
-            // --help and --version are not errors; clap prints them itself.
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return Ok(ExitCode::from(code));
-        }
-    };
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Demo(a) => demo::run_demo(a),
         Command::Ao(a) => ao::run(a),
@@ -109,7 +101,23 @@ fn main() -> ExitCode {
             .unwrap_or_default();
         eprintln!("sao: internal error: {msg}{at} (please report it)");
     }));
-    match run() {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are not errors; clap prints them itself.
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    // `compare`'s 1 is an answer (a variant over --max-mae), so an error there must not
+    // look like one: everything that stops it is 2.
+    let failed = if matches!(cli.command, Command::Compare(_)) {
+        2
+    } else {
+        1
+    };
+    match run(cli) {
         Ok(code) => code,
         Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
@@ -117,7 +125,7 @@ fn main() -> ExitCode {
             if err.chain().any(|e| e.downcast_ref::<UsageError>().is_some()) {
                 ExitCode::from(2)
             } else {
-                ExitCode::from(1)
+                ExitCode::from(failed)
             }
         }
     }

@@ -185,20 +185,75 @@ fn camera_from_sidecar_file_and_intrinsics() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f32::max);
     assert!(worst < 1e-3, "matrix vs fovy: {worst}");
-    // Orthographic.
-    s.sao(&[
-        "ao",
-        "box.pfm",
-        "-o",
-        "o.png",
-        "--ortho-height",
-        "3",
-        "--depth",
-        "linear",
-    ])
-    .assert()
-    .success();
-    read_visibility(&s.join("o.png"), W, H);
+}
+
+/// `--ortho-height`: the CLI's visibility is the library's for the same orthographic
+/// projection, settings and depth, pixel for pixel (exactly in a float format, within the
+/// rounding of 8- and 16-bit PNGs), for linear and for window depth.
+#[test]
+fn orthographic_camera_matches_the_library() {
+    let s = setup("ao-ortho");
+    let metres = box_scene(W, H);
+    let aspect = W as f64 / H as f64;
+    let library = |depth: &[f32], format: sao::DepthFormat, p: &sao::Projection| {
+        let image = sao::DepthImage::new(depth, W, H, format).unwrap();
+        sao::compute(&image, p, &sao::Settings::pc()).unwrap()
+    };
+    let close = |got: &[f32], want: &[f32], step: f32, what: &str| {
+        let worst = got
+            .iter()
+            .zip(want)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        // A float format must match exactly; a PNG within half a step (and f32 noise).
+        let slack = if step == 0.0 { 0.0 } else { 1e-6 };
+        assert!(worst <= 0.5 * step + slack, "{what}: off the library by {worst}");
+    };
+    // Linear depth: the planes only bound the depth, and default to 0 and 1e6 m.
+    write_depth(&s.join("box.pfm"), W, H, metres.clone());
+    let p = sao::Projection::orthographic(3.0, aspect, 0.0, 1e6, false).unwrap();
+    let want = library(&metres, sao::DepthFormat::Linear, &p);
+    // A 3 m tall view of the box scene: the open wall is lit, the wall beside the box dark.
+    check_box(&want);
+    let ortho = ["--ortho-height", "3", "--depth", "linear"];
+    for (out, extra, step) in [
+        ("o.pfm", None, 0.0),
+        ("o.png", None, 1.0 / 255.0),
+        ("o16.png", Some("--png16"), 1.0 / 65535.0),
+    ] {
+        let mut args = vec!["ao", "box.pfm", "-o", out];
+        args.extend_from_slice(&ortho);
+        args.extend(extra);
+        s.sao(&args).assert().success();
+        close(&read_visibility(&s.join(out), W, H), &want, step, out);
+    }
+    // Window depth, standard and reversed, with the planes given.
+    for (depth, reversed) in [("window", false), ("window-reversed", true)] {
+        let p = sao::Projection::orthographic(3.0, aspect, 1.0, 10.0, reversed).unwrap();
+        let window: Vec<f32> = metres.iter().map(|&m| p.depth_from_z(-m as f64) as f32).collect();
+        let input = format!("{depth}.exr");
+        let out = format!("{depth}.pfm");
+        write_depth(&s.join(&input), W, H, window.clone());
+        s.sao(&[
+            "ao",
+            &input,
+            "-o",
+            &out,
+            "--ortho-height",
+            "3",
+            "--depth",
+            depth,
+            "--near",
+            "1",
+            "--far",
+            "10",
+        ])
+        .assert()
+        .success();
+        let want = library(&window, sao::DepthFormat::Window, &p);
+        check_box(&want);
+        close(&read_visibility(&s.join(&out), W, H), &want, 0.0, &out);
+    }
 }
 
 #[test]
@@ -321,13 +376,21 @@ fn gpu_backend_matches_the_cpu() {
         .output()
         .unwrap();
     if !out.status.success() {
+        // Only a missing adapter is a skip: a GPU that is there and fails (a shader, a
+        // limit, a lost device) is a failure, and so is no adapter under SAO_REQUIRE_GPU=1.
         let err = stderr(&out);
         assert!(
-            std::env::var("SAO_REQUIRE_GPU").as_deref() != Ok("1"),
-            "SAO_REQUIRE_GPU=1 but the GPU backend failed: {err}"
+            err.starts_with("sao: no GPU adapter"),
+            "the GPU backend failed: {err}"
         );
-        assert!(err.starts_with("sao: GPU backend"), "{err}");
-        eprintln!("skipping: no GPU adapter here ({})", err.trim());
+        assert!(
+            std::env::var("SAO_REQUIRE_GPU").as_deref() != Ok("1"),
+            "SAO_REQUIRE_GPU=1 but there is no GPU adapter: {err}"
+        );
+        eprintln!(
+            "skipped gpu_backend_matches_the_cpu: {} (set SAO_REQUIRE_GPU=1 to fail instead)",
+            err.trim()
+        );
         return;
     }
     let cpu = read_visibility(&s.join("cpu.pfm"), W, H);
@@ -342,21 +405,17 @@ fn gpu_backend_matches_the_cpu() {
     );
 }
 
-/// The real depth maps of `$SAO_DATA_DIR` (skipped, saying so, when it is unset).
+/// The real depth maps of `$SAO_DATA_DIR` (skipped, saying so, when it is unset; failing
+/// when `SAO_REQUIRE_DATA=1`).
 mod real_data {
     use super::*;
-
-    fn data_dir() -> Option<std::path::PathBuf> {
-        let dir = std::env::var_os("SAO_DATA_DIR").filter(|v| !v.is_empty());
-        if dir.is_none() {
-            eprintln!("skipping: SAO_DATA_DIR is not set (point it at shared/data)");
-        }
-        dir.map(std::path::PathBuf::from)
-    }
+    use sao_scene::shared::data_dir_for_test;
 
     #[test]
     fn tum_kinect_png() {
-        let Some(data) = data_dir() else { return };
+        let Some(data) = data_dir_for_test("ao::real_data::tum_kinect_png") else {
+            return;
+        };
         let s = setup("ao-tum");
         let input = data.join("tum_rgbd/TUM_depth.png");
         s.sao(&[
@@ -388,7 +447,9 @@ mod real_data {
 
     #[test]
     fn middlebury_disparity_pfm() {
-        let Some(data) = data_dir() else { return };
+        let Some(data) = data_dir_for_test("ao::real_data::middlebury_disparity_pfm") else {
+            return;
+        };
         let s = setup("ao-middlebury");
         let dir = data.join("middlebury2014_Q/Adirondack");
         let input = dir.join("disp0GT.pfm");

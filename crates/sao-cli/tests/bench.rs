@@ -42,21 +42,32 @@ fn bench_json_has_one_object_per_size_radius_and_backend() {
     assert_eq!(rows[0]["size"], "64x36");
     assert_eq!(rows[3]["size"], "48x32");
     assert_eq!(rows[1]["radius"], 2.0);
-    for r in rows {
+    let order = [("64x36", 0.5), ("64x36", 2.0), ("48x32", 0.5), ("48x32", 2.0)];
+    for (r, (size, radius)) in rows.iter().zip(order) {
+        assert_eq!(
+            (r["size"].as_str(), r["radius"].as_f64()),
+            (Some(size), Some(radius))
+        );
         assert_eq!(r["backend"], "cpu");
         assert_eq!(r["samples"], 11);
-        let total = r["total_ms"].as_f64().unwrap();
-        assert!(total > 0.0 && r["total_max_ms"].as_f64().unwrap() >= total);
-        for k in [
-            "csz_ms",
-            "pyramid_ms",
-            "ao_ms",
-            "blur_h_ms",
-            "blur_v_ms",
-            "ns_per_px",
-        ] {
-            assert!(r[k].as_f64().unwrap() >= 0.0, "{k}");
-        }
+        let ms = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{k}: {r}"));
+        // Every pass runs (the pyramid too: mips are on), so none can take no time.
+        let passes = ["csz_ms", "pyramid_ms", "ao_ms", "blur_h_ms", "blur_v_ms"].map(ms);
+        assert!(passes.iter().all(|&t| t > 0.0), "{r}");
+        // The CPU's frame time is the sum of its passes, and with 2 frames each median is the
+        // mean of the two, which adds up: the passes' medians sum to the total's.
+        let (total, worst) = (ms("total_ms"), ms("total_max_ms"));
+        let sum: f64 = passes.iter().sum();
+        assert!(
+            (sum - total).abs() <= 1e-9 * total.max(1.0),
+            "passes {sum} vs total {total}: {r}"
+        );
+        // The worst of 2 frames is at least their mean and at most their sum.
+        assert!(worst >= total && worst <= 2.0 * total, "{r}");
+        let (w, h) = size.split_once('x').unwrap();
+        let pixels: f64 = w.parse::<f64>().unwrap() * h.parse::<f64>().unwrap();
+        let per_px = ms("ns_per_px");
+        assert!((per_px - total * 1e6 / pixels).abs() <= 1e-9 * per_px, "{r}");
     }
 }
 
@@ -79,6 +90,17 @@ fn bench_table() {
     assert!(lines[1].starts_with("| ----"), "{text}");
     assert!(lines[2].starts_with("| 32x16"), "{text}");
     assert!(text.contains("median of 1 frames"), "{text}");
+    // size, radius, backend, samples, then the five passes, total, worst and ns/px.
+    let cells: Vec<&str> = lines[2].trim_matches('|').split('|').map(str::trim).collect();
+    assert_eq!(cells[..4], ["32x16", "1", "cpu", "11"], "{text}");
+    let n: Vec<f64> = cells[4..].iter().map(|c| c.parse().unwrap()).collect();
+    assert_eq!(n.len(), 8, "{text}");
+    // One frame: the total is the passes' sum (each printed to 0.01 ms) and the worst is it.
+    let sum: f64 = n[..5].iter().sum();
+    assert!(n[5] > 0.0 && (sum - n[5]).abs() <= 0.03, "{text}");
+    assert_eq!(n[6], n[5], "{text}");
+    let per_px = n[5] * 1e6 / 512.0;
+    assert!((n[7] - per_px).abs() <= 0.005 * 1e6 / 512.0 + 0.05, "{text}");
 }
 
 #[test]

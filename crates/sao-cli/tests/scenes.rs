@@ -48,14 +48,31 @@ fn demo_writes_every_image_and_the_table() {
     read_visibility(&o.join("truth.png"), 32, 18);
     assert_eq!(rgb_size(&o.join("error.png")), (32, 18));
     assert_eq!(rgb_size(&o.join("compare.png")), (3 * 32 + 8, 18));
-    // MAE is small on the built-in scene.
-    let mae: f64 = text
-        .split("MAE ")
-        .nth(1)
-        .and_then(|t| t.split_whitespace().next())
-        .and_then(|t| t.parse().ok())
-        .unwrap();
-    assert!(mae < 0.2, "MAE {mae}");
+    // The error against the truth, pinned: SAO and the truth are deterministic (and
+    // bit-identical across ISAs and thread counts), so any change to either formula moves
+    // these. Measured at 128x72 against 32x18 truth, 256 rays: MAE 0.0349, RMSE 0.0803, SSIM
+    // 0.704, bias +0.0017. Each tolerance is the printed rounding (half the last digit) with
+    // as much again for slack; a 3 % change of intensity moves RMSE, SSIM and bias past it.
+    let metric = |name: &str| -> f64 {
+        text.split(&format!("{name} "))
+            .nth(1)
+            .and_then(|t| t.split_whitespace().next())
+            .and_then(|t| t.parse().ok())
+            .unwrap_or_else(|| panic!("no {name} in {text}"))
+    };
+    for (name, pinned, tolerance) in [
+        ("MAE", 0.0349, 1e-4),
+        ("RMSE", 0.0803, 1e-4),
+        ("SSIM", 0.704, 1e-3),
+        ("bias", 0.0017, 1e-4),
+    ] {
+        let got = metric(name);
+        assert!(
+            (got - pinned).abs() <= tolerance,
+            "demo {name} {got} moved from the pinned {pinned} by more than {tolerance} \
+             (re-measure if deliberate)"
+        );
+    }
 }
 
 #[test]
@@ -200,9 +217,108 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(s.join("c.json")).unwrap()).unwrap();
-    assert_eq!(json.as_array().unwrap().len(), 6);
-    assert!(json[0]["mae"].as_f64().unwrap() < 0.3);
-    // Unknown scenes are usage errors.
-    let out = s.sao(&["compare", "atlantis"]).output().unwrap();
+    let rows = json.as_array().unwrap();
+    // Each variant's MAE, pinned: SAO and the truth are deterministic (bit-identical across
+    // ISAs and thread counts), so a change to either formula shows here. Measured at 96x54
+    // against 48x27 truth with 32 rays. The tolerance, ±1e-5 (0.02 %), leaves room only for
+    // libm rounding in the truth's ray directions; a 3 % change of intensity moves pc/b by
+    // 2e-4.
+    let pinned = [
+        ("console/b", 6, 0.044704),
+        ("console/c", 6, 0.049161),
+        ("pc/b", 11, 0.051717),
+        ("pc/c", 11, 0.053535),
+        ("16/b", 16, 0.052423),
+        ("16/c", 16, 0.051720),
+    ];
+    assert_eq!(rows.len(), pinned.len());
+    let csv_rows: Vec<&str> = csv.lines().skip(1).collect();
+    for ((r, (variant, samples, mae)), csv_row) in rows.iter().zip(pinned).zip(csv_rows) {
+        assert_eq!(
+            (r["scene"].as_str(), r["variant"].as_str()),
+            (Some("builtin"), Some(variant))
+        );
+        assert_eq!(r["samples"], samples, "{variant}");
+        let got = r["mae"].as_f64().unwrap();
+        assert!(
+            (got - mae).abs() <= 1e-5,
+            "{variant}: MAE {got} moved from the pinned {mae} (re-measure if deliberate)"
+        );
+        let (rmse, ssim) = (r["rmse"].as_f64().unwrap(), r["ssim"].as_f64().unwrap());
+        assert!(rmse >= got && ssim > 0.0 && ssim <= 1.0, "{variant}: {r}");
+        assert!(r["ms"].as_f64().unwrap() > 0.0, "{variant}: {r}");
+        // The CSV holds the same numbers as the JSON.
+        let cells: Vec<&str> = csv_row.split(',').collect();
+        assert_eq!(cells[1], variant);
+        assert_eq!(cells[5], format!("{got:.6}"), "{variant}");
+    }
+}
+
+#[test]
+fn compare_max_mae_exit_codes() {
+    let s = setup("compare-max-mae");
+    // console/b has MAE 0.0447 and pc/b 0.0517 here (see the test above): 0.05 is between.
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "compare",
+            "builtin",
+            "--presets",
+            "console,pc",
+            "--size",
+            "96x54",
+            "--rays",
+            "32",
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        s.sao(&args).output().unwrap()
+    };
+    let out = run(&["--max-mae", "0.06"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_eq!(stderr(&out), "");
+    // Over: 1, naming each variant over (and only those); the table is still printed.
+    let out = run(&["--max-mae", "0.05", "--json", "over.json"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert_eq!(
+        stderr(&out),
+        "sao: over --max-mae 0.05: builtin pc/b (MAE 0.0517)\n"
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.starts_with("| builtin"))
+            .count(),
+        2
+    );
+    assert!(s.join("over.json").is_file());
+    // Errors are 2, never 1 (which means "over"): usage ones ...
+    for bad in [
+        &["atlantis"][..],
+        &["builtin", "--max-mae", "nan"],
+        &["builtin", "--max-mae=-1"],
+    ] {
+        let mut args = vec!["compare"];
+        args.extend_from_slice(bad);
+        let out = s.sao(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", stderr(&out));
+        assert!(stderr(&out).starts_with("sao: "), "{bad:?}: {}", stderr(&out));
+    }
+    // ... a shared scene without the data folder ...
+    let out = s
+        .sao(&["compare", "cornell", "--max-mae", "1"])
+        .env_remove("SAO_DATA_DIR")
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("SAO_DATA_DIR"), "{}", stderr(&out));
+    // ... and a scene file that does not load.
+    std::fs::write(s.join("bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    std::fs::write(
+        s.join("bad.json"),
+        r#"{"eye": [0, 0, 1], "target": [0, 0, 0], "fov_y_degrees": 60}"#,
+    )
+    .unwrap();
+    let out = s.sao(&["compare", "bad.obj", "--max-mae", "1"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("bad.obj"), "{}", stderr(&out));
 }
