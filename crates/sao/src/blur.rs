@@ -31,6 +31,18 @@ pub enum Axis {
     Vertical,
 }
 
+/// The weight of blur tap r (|r| = `distance` taps from the centre) before the edge test:
+/// `g[0]` alone for the centre, as the reference's `SAO_blur.pix` starts its total at
+/// `gaussian[0]`, and `0.3 + g[|r|]` for the others (DESIGN §3.4).
+#[inline(always)]
+pub(crate) fn tap_weight(distance: usize) -> f32 {
+    if distance == 0 {
+        BLUR_GAUSSIAN[0]
+    } else {
+        BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[distance]
+    }
+}
+
 /// The blurred visibility of pixel (x, y): f32 in [0, 1], before 8-bit rounding.
 #[inline]
 pub(crate) fn blur_pixel(
@@ -66,7 +78,7 @@ pub(crate) fn blur_pixel(
         };
         // 1 − edge·|ΔK| and the weighted sum as fused multiply-adds.
         let keep = (-edge).mul_add((keys[j] as f32 - key_c).abs(), 1.0).max(0.0);
-        let weight = (BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[r.unsigned_abs() as usize]) * keep;
+        let weight = tap_weight(r.unsigned_abs() as usize) * keep;
         sum = weight.mul_add(visibility[j] as f32, sum);
         total += weight;
     }

@@ -87,7 +87,8 @@ pub const BLUR_GAUSSIAN: [f32; MAX_BLUR_RADIUS as usize + 1] = [
     0.153170, 0.144893, 0.122649, 0.092902, 0.062970, 0.038193, 0.020729,
 ];
 
-/// Constant added to each Gaussian weight of the blur, so that distant taps still count.
+/// Constant added to the Gaussian weight of each blur tap but the centre (which weighs
+/// `BLUR_GAUSSIAN[0]` alone, as in the reference), so that distant taps still count.
 pub const BLUR_WEIGHT_FLOOR: f32 = 0.3;
 
 /// Scale of the key difference in the blur's edge test: `max(0, 1 − EDGE_SCALE·sharpness·|Δkey|)`.

@@ -21,10 +21,10 @@
 // Lane loops index several lane arrays in step by design.
 #![allow(clippy::needless_range_loop)]
 
-use crate::blur::{blur_pixel, Axis};
+use crate::blur::{blur_pixel, tap_weight, Axis};
 use crate::constants::{
-    BACKGROUND_Z, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, KEY_MAX, MAX_BLUR_RADIUS,
-    MAX_BLUR_STRIDE, MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ, Z_LEVELS,
+    BACKGROUND_Z, BLUR_WEIGHT_EPSILON, KEY_MAX, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_DISK_RADIUS,
+    QUAD_FILTER_MAX_DZ, Z_LEVELS,
 };
 use crate::depth::DepthFormat;
 use crate::isa::{Isa, IsaKind};
@@ -611,11 +611,11 @@ fn store_lanes<const L: usize, const K: u8, O: BlurOutput>(v: &[f32; L], dst: &m
     }
 }
 
-/// The weights `0.3 + g[|k − radius|]` of taps k = 0..=2·radius (the rest 0).
+/// The weights [`tap_weight`]`(|k − radius|)` of taps k = 0..=2·radius (the rest 0).
 fn blur_weights(radius: usize) -> [f32; 2 * MAX_BLUR_RADIUS as usize + 1] {
     let mut weights = [0.0f32; 2 * MAX_BLUR_RADIUS as usize + 1];
     for (k, wk) in weights.iter_mut().enumerate().take(2 * radius + 1) {
-        *wk = BLUR_WEIGHT_FLOOR + BLUR_GAUSSIAN[k.abs_diff(radius)];
+        *wk = tap_weight(k.abs_diff(radius));
     }
     weights
 }

@@ -1,6 +1,6 @@
 //! Each pass on its own: CSZ conversions, the blur's invariants.
 
-use sao::blur::{blur_u8, Axis};
+use sao::blur::{blur_f32, blur_u8, Axis};
 use sao::csz;
 use sao::key::pack_key;
 use sao::{DepthFormat, DepthImage, Projection, SaoUniforms, Settings};
@@ -155,4 +155,45 @@ fn blur_passes_background_through() {
     blur_u8(&u, &vis, &keys, Axis::Horizontal, &mut out);
     assert_eq!(out[2], 255);
     assert!(out.iter().enumerate().all(|(i, &v)| i == 2 || v < 255), "{out:?}");
+}
+
+#[test]
+fn blur_weighs_the_centre_by_g0_alone_and_the_others_by_0_3_plus_g() {
+    // DESIGN §3.4 and the reference's SAO_blur.pix: total = g[0] for the centre, then
+    // (0.3 + g[|r|])·keep for r ≠ 0. Weights typed in from DESIGN's table, not the crate's.
+    let g = [0.153170f64, 0.144893, 0.122649, 0.092902, 0.062970];
+    let (w, h) = (41, 1);
+    let p = perspective(w, h);
+    for (radius, stride) in [(4u32, 2u32), (2, 1), (1, 3)] {
+        let s = Settings {
+            blur_radius: radius,
+            blur_stride: stride,
+            ..Settings::pc()
+        };
+        let u = uniforms(&s, &p, w, h, DepthFormat::Window);
+        // One key everywhere; a dark centre pixel among bright ones.
+        let (c, dark, bright) = (20usize, 30u8, 230u8);
+        let mut vis = vec![bright; w * h];
+        vis[c] = dark;
+        let keys = vec![pack_key(-2.0, -300.0); w * h];
+        let mut out = vec![0f32; w * h];
+        blur_f32(&u, &vis, &keys, Axis::Horizontal, &mut out);
+        let others: f64 = (1..=radius as usize).map(|r| 2.0 * (0.3 + g[r])).sum();
+        let want = (g[0] * dark as f64 + others * bright as f64) / ((g[0] + others + 0.0001) * 255.0);
+        assert!(
+            (out[c] as f64 - want).abs() < 2e-6,
+            "radius {radius} stride {stride}: centre blurred to {}, want {want}",
+            out[c]
+        );
+        // A neighbour one stride away sees the dark pixel with weight 0.3 + g[1].
+        let n = c + stride as usize;
+        let rest: f64 = (1..=radius as usize).map(|r| 2.0 * (0.3 + g[r])).sum::<f64>() - (0.3 + g[1]);
+        let want = ((0.3 + g[1]) * dark as f64 + (g[0] + rest) * bright as f64)
+            / ((g[0] + rest + 0.3 + g[1] + 0.0001) * 255.0);
+        assert!(
+            (out[n] as f64 - want).abs() < 2e-6,
+            "radius {radius} stride {stride}: neighbour blurred to {}, want {want}",
+            out[n]
+        );
+    }
 }

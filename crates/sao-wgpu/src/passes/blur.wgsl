@@ -57,7 +57,9 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
         let t = clamp(p + axis * (r * stride), vec2<i32>(0), last);
         let tap = load_texel(t);
         // Fused as the CPU's: 1 − edge·|ΔK| and the weighted sum.
-        let weight = (BLUR_WEIGHT_FLOOR + gauss[abs(r)]) * max(fma(-edge, abs(f32(tap.key) - key_c), 1.0), 0.0);
+        // The centre weighs g[0] alone (sao::blur::tap_weight), the others 0.3 + g[|r|].
+        let g = select(BLUR_WEIGHT_FLOOR + gauss[abs(r)], gauss[0], r == 0);
+        let weight = g * max(fma(-edge, abs(f32(tap.key) - key_c), 1.0), 0.0);
         sum = fma(weight, f32(tap.visibility), sum);
         total += weight;
     }
