@@ -292,23 +292,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn turn_scale_reproduces_the_cpu_angle() {
-        for (x, y) in [
-            (0u32, 0u32),
-            (1, 0),
-            (7, 3),
-            (640, 360),
-            (1919, 1079),
-            (4000, 3000),
-        ] {
-            let turns = sao::obscurance::rotation_hash(x, y).wrapping_mul(HASH_MULTIPLIER);
-            assert_eq!(
-                turns as f32 * TURN_TO_RADIANS,
-                sao::obscurance::rotation_angle(x, y)
-            );
-        }
-    }
+    // The rotation's WGSL (hash and cos/sin, with this prelude in front) runs on the GPU
+    // against the CPU in passes::obscurance::tests.
 
     #[test]
     fn prelude_is_marked_generated_and_declares_the_structs() {

@@ -239,13 +239,72 @@ fn byte_diff(gpu: &[u8], cpu: &[u8]) -> (u32, f64, usize) {
     (max, sum as f64 / gpu.len().max(1) as f64, worst)
 }
 
-/// Runs `settings` on both paths and checks every pass; returns a one-line summary.
+/// What the CPU reference's images of a case must show before GPU == CPU on them proves
+/// anything: at least `occluded` of the pixels below [`OCCLUDED_BELOW`] and at least `lit`
+/// fully lit (255), in the raw, horizontally blurred and final images alike. Parity holds
+/// the GPU's images within 2/255 of these, so neither side can be all white (or all dark).
+#[derive(Clone, Copy, Debug)]
+struct Expect {
+    occluded: f64,
+    lit: f64,
+}
+
+/// "Occluded": visibility below 0.9 (230/255).
+const OCCLUDED_BELOW: u8 = 230;
+
+/// Every scene here unless its case says otherwise: ≥ 1 % of the pixels occluded (every
+/// scene case measures 1.5–60 %; the planes' final image is the lowest) and ≥ 1 % fully lit.
+const OCCLUDED_AND_LIT: Expect = Expect {
+    occluded: 0.01,
+    lit: 0.01,
+};
+
+impl Expect {
+    /// Panics unless `bytes` (the CPU's `pass` image of case `name`) meets the expectation;
+    /// returns the fractions for the summary line.
+    fn assert_holds(&self, name: &str, pass: &str, bytes: &[u8]) -> String {
+        let n = bytes.len().max(1) as f64;
+        let occluded = bytes.iter().filter(|&&b| b < OCCLUDED_BELOW).count() as f64 / n;
+        let lit = bytes.iter().filter(|&&b| b == 255).count() as f64 / n;
+        assert!(
+            occluded >= self.occluded && lit >= self.lit,
+            "{name}: the CPU's {pass} image has {:.1} % of pixels below {OCCLUDED_BELOW}/255 and \
+             {:.1} % at 255; the case needs ≥ {:.1} % and ≥ {:.1} %, or parity on it proves little",
+            100.0 * occluded,
+            100.0 * lit,
+            100.0 * self.occluded,
+            100.0 * self.lit
+        );
+        format!(
+            " [{pass} {:.0} % occluded, {:.0} % lit]",
+            100.0 * occluded,
+            100.0 * lit
+        )
+    }
+}
+
+/// [`check_expecting`] with [`OCCLUDED_AND_LIT`].
 fn check(
     gpu: &mut GpuSao,
     name: &str,
     image: &DepthImage<'_>,
     p: &Projection,
     settings: &Settings,
+) -> String {
+    check_expecting(gpu, name, image, p, settings, OCCLUDED_AND_LIT)
+}
+
+/// Runs `settings` on both paths and checks every pass against the CPU's accessors (z
+/// pyramid, keys, `raw_visibility()`, `blurred_h()`, and `visibility_u8()` against the
+/// R8Unorm target's bytes), and that the case is not trivial (`expect`); returns a one-line
+/// summary.
+fn check_expecting(
+    gpu: &mut GpuSao,
+    name: &str,
+    image: &DepthImage<'_>,
+    p: &Projection,
+    settings: &Settings,
+    expect: Expect,
 ) -> String {
     let mut cpu = Sao::new(*settings).unwrap();
     cpu.compute(image, p).unwrap();
@@ -300,7 +359,14 @@ fn check(
             cpu_bytes[worst]
         );
     }
-    // A scene that is all background, or never occluded, would prove little.
+    // GPU == CPU on a scene that is all background, or never occluded, would prove little.
+    for (pass, bytes) in [
+        ("raw", cpu.raw_visibility()),
+        ("blur_h", cpu.blurred_h()),
+        ("final", cpu.visibility_u8()),
+    ] {
+        line += &expect.assert_holds(name, pass, bytes);
+    }
     eprintln!("{line}");
     line
 }
@@ -460,9 +526,7 @@ fn options_radii_and_keys() {
     let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
     let pc = Settings::pc();
     let cases = [
-        ("radius 0.15", Settings { radius: 0.15, ..pc }),
         ("radius 4", Settings { radius: 4.0, ..pc }),
-        ("radius 20 (top mip)", Settings { radius: 20.0, ..pc }),
         (
             "no quad filter",
             Settings {
@@ -490,6 +554,22 @@ fn options_radii_and_keys() {
     for (name, s) in cases {
         check(&mut g, name, &image, &p, &s);
     }
+    // A 20 m radius reaches every surface of the 12 m deep room: occluded everywhere, so
+    // no pixel is fully lit.
+    let everywhere = Expect {
+        lit: 0.0,
+        ..OCCLUDED_AND_LIT
+    };
+    let s = Settings { radius: 20.0, ..pc };
+    check_expecting(&mut g, "radius 20 (top mip)", &image, &p, &s, everywhere);
+    // At 80×56 a 0.15 m disk spans about a pixel and occludes almost nothing (0.2 % of the
+    // pixels); at four times the resolution it spans several.
+    let (w, h) = (320, 224);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let s = Settings { radius: 0.15, ..pc };
+    check(&mut g, "radius 0.15 at 320x224", &image, &p, &s);
 }
 
 #[test]
@@ -553,20 +633,28 @@ fn odd_size_641x359() {
 #[test]
 fn tiny_images_with_short_pyramids() {
     let Some(mut g) = gpu() else { return };
+    let s = Settings {
+        radius: 3.0,
+        ..Settings::pc()
+    };
+    // One pixel: every tap reads the pixel itself, so nothing can occlude it.
+    let single = Expect {
+        occluded: 0.0,
+        lit: 1.0,
+    };
     for (w, h) in [(1, 1), (3, 70), (17, 5), (31, 2), (33, 33)] {
         let p = standard(w, h);
-        let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
-        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
-        check(
-            &mut g,
-            &format!("{w}x{h}"),
-            &image,
-            &p,
-            &Settings {
-                radius: 3.0,
-                ..Settings::pc()
-            },
-        );
+        let expect = if w * h == 1 { single } else { OCCLUDED_AND_LIT };
+        // The boxes at 17×5 and 31×2 are a few floor and wall pixels that occlude nothing;
+        // random depth occludes at every size but one pixel.
+        if h >= 33 {
+            let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+            let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+            check(&mut g, &format!("boxes {w}x{h}"), &image, &p, &s);
+        }
+        let depth = random_depth(w, h, 3);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+        check_expecting(&mut g, &format!("random {w}x{h}"), &image, &p, &s, expect);
     }
 }
 
@@ -802,15 +890,40 @@ fn sao_pass_reads_depth32float_like_r32float() {
     let from_float = run(&float_view);
     let from_d32 = run(&d32_view);
     assert_eq!(from_float, from_d32);
+    // The intermediates of the last run (Depth32Float input), from the pass's own targets.
+    let rgba = |t: &wgpu::Texture| sao_wgpu::read_texture(device, queue, t, 0).unwrap();
+    let (raw, blurred) = (
+        rgba(pass.targets().raw_ao_key()),
+        rgba(pass.targets().blurred_ao_key()),
+    );
+    let red = |texels: &[u8]| texels.chunks_exact(4).map(|t| t[0]).collect::<Vec<u8>>();
+    let keys: Vec<u16> = raw
+        .chunks_exact(4)
+        .map(|t| u16::from_be_bytes([t[1], t[2]]))
+        .collect();
     let mut cpu = Sao::new(Settings::pc()).unwrap();
     cpu.compute(
         &DepthImage::new(&depth, w as usize, h as usize, DepthFormat::Window).unwrap(),
         &p,
     )
     .unwrap();
-    let (max, mean, _) = byte_diff(&from_d32, cpu.visibility_u8());
-    eprintln!("Depth32Float input: final max {max} mean {mean:.4}");
-    assert!(max <= MAX_DIFF && mean <= MEAN_DIFF);
+    assert_eq!(keys, cpu.keys(), "Depth32Float input: keys");
+    let mut line = "Depth32Float input:".to_string();
+    for (name, gpu_bytes, cpu_bytes) in [
+        ("raw", red(&raw), cpu.raw_visibility()),
+        ("blur_h", red(&blurred), cpu.blurred_h()),
+        ("final", from_d32, cpu.visibility_u8()),
+    ] {
+        let (max, mean, _) = byte_diff(&gpu_bytes, cpu_bytes);
+        line += &format!(" {name} max {max} mean {mean:.4}");
+        assert!(
+            max <= MAX_DIFF && mean <= MEAN_DIFF,
+            "Depth32Float input: {name} max |Δ| {max}/255, mean {mean:.4}/255; \
+             tolerance max {MAX_DIFF}, mean {MEAN_DIFF}"
+        );
+        line += &OCCLUDED_AND_LIT.assert_holds("Depth32Float input", name, cpu_bytes);
+    }
+    eprintln!("{line}");
 }
 
 #[test]

@@ -105,6 +105,13 @@ fn mip_level(ss_r: f32) -> u32 {
     return u32(clamp(exponent - LOG_MAX_OFFSET, 0i, i32(MAX_MIP_LEVEL)));
 }
 
+// The per-pixel rotation φ as a 32-bit fraction of a turn: the HPG12 hash (3x) XOR (y + x·y),
+// wrapping, times HASH_MULTIPLIER, so φ = 2π·(h·HASH_MULTIPLIER mod 2³²)/2³² = 10·h mod 2π
+// (sao::obscurance::rotation_angle; DESIGN.md §3.3).
+fn rotation_turns(x: u32, y: u32) -> u32 {
+    return ((3u * x) ^ (y + x * y)) * HASH_MULTIPLIER;
+}
+
 // (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn: the core's branch-free
 // polynomial (sao::obscurance::cos_sin_turns), not the GPU's sin/cos, so both sides agree
 // to the bit. Quadrant from the top bits, offset in [−π/4, π/4), degree-8/9 Taylor terms
@@ -163,12 +170,8 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         disk = -u.proj_scale * u.radius / c.z;
     }
     disk = min(disk, MAX_DISK_RADIUS);
-    // The HPG12 hash (3x) XOR (y + x·y), wrapping, and φ = 2π·(h·HASH_MULTIPLIER mod 2³²)/2³².
-    let ux = u32(x);
-    let uy = u32(y);
-    let turns = ((3u * ux) ^ (uy + ux * uy)) * HASH_MULTIPLIER;
     // The rotation scaled by the disk once per pixel; unfused, as the CPU.
-    let disk_cs = disk * cos_sin_turns(turns);
+    let disk_cs = disk * cos_sin_turns(rotation_turns(u32(x), u32(y)));
     let use_mip = (u.flags & FLAG_USE_MIP) != 0u;
     var sum = 0.0;
     for (var i = 0u; i < u.samples; i++) {
