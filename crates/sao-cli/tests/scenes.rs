@@ -50,8 +50,8 @@ fn demo_writes_every_image_and_the_table() {
     assert_eq!(rgb_size(&o.join("compare.png")), (3 * 32 + 8, 18));
     // The error against the truth, pinned: SAO and the truth are deterministic (and
     // bit-identical across ISAs and thread counts), so any change to either formula moves
-    // these. Measured at 128x72 against 32x18 truth, 256 rays: MAE 0.0349, RMSE 0.0803, SSIM
-    // 0.704, bias +0.0017. Each tolerance is the printed rounding (half the last digit) with
+    // these. Measured at 128x72 against 32x18 truth, 256 rays: MAE 0.0401, RMSE 0.0935, SSIM
+    // 0.609, bias +0.0027. Each tolerance is the printed rounding (half the last digit) with
     // as much again for slack; a 3 % change of intensity moves RMSE, SSIM and bias past it.
     let metric = |name: &str| -> f64 {
         text.split(&format!("{name} "))
@@ -61,10 +61,10 @@ fn demo_writes_every_image_and_the_table() {
             .unwrap_or_else(|| panic!("no {name} in {text}"))
     };
     for (name, pinned, tolerance) in [
-        ("MAE", 0.0349, 1e-4),
-        ("RMSE", 0.0803, 1e-4),
-        ("SSIM", 0.704, 1e-3),
-        ("bias", 0.0017, 1e-4),
+        ("MAE", 0.0401, 1e-4),
+        ("RMSE", 0.0935, 1e-4),
+        ("SSIM", 0.609, 1e-3),
+        ("bias", 0.0027, 1e-4),
     ] {
         let got = metric(name);
         assert!(
@@ -224,12 +224,12 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     // libm rounding in the truth's ray directions; a 3 % change of intensity moves pc/b by
     // 2e-4.
     let pinned = [
-        ("console/b", 6, 0.044704),
-        ("console/c", 6, 0.049161),
-        ("pc/b", 11, 0.051717),
-        ("pc/c", 11, 0.053535),
-        ("16/b", 16, 0.052423),
-        ("16/c", 16, 0.051720),
+        ("console/b", 6, 0.047113),
+        ("console/c", 6, 0.053463),
+        ("pc/b", 11, 0.053753),
+        ("pc/c", 11, 0.059502),
+        ("16/b", 16, 0.054895),
+        ("16/c", 16, 0.056685),
     ];
     assert_eq!(rows.len(), pinned.len());
     let csv_rows: Vec<&str> = csv.lines().skip(1).collect();
@@ -257,7 +257,7 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
 #[test]
 fn compare_max_mae_exit_codes() {
     let s = setup("compare-max-mae");
-    // console/b has MAE 0.0447 and pc/b 0.0517 here (see the test above): 0.05 is between.
+    // console/b has MAE 0.0471 and pc/b 0.0538 here (see the test above): 0.05 is between.
     let run = |extra: &[&str]| {
         let mut args = vec![
             "compare",
@@ -281,7 +281,7 @@ fn compare_max_mae_exit_codes() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert_eq!(
         stderr(&out),
-        "sao: over --max-mae 0.05: builtin pc/b (MAE 0.0517)\n"
+        "sao: over --max-mae 0.05: builtin pc/b (MAE 0.0538)\n"
     );
     assert_eq!(
         String::from_utf8_lossy(&out.stdout)

@@ -5,12 +5,13 @@ use sao_scene::ground_truth::TruthSettings;
 use sao_scene::{quality, Scene, Tracer};
 
 /// MAE of `sao::Settings::pc()` at 480×270 against 256-ray truth on the stride-4 grid
-/// (120×67 pixels), measured when this test was written (RMSE 0.0782, bias +0.0069,
-/// SSIM 0.865). If a deliberate change to `sao` or to the truth moves it, re-measure (the
-/// test prints the numbers) and update it here and in docs/QUALITY.md.
-const PINNED_MAE: f64 = 0.029219;
-/// Allowed drift: platform rounding in the BVH and f32 maths, not algorithm changes.
-const TOLERANCE: f64 = 0.0005;
+/// (120×67 pixels), re-measured after the blur's centre weight became g[0] alone (RMSE
+/// 0.0837, bias +0.0073, SSIM 0.847). If a deliberate change to `sao` or to the truth moves
+/// it, re-measure (the test prints the numbers) and update it here and in docs/QUALITY.md.
+const PINNED_MAE: f64 = 0.030671;
+/// Allowed drift: platform rounding in the BVH and f32 maths, not algorithm changes (f³ → f²
+/// in falloff B moved it by 9e-4).
+const TOLERANCE: f64 = 0.00005;
 
 #[test]
 fn sao_pc_on_the_builtin_scene_at_480x270_has_the_pinned_mae() {
