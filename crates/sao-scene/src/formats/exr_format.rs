@@ -13,6 +13,9 @@ use super::{DepthMap, Format, FormatError, Limits};
 /// Channels tried, in order of preference.
 const CHANNELS: [&str; 3] = ["Z", "R", "Y"];
 
+/// What exr says, as `Error::Invalid`, when the file ends before the data it needs.
+const EXR_EOF: &str = "reference to missing bytes";
+
 fn from_exr(e: exr::error::Error) -> FormatError {
     use exr::error::Error;
     match e {
@@ -27,11 +30,12 @@ fn from_exr(e: exr::error::Error) -> FormatError {
         },
         Error::Invalid(m) => {
             let detail = m.into_owned();
-            // exr reports an early end of file as "Invalid", naming the EOF.
-            if detail.contains("end of file") || detail.contains("EOF") {
+            // exr turns an UnexpectedEof into this "Invalid"; its "end of file expected"
+            // (pedantic only) means the opposite, bytes left over.
+            if detail == EXR_EOF {
                 FormatError::Truncated {
                     format: Format::Exr,
-                    detail,
+                    detail: format!("the file ends early ({detail})"),
                 }
             } else {
                 FormatError::Invalid {

@@ -93,7 +93,8 @@ pub(crate) fn decode<R: BufRead>(reader: &mut R, limits: &Limits) -> Result<Dept
     let header = std::str::from_utf8(&raw).map_err(|_| invalid("header is not text"))?;
     let descr = dict_value(header, "descr")?.trim_matches(|c| c == '\'' || c == '"');
     let (little, dtype) = {
-        let (order, code) = descr.split_at(descr.len().min(1));
+        // Checked: a version 3 (UTF-8) header may start descr with a multi-byte character.
+        let (order, code) = descr.split_at_checked(1).unwrap_or(("", descr));
         let little = match order {
             "<" => true,
             ">" => false,
