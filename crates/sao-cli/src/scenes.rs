@@ -129,6 +129,9 @@ fn shade(tracer: &Tracer, view: &View, frame: &Frame, visibility: &[f32]) -> Vec
     rgb
 }
 
+/// Warm frames timed after the first, for the per-pass times of the table.
+const WARM_FRAMES: usize = 5;
+
 /// Renders, runs SAO, shades, and (with `truth`) traces and compares; writes the images
 /// into `out` and prints a table.
 pub fn run_scene(job: &SceneJob<'_>, stdout: &mut impl Write) -> anyhow::Result<()> {
@@ -152,7 +155,16 @@ pub fn run_scene(job: &SceneJob<'_>, stdout: &mut impl Write) -> anyhow::Result<
     let t = Instant::now();
     let visibility = engine.compute(&frame.depth_image(), &view.projection)?.to_vec();
     let sao_wall = t.elapsed();
-    let timings = engine.timings();
+    let first_frame = engine.frame_time();
+    // The first frame pays for allocation and cold caches; a renderer pays that once. The
+    // table shows the median of a few warm frames (what `sao bench` measures) beside it.
+    let mut warm: Vec<(Duration, sao::PassTimings)> = Vec::with_capacity(WARM_FRAMES);
+    for _ in 0..WARM_FRAMES {
+        engine.compute(&frame.depth_image(), &view.projection)?;
+        warm.push((engine.frame_time(), engine.timings()));
+    }
+    warm.sort_by_key(|&(total, _)| total);
+    let (frame_time, timings) = warm[WARM_FRAMES / 2];
 
     let depth = DepthMap::new(w, h, frame.depth.clone())?;
     formats::write(&path("depth.exr"), &depth, &WriteOptions::default())
@@ -218,14 +230,15 @@ pub fn run_scene(job: &SceneJob<'_>, stdout: &mut impl Write) -> anyhow::Result<
     row(
         &mut table,
         &format!(
-            "SAO total ({b}, {} samples, r = {} m)",
+            "SAO total ({b}, {} samples, r = {} m; median of {WARM_FRAMES} warm frames)",
             job.settings.samples, job.settings.radius
         ),
-        engine.frame_time(),
+        frame_time,
     );
+    row(&mut table, &format!("SAO first frame ({b}, cold)"), first_frame);
     row(
         &mut table,
-        "SAO wall clock (incl. first-frame allocation)",
+        "SAO first frame wall clock (incl. allocation)",
         sao_wall,
     );
     for (name, d) in &steps[2..] {

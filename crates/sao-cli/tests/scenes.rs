@@ -30,6 +30,8 @@ fn demo_writes_every_image_and_the_table() {
     for want in [
         "SAO obscurance (cpu)",
         "SAO total",
+        "median of 5 warm frames",
+        "SAO first frame",
         "ray-traced truth 32x18",
         "MAE",
         "RMSE",
