@@ -10,6 +10,10 @@
 //! value at those same pixels is compared with it; nothing is averaged or resampled. The
 //! mask is the truth's surface mask (the primary rays are the same, so it equals the frame's).
 //!
+//! Near depth edges SAO guesses most (what lies behind a silhouette is not in the depth
+//! buffer), so [`edge_metrics`] also measures the error over the compared pixels that
+//! [`near_depth_edges`] marks: those within [`EDGE_DISTANCE`] frame pixels of a depth edge.
+//!
 //! ```no_run
 //! use sao_scene::{quality, ground_truth::TruthSettings, Scene, Tracer};
 //! let (scene, camera) = Scene::builtin();
@@ -24,7 +28,7 @@
 //! ```
 
 use crate::camera::View;
-use crate::error::Result;
+use crate::error::{Result, SceneError};
 use crate::ground_truth::{self, GroundTruth, Progress, TruthSettings};
 use crate::metrics::{self, IntensityFit, Metrics, RgbImage};
 use crate::render::{render, Frame};
@@ -32,6 +36,27 @@ use crate::tracer::Tracer;
 
 /// Errors at or above this show white in [`Comparison::heat_map`].
 pub const HEAT_MAP_MAX_ERROR: f32 = 0.5;
+
+/// Between 4-neighbours p and q, both surfaces, a depth edge is a step
+/// `|z_p − z_q| > EDGE_DEPTH_STEP · min(z_p, z_q)` in linear depth (relative, so the same at
+/// any scene scale). A plane seen at α from its normal steps by about δ·tan α between
+/// neighbours (δ the pixel's angle), so it stays under 5 % unless seen within ≈ 4° of
+/// edge-on at 480×270 with a 60° field of view (≈ 1° at 1920×1080).
+pub const EDGE_DEPTH_STEP: f32 = 0.05;
+
+/// A pixel is near a depth edge if a pixel at an edge lies within this Chebyshev distance
+/// of it, in frame pixels (a 5×5 window).
+pub const EDGE_DISTANCE: usize = 2;
+
+/// SAO's error over the compared pixels near a depth edge (see [`edge_metrics`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EdgeMetrics {
+    /// Mean absolute error of visibility over those pixels; `None` when there are none (an
+    /// empty set has no error, not a zero one).
+    pub mae: Option<f64>,
+    /// Compared pixels (truth resolution) near a depth edge.
+    pub pixels: usize,
+}
 
 /// SAO at the truth's pixels against the truth.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +86,8 @@ pub struct Evaluation {
     pub frame: Frame,
     /// The truth.
     pub truth: GroundTruth,
+    /// The error near depth edges of the frame (see [`near_depth_edges`]).
+    pub near_edge: EdgeMetrics,
 }
 
 /// Runs `sao` on a ray-cast frame (window depth, the view's projection).
@@ -99,10 +126,96 @@ pub fn evaluate(
     };
     let truth = ground_truth::obscurance(tracer, view, &truth_settings, progress)?;
     let comparison = compare(&sao_visibility, &truth)?;
+    let edges = near_depth_edges(&frame.linear_depth, frame.width, frame.height)?;
+    let near_edge = edge_metrics(&sao_visibility, &truth, &edges)?;
     Ok(Evaluation {
         comparison,
         sao_visibility,
         frame,
         truth,
+        near_edge,
     })
+}
+
+/// Marks the frame pixels near a depth edge, from linear depth (metres along −z, row-major;
+/// 0, negative or non-finite = background, as [`Frame::linear_depth`] holds it).
+///
+/// Two 4-neighbours are *at* an edge when one is a surface and the other background, or
+/// when both are surfaces and their depths differ by more than [`EDGE_DEPTH_STEP`] of the
+/// nearer one. A pixel is *near* an edge when a pixel at one lies within [`EDGE_DISTANCE`]
+/// of it (Chebyshev distance, itself included), so both sides of the edge count. A surface
+/// seen almost edge-on counts too (see [`EDGE_DEPTH_STEP`]).
+pub fn near_depth_edges(linear_depth: &[f32], width: u32, height: u32) -> Result<Vec<bool>> {
+    let (w, h) = (width as usize, height as usize);
+    if linear_depth.len() != w * h {
+        return Err(SceneError::Invalid(format!(
+            "{} depth values do not make a {width}x{height} frame",
+            linear_depth.len()
+        )));
+    }
+    let surface = |z: f32| z.is_finite() && z > 0.0;
+    let step = |a: f32, b: f32| match (surface(a), surface(b)) {
+        (true, true) => (a - b).abs() > EDGE_DEPTH_STEP * a.min(b),
+        (sa, sb) => sa != sb,
+    };
+    let z = linear_depth;
+    let mut at = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if x + 1 < w && step(z[i], z[i + 1]) {
+                at[i] = true;
+                at[i + 1] = true;
+            }
+            if y + 1 < h && step(z[i], z[i + w]) {
+                at[i] = true;
+                at[i + w] = true;
+            }
+        }
+    }
+    // The 5×5 window's "any" is separable: along rows, then along columns.
+    let d = EDGE_DISTANCE;
+    let mut rows = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let (lo, hi) = (x.saturating_sub(d), (x + d).min(w - 1));
+            rows[y * w + x] = at[y * w + lo..=y * w + hi].contains(&true);
+        }
+    }
+    let mut near = vec![false; w * h];
+    for y in 0..h {
+        let (lo, hi) = (y.saturating_sub(d), (y + d).min(h - 1));
+        for x in 0..w {
+            near[y * w + x] = (lo..=hi).any(|yy| rows[yy * w + x]);
+        }
+    }
+    Ok(near)
+}
+
+/// SAO's error over the compared pixels (the truth's mask) whose frame pixel is near a
+/// depth edge. `sao_visibility` and `near_edge` (from [`near_depth_edges`]) are full-frame
+/// images; both are read at the truth's pixels, as [`compare`] reads SAO.
+pub fn edge_metrics(sao_visibility: &[f32], truth: &GroundTruth, near_edge: &[bool]) -> Result<EdgeMetrics> {
+    let (fw, fh) = (truth.frame_width as usize, truth.frame_height as usize);
+    if near_edge.len() != fw * fh {
+        return Err(SceneError::Invalid(format!(
+            "edge mask holds {} values, the truth's frame is {fw}x{fh}",
+            near_edge.len()
+        )));
+    }
+    let sampled = truth.sample_frame(sao_visibility)?;
+    let mut mask = Vec::with_capacity(sampled.len());
+    for j in 0..truth.height {
+        for i in 0..truth.width {
+            let (x, y) = truth.frame_pixel(i, j);
+            let k = mask.len();
+            mask.push(truth.mask.get(k) == Some(&true) && near_edge[y as usize * fw + x as usize]);
+        }
+    }
+    let pixels = mask.iter().filter(|&&m| m).count();
+    let mae = match pixels {
+        0 => None,
+        _ => Some(metrics::mae(&sampled, &truth.visibility, &mask)?),
+    };
+    Ok(EdgeMetrics { mae, pixels })
 }
