@@ -26,7 +26,10 @@ bunny; needs SAO_DATA_DIR), or a .gltf/.glb/.obj file with a camera JSON beside 
 (SCENE.json: {\"eye\": [x,y,z], \"target\": [x,y,z], \"fov_y_degrees\": 60, \"near\": 0.1,
 \"far\": 100}). Each variant is a sample count (from --presets and --samples) with a falloff;
 all are compared with one truth per scene at the same radius. MAE, RMSE and SSIM are of the
-visibility (1 = unoccluded) over the pixels that show a surface.
+visibility (1 = unoccluded) over the pixels that show a surface; bias is the mean of SAO −
+truth there (negative: SAO is darker). Edge MAE is the MAE over those of them within 2 pixels
+of a depth edge (a step of more than 5 % of the nearer depth between neighbours, or surface
+against background); n/a (CSV: empty, JSON: null) when no pixel is near one.
 
 Exit codes: 0 done and every variant within --max-mae, 1 a variant's MAE is over
 --max-mae (each named on stderr), 2 an error (usage, or a scene or file at fault).")]
@@ -90,6 +93,12 @@ pub struct CompareRow {
     pub rmse: f64,
     /// Structural similarity.
     pub ssim: f64,
+    /// Mean of SAO − truth (negative: SAO darker).
+    pub bias: f64,
+    /// MAE over the compared pixels near a depth edge; `None` when there are none.
+    pub edge_mae: Option<f64>,
+    /// Compared pixels near a depth edge.
+    pub edge_pixels: usize,
 }
 
 struct Variant {
@@ -194,6 +203,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
         let tracer = Tracer::new(&scene);
         let view = camera.view(a.size.width, a.size.height)?;
         let frame = sao_scene::render(&tracer, &view);
+        let edges = quality::near_depth_edges(&frame.linear_depth, frame.width, frame.height)?;
         let truth_settings = TruthSettings {
             radius,
             rays: a.rays,
@@ -217,6 +227,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             let m = measure(&mut engine, &depth, &view.projection, 3)?;
             let visibility = engine.compute(&depth, &view.projection)?;
             let cmp = quality::compare(visibility, &truth)?;
+            let near_edge = quality::edge_metrics(visibility, &truth, &edges)?;
             rows.push(CompareRow {
                 scene: name.clone(),
                 variant: v.name.clone(),
@@ -226,10 +237,22 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
                 mae: cmp.metrics.mae,
                 rmse: cmp.metrics.rmse,
                 ssim: cmp.metrics.ssim,
+                bias: cmp.metrics.bias,
+                edge_mae: near_edge.mae,
+                edge_pixels: near_edge.pixels,
             });
         }
     }
-    let mut t = Table::new(&["scene", "variant", ">ms", ">MAE", ">RMSE", ">SSIM"]);
+    let mut t = Table::new(&[
+        "scene",
+        "variant",
+        ">ms",
+        ">MAE",
+        ">RMSE",
+        ">SSIM",
+        ">bias",
+        ">edge MAE",
+    ]);
     for r in &rows {
         t.row(vec![
             r.scene.clone(),
@@ -238,6 +261,8 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             format!("{:.4}", r.mae),
             format!("{:.4}", r.rmse),
             format!("{:.3}", r.ssim),
+            format!("{:+.4}", r.bias),
+            r.edge_mae.map_or("n/a".into(), |e| format!("{e:.4}")),
         ]);
     }
     let stdout = std::io::stdout();
@@ -246,11 +271,14 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
     out.flush()?;
     if let Some(path) = &a.csv {
         sao_scene::formats::write_atomic(path, |w| {
-            writeln!(w, "scene,variant,samples,falloff,ms,mae,rmse,ssim")?;
+            writeln!(
+                w,
+                "scene,variant,samples,falloff,ms,mae,rmse,ssim,bias,edge_mae,edge_pixels"
+            )?;
             for r in &rows {
                 writeln!(
                     w,
-                    "{},{},{},{},{:.4},{:.6},{:.6},{:.6}",
+                    "{},{},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{}",
                     csv_field(&r.scene),
                     csv_field(&r.variant),
                     r.samples,
@@ -258,7 +286,11 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
                     r.ms,
                     r.mae,
                     r.rmse,
-                    r.ssim
+                    r.ssim,
+                    r.bias,
+                    // Empty, not 0: no pixel near an edge has no error.
+                    r.edge_mae.map_or(String::new(), |e| format!("{e:.6}")),
+                    r.edge_pixels
                 )?;
             }
             Ok(())

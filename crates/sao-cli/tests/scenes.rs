@@ -202,7 +202,7 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.starts_with("| scene"), "{text}");
-    for col in ["variant", "ms", "MAE", "RMSE", "SSIM"] {
+    for col in ["variant", "ms", "MAE", "RMSE", "SSIM", "bias", "edge MAE"] {
         assert!(text.lines().next().unwrap().contains(col), "{text}");
     }
     // 3 sample counts × 2 falloffs.
@@ -214,7 +214,7 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     let csv = std::fs::read_to_string(s.join("c.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
     assert!(
-        csv.starts_with("scene,variant,samples,falloff,ms,mae,rmse,ssim\n"),
+        csv.starts_with("scene,variant,samples,falloff,ms,mae,rmse,ssim,bias,edge_mae,edge_pixels\n"),
         "{csv}"
     );
     let json: serde_json::Value =
@@ -225,17 +225,21 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     // against 48x27 truth with 32 rays. The tolerance, ±1e-5 (0.02 %), leaves room only for
     // libm rounding in the truth's ray directions; a 3 % change of intensity moves pc/b by
     // 2e-4.
+    // Bias and near-edge MAE are pinned the same way (variant, samples, MAE, bias, edge MAE).
     let pinned = [
-        ("console/b", 6, 0.047113),
-        ("console/c", 6, 0.053463),
-        ("pc/b", 11, 0.053753),
-        ("pc/c", 11, 0.059502),
-        ("16/b", 16, 0.054895),
-        ("16/c", 16, 0.056685),
+        ("console/b", 6, 0.047113, 0.027856, 0.065980),
+        ("console/c", 6, 0.053463, 0.003921, 0.073730),
+        ("pc/b", 11, 0.053753, 0.021574, 0.075948),
+        ("pc/c", 11, 0.059502, -0.003886, 0.082698),
+        ("16/b", 16, 0.054895, 0.019245, 0.077479),
+        ("16/c", 16, 0.056685, -0.001775, 0.078324),
     ];
     assert_eq!(rows.len(), pinned.len());
     let csv_rows: Vec<&str> = csv.lines().skip(1).collect();
-    for ((r, (variant, samples, mae)), csv_row) in rows.iter().zip(pinned).zip(csv_rows) {
+    let table: Vec<&str> = text.lines().filter(|l| l.starts_with("| builtin")).collect();
+    for (((r, (variant, samples, mae, bias, edge_mae)), csv_row), line) in
+        rows.iter().zip(pinned).zip(csv_rows).zip(table)
+    {
         assert_eq!(
             (r["scene"].as_str(), r["variant"].as_str()),
             (Some("builtin"), Some(variant))
@@ -253,7 +257,77 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
         let cells: Vec<&str> = csv_row.split(',').collect();
         assert_eq!(cells[1], variant);
         assert_eq!(cells[5], format!("{got:.6}"), "{variant}");
+        // Bias is signed and no larger than the MAE; the near-edge MAE is over the same
+        // pixels for every variant (the frame is the same), a part of the compared ones.
+        let (got_bias, got_edge) = (r["bias"].as_f64().unwrap(), r["edge_mae"].as_f64().unwrap());
+        assert!(
+            (got_bias - bias).abs() <= 1e-5 && (got_edge - edge_mae).abs() <= 1e-5,
+            "{variant}: bias {got_bias}, edge MAE {got_edge} moved from the pinned {bias}, {edge_mae}"
+        );
+        assert!(got_bias.abs() <= got && got_edge <= 1.0, "{variant}: {r}");
+        assert_eq!(r["edge_pixels"], 562, "{variant}: {r}");
+        assert_eq!(
+            cells[8..],
+            [format!("{got_bias:.6}"), format!("{got_edge:.6}"), "562".into()]
+        );
+        let shown: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        assert_eq!(
+            shown[6..],
+            [format!("{got_bias:+.4}"), format!("{got_edge:.4}")],
+            "{variant}: {line}"
+        );
     }
+}
+
+#[test]
+fn compare_without_depth_edges_reports_no_edge_mae() {
+    // A floor filling the view, seen straight down: one depth everywhere, no edge, so the
+    // near-edge MAE is absent (n/a, empty, null), never 0.
+    let s = setup("compare-no-edges");
+    std::fs::write(
+        s.join("floor.obj"),
+        "v -100 -100 0\nv 100 -100 0\nv 100 100 0\nv -100 100 0\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        s.join("floor.json"),
+        r#"{"eye": [0, 0, 2], "target": [0, 0, 0], "fov_y_degrees": 60}"#,
+    )
+    .unwrap();
+    let out = s
+        .sao(&[
+            "compare",
+            "floor.obj",
+            "--size",
+            "32x18",
+            "--rays",
+            "8",
+            "--csv",
+            "f.csv",
+            "--json",
+            "f.json",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("| floor"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert_eq!(
+        row.trim_matches('|').split('|').map(str::trim).last(),
+        Some("n/a"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(s.join("f.csv")).unwrap();
+    assert!(csv.lines().nth(1).unwrap().ends_with(",,0"), "{csv}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.join("f.json")).unwrap()).unwrap();
+    assert_eq!(json[0]["edge_mae"], serde_json::Value::Null, "{json}");
+    assert_eq!(json[0]["edge_pixels"], 0, "{json}");
+    assert!(json[0]["bias"].as_f64().is_some(), "{json}");
 }
 
 #[test]
