@@ -317,7 +317,7 @@ fn compare_without_depth_edges_reports_no_edge_mae() {
         .find(|l| l.starts_with("| floor"))
         .unwrap_or_else(|| panic!("{text}"));
     assert_eq!(
-        row.trim_matches('|').split('|').map(str::trim).last(),
+        row.trim_matches('|').split('|').map(str::trim).next_back(),
         Some("n/a"),
         "{text}"
     );
