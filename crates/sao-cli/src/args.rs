@@ -235,6 +235,16 @@ pub struct SettingsArgs {
 }
 
 impl SettingsArgs {
+    /// The preset these flags run: its name (default "pc"), or "custom" when `--samples`
+    /// gives another count than the preset's (the preset sets nothing else).
+    pub fn preset_name(&self) -> &'static str {
+        let preset = self.preset.unwrap_or(PresetArg::Pc);
+        match self.samples {
+            Some(n) if n != preset.preset().samples() => "custom",
+            _ => preset.name(),
+        }
+    }
+
     /// The settings these flags describe, validated; invalid values are usage errors.
     pub fn settings(&self) -> anyhow::Result<sao::Settings> {
         let mut s = sao::Settings::from_preset(self.preset.map_or(sao::Preset::Pc, PresetArg::preset));
@@ -403,6 +413,21 @@ mod tests {
             (3, 1, 0.5, -50.0)
         );
         assert_eq!((s.guard_band, s.use_mip, s.quad_filter), (8, false, false));
+    }
+
+    #[test]
+    fn preset_names() {
+        let name = |args: &[&str]| {
+            let mut all = vec!["t"];
+            all.extend_from_slice(args);
+            T::try_parse_from(all).unwrap().s.preset_name()
+        };
+        assert_eq!(name(&[]), "pc");
+        assert_eq!(name(&["--preset", "console"]), "console");
+        assert_eq!(name(&["--preset", "console", "--samples", "6"]), "console");
+        assert_eq!(name(&["--preset", "console", "--samples", "7"]), "custom");
+        assert_eq!(name(&["--samples", "16"]), "custom");
+        assert_eq!(name(&["--samples", "11", "--falloff", "c"]), "pc");
     }
 
     #[test]

@@ -2,8 +2,9 @@
 //!
 //! The scene is ray-cast once per size (not timed); then, per radius and backend, one
 //! warm-up frame (which also allocates) and N timed frames. Medians are reported, and the
-//! worst frame, since in real time the worst case is what matters. The criterion benches in
-//! `crates/sao/benches/` time each pass alone on seeded inputs.
+//! worst frame, since in real time the worst case is what matters. The SAO settings flags are
+//! those of `sao ao` (default `pc`), the radius excepted: it comes from `--radii`. The
+//! criterion benches in `crates/sao/benches/` time each pass alone on seeded inputs.
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -11,13 +12,15 @@ use std::process::ExitCode;
 use clap::Args;
 use serde::Serialize;
 
-use crate::args::{List, Size};
+use crate::args::{List, SettingsArgs, Size};
 use crate::backend::{Backend, Engine, Factory};
 use crate::output::{median, Table};
 use crate::{scenes, usage};
 
 /// `sao bench`.
 #[derive(Debug, Clone, Args)]
+// The radius is `--radii`'s; `--radius` stays a (hidden) flag only to be refused by name.
+#[command(mut_arg("radius", |a| a.hide(true)))]
 pub struct BenchArgs {
     /// Frame sizes, WxH, comma-separated.
     #[arg(
@@ -32,15 +35,15 @@ pub struct BenchArgs {
     /// Backends to time, comma-separated (auto, cpu, gpu).
     #[arg(long, value_name = "NAME,...", default_value = "auto")]
     pub backend: List<Backend>,
-    /// Read every tap from full resolution (AlchemyAO-style), to see what the pyramid buys.
-    #[arg(long)]
-    pub no_mip: bool,
     /// Timed frames per configuration, after one warm-up frame.
     #[arg(long, value_name = "N", default_value_t = 10)]
     pub frames: u32,
     /// Print a JSON array instead of the Markdown table.
     #[arg(long)]
     pub json: bool,
+    /// What runs (`--no-mip` shows what the pyramid buys).
+    #[command(flatten)]
+    pub settings: SettingsArgs,
 }
 
 /// One row of the results; the JSON field names are part of the interface.
@@ -52,8 +55,17 @@ pub struct BenchRow {
     pub radius: f32,
     /// The backend that ran.
     pub backend: String,
+    /// The preset ("console", "pc", "high", "future"), or "custom" when `--samples` changed
+    /// its count.
+    pub preset: String,
     /// Taps per pixel.
     pub samples: u32,
+    /// Falloff kernel, "a".."d".
+    pub falloff: String,
+    /// Blur taps on each side (0: no blur).
+    pub blur_radius: u32,
+    /// Whether taps read the depth pyramid's mips (false under `--no-mip`).
+    pub mip: bool,
     /// Median of pass 1, ms.
     pub csz_ms: f64,
     /// Median of pass 2, ms.
@@ -117,8 +129,13 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|&b| Factory::new(b))
         .collect::<anyhow::Result<Vec<Factory>>>()?;
-    let mut base = sao::Settings::pc();
-    base.use_mip = !a.no_mip;
+    if let Some(r) = a.settings.radius {
+        return Err(usage(format!(
+            "sao bench takes its radii from --radii, not --radius (got --radius {r})"
+        )));
+    }
+    let base = a.settings.settings()?;
+    let preset = a.settings.preset_name();
     let mut rows = Vec::new();
     for &size in a.sizes.iter() {
         let (frame, view) = scenes::builtin_frame(size)?;
@@ -135,7 +152,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
                     size: size.to_string(),
                     radius,
                     backend: engine.backend().name().to_string(),
+                    preset: preset.to_string(),
                     samples: settings.samples,
+                    falloff: falloff_name(settings.falloff).to_string(),
+                    blur_radius: settings.blur_radius,
+                    mip: settings.use_mip,
                     csz_ms: m[0],
                     pyramid_ms: m[1],
                     ao_ms: m[2],
@@ -155,16 +176,46 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         writeln!(out)?;
     } else {
         table(&rows).write(&mut out)?;
+        writeln!(out, "\nsettings: {}", describe(preset, &base))?;
         let devices: Vec<String> = factories.iter().map(Factory::describe).collect();
         writeln!(
             out,
-            "\nmedian of {} frames after a warm-up; worst = the slowest frame's total; GPU totals are submit to done, its passes timestamps; {}",
+            "median of {} frames after a warm-up; worst = the slowest frame's total; GPU totals are submit to done, its passes timestamps; {}",
             a.frames,
             devices.join("; ")
         )?;
     }
     out.flush()?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The falloff's name as `--falloff` spells it.
+fn falloff_name(f: sao::Falloff) -> &'static str {
+    match f {
+        sao::Falloff::A => "a",
+        sao::Falloff::B => "b",
+        sao::Falloff::C => "c",
+        sao::Falloff::D => "d",
+    }
+}
+
+/// The line under the table saying what ran (all but the radius, which is a column).
+fn describe(preset: &str, s: &sao::Settings) -> String {
+    let on = |b: bool| if b { "on" } else { "off" };
+    format!(
+        "preset {preset}, {} samples, falloff {}, bias {} m, intensity {}, blur radius {} stride {} sharpness {}, key far {} m, guard band {} px, mips {}, quad filter {}",
+        s.samples,
+        falloff_name(s.falloff),
+        s.bias,
+        s.intensity,
+        s.blur_radius,
+        s.blur_stride,
+        s.sharpness,
+        -s.key_far_z,
+        s.guard_band,
+        on(s.use_mip),
+        on(s.quad_filter)
+    )
 }
 
 /// The Markdown table of `sao bench`.
@@ -205,7 +256,7 @@ pub fn table(rows: &[BenchRow]) -> Table {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
+    use clap::{CommandFactory, Parser};
 
     #[derive(Debug, Parser)]
     struct T {
@@ -225,9 +276,10 @@ mod tests {
         assert_eq!(a.sizes.len(), 5);
         assert_eq!(*a.radii, [0.15, 1.0, 4.0]);
         assert_eq!(
-            (&*a.backend, a.frames, a.json, a.no_mip),
+            (&*a.backend, a.frames, a.json, a.settings.no_mip),
             (&[Backend::Auto][..], 10, false, false)
         );
+        assert_eq!(a.settings.settings().unwrap(), sao::Settings::pc());
         let a = parse(&[
             "--sizes",
             "64x32,32x16",
@@ -243,10 +295,73 @@ mod tests {
         .unwrap();
         assert_eq!(a.sizes[1].to_string(), "32x16");
         assert_eq!(*a.backend, [Backend::Cpu, Backend::Gpu]);
-        assert!(a.no_mip && a.json && a.frames == 3);
+        assert!(a.settings.no_mip && a.json && a.frames == 3);
+        // The settings flags of `sao ao`.
+        let a = parse(&[
+            "--preset",
+            "console",
+            "--falloff",
+            "c",
+            "--bias",
+            "0.02",
+            "--intensity",
+            "2",
+            "--blur-radius",
+            "0",
+            "--blur-stride",
+            "1",
+            "--sharpness",
+            "0.5",
+            "--key-far",
+            "50",
+            "--guard-band",
+            "4",
+            "--no-quad-filter",
+        ])
+        .unwrap();
+        let s = a.settings.settings().unwrap();
+        assert_eq!(
+            (a.settings.preset_name(), s.samples, s.falloff),
+            ("console", 6, sao::Falloff::C)
+        );
+        assert_eq!(
+            (
+                s.bias,
+                s.intensity,
+                s.blur_radius,
+                s.blur_stride,
+                s.sharpness,
+                s.key_far_z
+            ),
+            (0.02, 2.0, 0, 1, 0.5, -50.0)
+        );
+        assert_eq!((s.guard_band, s.quad_filter, s.use_mip), (4, false, true));
+        assert_eq!(
+            parse(&["--samples", "16"]).unwrap().settings.preset_name(),
+            "custom"
+        );
+        // `--radius` parses (to be refused by name in `run`) but is not in the help.
+        assert_eq!(parse(&["--radius", "2"]).unwrap().settings.radius, Some(2.0));
+        let mut help = Vec::new();
+        T::command().write_long_help(&mut help).unwrap();
+        let help = String::from_utf8(help).unwrap();
+        assert!(help.contains("--preset") && help.contains("--radii"), "{help}");
+        assert!(!help.contains("--radius"), "{help}");
+        assert!(parse(&["--preset", "ultra"]).is_err());
+        assert!(parse(&["--falloff", "e"]).is_err());
         assert!(parse(&["--sizes", "64"]).is_err());
         assert!(parse(&["--radii", "x"]).is_err());
         assert!(parse(&["--backend", "npu"]).is_err());
+    }
+
+    #[test]
+    fn the_settings_line_names_every_setting() {
+        let mut s = sao::Settings::console();
+        s.use_mip = false;
+        assert_eq!(
+            describe("console", &s),
+            "preset console, 6 samples, falloff b, bias 0.012 m, intensity 1, blur radius 4 stride 2 sharpness 1, key far 300 m, guard band 0 px, mips off, quad filter on"
+        );
     }
 
     #[test]
@@ -255,7 +370,11 @@ mod tests {
             size: "64x32".into(),
             radius: 1.0,
             backend: "cpu".into(),
+            preset: "pc".into(),
             samples: 11,
+            falloff: "b".into(),
+            blur_radius: 4,
+            mip: true,
             csz_ms: 0.1,
             pyramid_ms: 0.1,
             ao_ms: 1.0,
@@ -271,7 +390,11 @@ mod tests {
             "size",
             "radius",
             "backend",
+            "preset",
             "samples",
+            "falloff",
+            "blur_radius",
+            "mip",
             "csz_ms",
             "pyramid_ms",
             "ao_ms",

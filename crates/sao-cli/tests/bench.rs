@@ -128,3 +128,113 @@ fn broken_pipe_exits_quietly() {
     assert!(status.success(), "{status}: {err}");
     assert_eq!(err, "");
 }
+
+#[test]
+fn bench_takes_the_settings_flags() {
+    let s = setup("bench-settings");
+    let out = s
+        .sao(&[
+            "bench", "--sizes", "32x16", "--radii", "1", "--frames", "1", "--preset", "console", "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &v[0];
+    assert_eq!(
+        (
+            &r["preset"],
+            &r["samples"],
+            &r["falloff"],
+            &r["blur_radius"],
+            &r["mip"]
+        ),
+        (&"console".into(), &6.into(), &"b".into(), &4.into(), &true.into()),
+        "{v}"
+    );
+    // The table's samples column and the settings line say the same.
+    let out = s
+        .sao(&[
+            "bench",
+            "--sizes",
+            "32x16",
+            "--radii",
+            "1",
+            "--frames",
+            "1",
+            "--preset",
+            "console",
+            "--falloff",
+            "c",
+            "--blur-radius",
+            "0",
+            "--no-mip",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let cells: Vec<&str> = text
+        .lines()
+        .nth(2)
+        .unwrap()
+        .trim_matches('|')
+        .split('|')
+        .map(str::trim)
+        .collect();
+    assert_eq!(cells[..4], ["32x16", "1", "cpu", "6"], "{text}");
+    assert!(
+        text.contains("\nsettings: preset console, 6 samples, falloff c, ")
+            && text.contains("blur radius 0 ")
+            && text.contains("mips off"),
+        "{text}"
+    );
+    // --samples alone runs a custom count.
+    let out = s
+        .sao(&[
+            "bench",
+            "--sizes",
+            "32x16",
+            "--radii",
+            "1",
+            "--frames",
+            "1",
+            "--samples",
+            "16",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (&v[0]["preset"], &v[0]["samples"]),
+        (&"custom".into(), &16.into()),
+        "{v}"
+    );
+}
+
+#[test]
+fn bad_settings_flags_are_usage_errors() {
+    let s = setup("bench-bad-settings");
+    for (args, want) in [
+        (
+            &["--preset", "ultra"][..],
+            "invalid value 'ultra' for '--preset <NAME>'",
+        ),
+        (&["--samples", "0"], "samples must be in 1..=99, got 0"),
+        (&["--blur-radius", "9"], "blur_radius must be in 0..=6, got 9"),
+        (&["--bias", "-1"], "bias"),
+        (
+            &["--radius", "2"],
+            "sao bench takes its radii from --radii, not --radius (got --radius 2)",
+        ),
+        (&["--radii=-1"], "radius must be > 0"),
+    ] {
+        let mut all = vec!["bench", "--sizes", "32x16", "--frames", "1"];
+        all.extend_from_slice(args);
+        let out = s.sao(&all).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(want), "{args:?}: {}", stderr(&out));
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
