@@ -43,7 +43,7 @@ pub const QUAD_FILTER_MAX_DZ: f32 = 0.02;
 pub const HASH_MULTIPLIER: u32 = 0x976F_C894;
 
 /// Taylor coefficients of sin on [−π/4, π/4] used for the per-pixel rotation
-/// (`sao::obscurance::cos_sin_turns`): a³, a⁵, a⁷, a⁹ terms.
+/// (`sao::pixel::obscurance::cos_sin_turns`): a³, a⁵, a⁷, a⁹ terms.
 pub const ROTATION_SIN_COEFFICIENTS: [f32; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0];
 
 /// Taylor coefficients of cos on [−π/4, π/4] used for the per-pixel rotation: a², a⁴, a⁶, a⁸

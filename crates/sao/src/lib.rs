@@ -40,6 +40,7 @@ mod isa;
 mod kernels;
 pub mod key;
 pub mod obscurance;
+mod pixel;
 pub mod pyramid;
 mod settings;
 pub mod uniforms;

@@ -1,0 +1,244 @@
+//! The fast path: the CSZ, pyramid, obscurance and blur passes over 8 or 16 pixels at a time.
+//!
+//! Each kernel is written once over fixed-size lane arrays (`[f32; L]`) with exactly the
+//! operations, in exactly the order, of the scalar reference path ([`crate::csz::csz_value`]
+//! and the per-pixel functions of [`crate::pixel`], which [`crate::obscurance`] and
+//! [`crate::blur`] run for every pixel), and is compiled three times: plain, with AVX2 (L = 8)
+//! and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]; an [`Isa`] value is proof of
+//! detection). The compiler turns the lane loops into vector instructions; where it does not
+//! do that well (the taps' gathers, and on AVX-512 CSZ, the pyramid rows, the obscurance
+//! block set-up, the taps and the blur rows) [`avx2`] and [`avx512`] write the same
+//! operations with intrinsics. Nothing reassociates floating-point operations, and
+//! multiply-adds are fused exactly where the reference fuses them (`mul_add`), so every path
+//! gives the reference's bits, which the tests check. Where the pyramid's rotated-grid rule
+//! holds, the AVX-512 and lane taps compute a deeper texel's source pixel from it
+//! ([`crate::pixel::pyramid::SOURCE_OFFSETS`]) instead of reading [`ZPyramid::sources`],
+//! which is then not built ([`needs_sources`]). Pixels a block cannot cover (image edges, odd
+//! tails) go through the scalar functions themselves.
+//!
+//! A file per pass and instruction set:
+//!
+//! - this file: `dispatch!`, which makes a pass's entry `*_fast(isa, …)` from its lane kernel
+//!   (the `#[target_feature]` wrappers and the match on the [`Isa`]), the kernel flavours
+//!   `K`, [`needs_sources`], what the lane kernels and the intrinsics share ([`Levels`] and
+//!   [`TapLanes`] for the taps, [`BlurOutput`] and the blur rows' chunk), and
+//!   `falloff_factors!`, the falloff kernels on vectors of either instruction set;
+//! - [`csz`], [`pyramid`], [`obscurance`], [`blur`]: each pass's lane kernels, generic over
+//!   the lane count L and the flavour K, and its entries (re-exported here);
+//! - [`avx2`]: the AVX2 intrinsics (the obscurance taps and store, the blur block, the 8-bit
+//!   packing);
+//! - [`avx512`]: the AVX-512 intrinsics, one file per pass.
+//!
+//! Imports flow one way: the passes call the entries; the lane kernels call the intrinsics;
+//! both take the shared types from this file and call down to [`crate::pixel`] (the scalar
+//! formulas and edge fallbacks they share with the reference path) and to the key, uniforms
+//! and constants, never up to a pass module.
+//!
+//! The only `unsafe` of the crate is here: calling a `#[target_feature]` function after
+//! detecting the feature, and the intrinsics' loads, stores and gathers, whose bounds the
+//! kernels establish.
+
+// Lane loops index several lane arrays in step by design.
+#![allow(clippy::needless_range_loop)]
+
+use crate::constants::{MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, Z_LEVELS};
+use crate::isa::{Isa, IsaKind};
+use crate::key::pack_visibility;
+use crate::pixel::pyramid::ZPyramid;
+
+/// Whether the kernels of `isa` read [`ZPyramid::sources`] for this pyramid (its size): the
+/// lane, AVX2 and AVX-512 taps only where the rotated-grid rule does not hold; the scalar
+/// reference follows [`ZPyramid::source_pixel`] down the levels.
+pub(crate) fn needs_sources(isa: Isa, zs: &ZPyramid) -> bool {
+    isa.kind() != IsaKind::Reference && !zs.sources_follow_the_rule()
+}
+
+/// Kernel flavours, the `K` parameter of the lane kernels.
+const PORTABLE: u8 = 0;
+const AVX2: u8 = 1;
+const AVX512: u8 = 2;
+
+// What the lane kernels and the intrinsics share: the taps' per-level tables and per-block
+// lanes, the blur's output type and the horizontal blur's row chunk.
+
+/// Per-level tables a tap needs, as lane-friendly arrays (8 entries, levels 0..=5 used).
+struct Levels {
+    offset: [u32; 8],
+    width: [i32; 8],
+    /// The last column and row, `width − 1` and `height − 1`: the clamp's bounds.
+    last_x: [i32; 8],
+    last_y: [i32; 8],
+    /// `last_x | last_y << 16`, the clamp's bounds as 16-bit halves.
+    last_xy: [i32; 8],
+    /// `1 | width << 16`: (1, width) as 16-bit halves, for a multiply-add of (x, y).
+    row_steps: [i32; 8],
+    /// Every side below 2¹⁵, so that texel coordinates and widths fit in i16.
+    narrow: bool,
+    /// The pyramid's sources follow the rotated-grid rule ([`ZPyramid::sources_follow_the_rule`]).
+    rule: bool,
+    /// Every side at most 2¹⁴ (tap coordinates within ±2¹⁴ of a pixel fit in i16), and `rule`.
+    packable: bool,
+    sources_base: u32,
+}
+
+impl Levels {
+    fn new(zs: &ZPyramid) -> Levels {
+        let mut l = Levels {
+            offset: [0; 8],
+            width: [1; 8],
+            last_x: [0; 8],
+            last_y: [0; 8],
+            last_xy: [0; 8],
+            row_steps: [1 | 1 << 16; 8],
+            narrow: false,
+            rule: zs.sources_follow_the_rule(),
+            packable: false,
+            sources_base: zs.offset(1) as u32,
+        };
+        for m in 0..Z_LEVELS {
+            l.offset[m] = zs.offset(m) as u32;
+            let (w, h) = zs.size(m);
+            l.width[m] = w as i32;
+            l.last_x[m] = w as i32 - 1;
+            l.last_y[m] = h as i32 - 1;
+            l.last_xy[m] = l.last_x[m] | l.last_y[m] << 16;
+            l.row_steps[m] = 1 | (w as i32) << 16;
+        }
+        let (w, h) = zs.size(0);
+        l.narrow = w < 1 << 15 && h < 1 << 15;
+        l.packable = w <= 1 << 14 && h <= 1 << 14 && l.rule;
+        l
+    }
+}
+
+/// What the tap loop needs of L pixels of one row (x = `x`..`x + L`).
+struct TapLanes<const L: usize> {
+    x: i32,
+    y: i32,
+    /// disk·cos φ and disk·sin φ: the pixel's rotation scaled by its disk radius.
+    disk_cos: [f32; L],
+    disk_sin: [f32; L],
+    disk: [f32; L],
+    c: [[f32; L]; 3],
+    n: [[f32; L]; 3],
+}
+
+/// What a blur pass stores: 8-bit (pass 4) or f32 (pass 5).
+pub trait BlurOutput: Copy + bytemuck::Pod {
+    /// True for `u8` (stored as `pack_visibility`), false for `f32` (stored as is).
+    const PACKED: bool;
+    /// The stored form of a blurred visibility.
+    fn from_visibility(v: f32) -> Self;
+}
+
+impl BlurOutput for u8 {
+    const PACKED: bool = true;
+    #[inline(always)]
+    fn from_visibility(v: f32) -> u8 {
+        pack_visibility(v)
+    }
+}
+
+impl BlurOutput for f32 {
+    const PACKED: bool = false;
+    #[inline(always)]
+    fn from_visibility(v: f32) -> f32 {
+        v
+    }
+}
+
+/// Pixels of a row the horizontal blurs convert to f32 at a time, and the most its taps add
+/// to a chunk (both sides).
+const ROW_CHUNK: usize = 256;
+const ROW_REACH: usize = 2 * MAX_BLUR_RADIUS as usize * MAX_BLUR_STRIDE as usize;
+
+/// Defines `$name(isa, args…)`, which runs the lane kernel `$kernel::<L, K>(args…)` compiled
+/// for `isa`: 8 lanes for the baseline and AVX2, 16 for AVX-512. With `<O>` after the names,
+/// both are generic over the blur's output type `O` as well (`BlurOutput` must be in scope
+/// where it is used, as it is in [`blur`]).
+macro_rules! dispatch {
+    ($(#[$doc:meta])* $name:ident => $kernel:ident($($arg:ident: $ty:ty),*)) => {
+        dispatch!(@ $(#[$doc])* $name [] => $kernel($($arg: $ty),*));
+    };
+    ($(#[$doc:meta])* $name:ident<O> => $kernel:ident($($arg:ident: $ty:ty),*)) => {
+        dispatch!(@ $(#[$doc])* $name [O: BlurOutput] => $kernel($($arg: $ty),*));
+    };
+    (@ $(#[$doc:meta])* $name:ident [$($g:ident: $bound:ident)?] => $kernel:ident($($arg:ident: $ty:ty),*)) => {
+        $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
+        pub fn $name<$($g: $bound)?>(isa: $crate::isa::Isa, $($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2,fma")]
+            #[allow(clippy::too_many_arguments)]
+            fn avx2<$($g: $bound)?>($($arg: $ty),*) {
+                $kernel::<8, { $crate::kernels::AVX2 } $(, $g)?>($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+            #[allow(clippy::too_many_arguments)]
+            fn avx512<$($g: $bound)?>($($arg: $ty),*) {
+                $kernel::<16, { $crate::kernels::AVX512 } $(, $g)?>($($arg),*)
+            }
+            match isa.kind() {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: an `Isa` of kind AVX2 exists only where detection found AVX2 and
+                // FMA (its field is private; `Isa::new` checks).
+                $crate::isa::IsaKind::Avx2 => unsafe { avx2($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: likewise, an AVX-512 `Isa` exists only where detection found it.
+                $crate::isa::IsaKind::Avx512 => unsafe { avx512($($arg),*) },
+                _ => $kernel::<8, { $crate::kernels::PORTABLE } $(, $g)?>($($arg),*),
+            }
+        }
+    };
+}
+
+/// [`crate::pixel::obscurance::falloff_kernel`]'s two factors for falloff `$f` on a vector of
+/// lanes, in the same operations and order, written once for both instruction sets: the
+/// set's add, sub, mul, div, max and splat, and `$inside(vv)`, 1 where vv < r² and 0
+/// elsewhere. `max(x, 0)` gives 0 for NaN on both, as `f32::max(x, 0.0)` does.
+#[cfg(target_arch = "x86_64")]
+macro_rules! falloff_factors {
+    (
+        $f:expr,
+        ($vv:expr, $vn_b:expr),
+        ($r2:expr, $inv_r2:expr, $eps:expr, $zero:expr, $one:expr),
+        [$add:ident, $sub:ident, $mul:ident, $div:ident, $max:ident, $splat:ident],
+        $inside:expr
+    ) => {{
+        use $crate::constants::{FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE};
+        let (vv, vn_b) = ($vv, $vn_b);
+        match $f {
+            0 => {
+                let term = $max($div(vn_b, $add($eps, vv)), $zero);
+                ($mul($mul($inside(vv), term), $r2), $splat(FALLOFF_A_SCALE))
+            }
+            1 => {
+                let g = $max($sub($r2, vv), $zero);
+                ($mul($mul(g, g), g), $max($div(vn_b, $add($eps, vv)), $zero))
+            }
+            2 => {
+                let g = $max($sub($one, $mul(vv, $inv_r2)), $zero);
+                ($mul($splat(FALLOFF_C_SCALE), g), $max(vn_b, $zero))
+            }
+            _ => ($mul($splat(FALLOFF_D_SCALE), $inside(vv)), $max(vn_b, $zero)),
+        }
+    }};
+}
+
+// The two macros above are in scope in the modules below.
+
+mod blur;
+mod csz;
+mod obscurance;
+mod pyramid;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+
+pub(crate) use blur::{blur_row_fast, blur_rows_v_fast, pack_row_fast};
+pub(crate) use csz::csz_row_fast;
+pub(crate) use obscurance::obscurance_quad_row_fast;
+pub(crate) use pyramid::downsample_row_fast;

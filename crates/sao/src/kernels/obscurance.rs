@@ -1,0 +1,293 @@
+//! The obscurance pass's lane kernels (DESIGN.md §3.3): one quad row in blocks of L pixels
+//! by two rows, each pixel with the operations of [`crate::pixel::obscurance`]'s
+//! `quad_visibility` lane-wise (positions, fine derivatives, normals, disk, rotation, taps,
+//! quad filter) and its store; the row's tail and the pixels near the image's edges go
+//! through the scalar functions themselves; [`super::avx2`] takes the taps and the store,
+//! [`super::avx512`] the whole block.
+
+use crate::constants::{BACKGROUND_Z, KEY_MAX, MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ};
+use crate::key::{pack_key, pack_visibility};
+use crate::pixel::obscurance::{
+    cos_sin_turns, falloff_kernel, mip_level, quads_from, rotation_turns, store_pixel, tap_dots, tap_offset,
+    SpiralTap,
+};
+use crate::pixel::pyramid::{source_by_rule, ZPyramid};
+use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
+
+use super::{Levels, TapLanes};
+
+#[cfg(target_arch = "x86_64")]
+use super::{avx2, avx512, AVX2, AVX512};
+
+/// Σ falloff over the taps, per lane: [`crate::pixel::obscurance::pixel_visibility`]'s loop.
+#[inline(always)]
+fn tap_sums<const L: usize, const FALLOFF: u32>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    levels: &Levels,
+    p: &TapLanes<L>,
+) -> [f32; L] {
+    let use_mip = u.flags & FLAG_USE_MIP != 0;
+    let all = zs.all_levels();
+    let sources = zs.sources();
+    let mut sum = [0.0f32; L];
+    for t in taps {
+        for l in 0..L {
+            let (dc, ds) = (p.disk_cos[l], p.disk_sin[l]);
+            let px = p.x + l as i32 + tap_offset(t.x * dc - t.y * ds);
+            let py = p.y + tap_offset(t.y * dc + t.x * ds);
+            let ss_r = t.alpha * p.disk[l];
+            let m = if use_mip { mip_level(ss_r) } else { 0 };
+            let lw = levels.width[m];
+            let mx = (px >> m).clamp(0, levels.last_x[m]);
+            let my = (py >> m).clamp(0, levels.last_y[m]);
+            let idx = levels.offset[m] as usize + (my * lw + mx) as usize;
+            let zq = all[idx];
+            let (sx, sy) = if m == 0 {
+                (mx, my)
+            } else if levels.rule {
+                source_by_rule(m, mx, my)
+            } else {
+                let packed = sources[idx - levels.sources_base as usize];
+                ((packed & 0xFFFF) as i32, (packed >> 16) as i32)
+            };
+            let c = [p.c[0][l], p.c[1][l], p.c[2][l]];
+            let v = u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, zq, c);
+            let (vv, vn_b) = tap_dots(u, v, [p.n[0][l], p.n[1][l], p.n[2][l]]);
+            let (a, b) = falloff_kernel::<FALLOFF>(u, vv, vn_b);
+            sum[l] = a.mul_add(b, sum[l]);
+        }
+    }
+    sum
+}
+
+/// Visibility of the 2·L pixels (xb..xb+L) × (y0, y0+1), after the quad filter.
+/// Requires xb even, xb + L ≤ width and y0 + 1 < height.
+#[inline(always)]
+fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    levels: &Levels,
+    xb: usize,
+    y0: usize,
+) -> [[f32; L]; 2] {
+    let w = u.width();
+    let ortho = u.is_orthographic();
+    let z0 = zs.level(0);
+
+    // Positions of the quad rows' pixel centres.
+    let mut z = [[0.0f32; L]; 2];
+    let mut c = [[[0.0f32; L]; 3]; 2];
+    for r in 0..2 {
+        let row = &z0[(y0 + r) * w + xb..][..L];
+        let sy = (y0 + r) as f32 + 0.5;
+        for l in 0..L {
+            let q = u.position((xb + l) as f32 + 0.5, sy, row[l]);
+            z[r][l] = row[l];
+            for k in 0..3 {
+                c[r][k][l] = q[k];
+            }
+        }
+    }
+    // Fine derivatives within each quad, and the normals.
+    let mut dx = [[[0.0f32; L]; 3]; 2];
+    let mut dy = [[0.0f32; L]; 3];
+    for k in 0..3 {
+        for l in 0..L {
+            dy[k][l] = c[1][k][l] - c[0][k][l];
+            for r in 0..2 {
+                dx[r][k][l] = c[r][k][l | 1] - c[r][k][l & !1];
+            }
+        }
+    }
+    let mut a = [[1.0f32; L]; 2];
+    for r in 0..2 {
+        let y = (y0 + r) as u32;
+        if z[r].iter().all(|&z| z <= BACKGROUND_Z) {
+            // All background (sky): the taps' sums would be replaced by 1 anyway.
+            continue;
+        }
+        // Normal n = normalize(cross(dy, dx)).
+        let mut n = [[0.0f32; L]; 3];
+        let mut disk = [0.0f32; L];
+        let mut disk_cos = [0.0f32; L];
+        let mut disk_sin = [0.0f32; L];
+        let k_disk = -u.proj_scale * u.radius;
+        let ortho_disk = u.proj_scale * u.radius;
+        for l in 0..L {
+            let (ay, by, cy) = (dy[0][l], dy[1][l], dy[2][l]);
+            let (ax, bx, cx) = (dx[r][0][l], dx[r][1][l], dx[r][2][l]);
+            let n0 = by * cx - cy * bx;
+            let n1 = cy * ax - ay * cx;
+            let n2 = ay * bx - by * ax;
+            let len = (n0 * n0 + n1 * n1 + n2 * n2).sqrt();
+            let ok = len > 0.0;
+            n[0][l] = if ok { n0 / len } else { 0.0 };
+            n[1][l] = if ok { n1 / len } else { 0.0 };
+            n[2][l] = if ok { n2 / len } else { 1.0 };
+            disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] }.min(MAX_DISK_RADIUS);
+            let (cp, sp) = cos_sin_turns(rotation_turns((xb + l) as u32, y));
+            disk_cos[l] = disk[l] * cp;
+            disk_sin[l] = disk[l] * sp;
+        }
+        let lanes = TapLanes::<L> {
+            x: xb as i32,
+            y: y as i32,
+            disk_cos,
+            disk_sin,
+            disk,
+            c: c[r],
+            n,
+        };
+        // (AVX-512 blocks take `avx512::quad_rows_avx512` instead of this function.)
+        let sum = match K {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: K = AVX2 is only instantiated inside the AVX2 wrapper of `dispatch!`,
+            // which runs only where the features were detected; L = 8 there.
+            AVX2 => unsafe {
+                if levels.rule {
+                    avx2::tap_sums_avx2::<L, FALLOFF, true>(u, taps, zs, levels, &lanes)
+                } else {
+                    avx2::tap_sums_avx2::<L, FALLOFF, false>(u, taps, zs, levels, &lanes)
+                }
+            },
+            _ => tap_sums::<L, FALLOFF>(u, taps, zs, levels, &lanes),
+        };
+        for l in 0..L {
+            let visible = (1.0f32 - sum[l] * u.obscurance_scale).max(0.0);
+            a[r][l] = if z[r][l] <= BACKGROUND_Z { 1.0 } else { visible };
+        }
+    }
+    if u.flags & FLAG_QUAD_FILTER != 0 {
+        for r in 0..2 {
+            let mut filtered = a[r];
+            for l in 0..L {
+                let (l0, l1) = (l & !1, l | 1);
+                let da = a[r][l1] - a[r][l0];
+                let step = if l & 1 == 0 { da * -0.5 } else { da * 0.5 };
+                if dx[r][2][l].abs() < QUAD_FILTER_MAX_DZ {
+                    filtered[l] = a[r][l] - step;
+                }
+            }
+            a[r] = filtered;
+        }
+        for l in 0..L {
+            if dy[2][l].abs() < QUAD_FILTER_MAX_DZ {
+                let da = a[1][l] - a[0][l];
+                a[0][l] -= da * -0.5;
+                a[1][l] -= da * 0.5;
+            }
+        }
+    }
+    for r in 0..2 {
+        for l in 0..L {
+            if z[r][l] <= BACKGROUND_Z {
+                a[r][l] = 1.0;
+            }
+        }
+    }
+    a
+}
+
+/// One quad row (two image rows) of raw obscurance into `vis`/`key` (the rows' slices).
+#[inline(always)]
+fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    y0: usize,
+    (begin, end): (usize, usize),
+    vis: &mut [u8],
+    key: &mut [u16],
+) {
+    let (w, h) = (u.width(), u.height());
+    let g = u.guard_band as usize;
+    let (x_lo, x_hi, y_lo, y_hi) = (g, w - g, g, h - g);
+    let rows = vis.len() / w;
+    let z0 = zs.level(0);
+    let levels = Levels::new(zs);
+    let start = x_lo & !1;
+    if rows != 2 {
+        // The last, single row: the scalar quads, once.
+        if begin <= start {
+            quads_from(u, taps, zs, y0, start, vis, key);
+        }
+        return;
+    }
+    let mut x0 = start.max(begin);
+    while x0 + L <= w && x0 < x_hi && x0 < end {
+        let a = match K {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected, L = 16);
+            // the block lies inside the image (x0 + L ≤ w, y0 + 1 < h).
+            AVX512 => unsafe { avx512::quad_rows_avx512::<L, FALLOFF>(u, taps, zs, &levels, x0, y0) },
+            _ => quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0),
+        };
+        let inside = x0 >= x_lo && x0 + L <= x_hi && y0 >= y_lo && y0 + 2 <= y_hi;
+        for (dy, row) in a.iter().enumerate() {
+            if inside {
+                // The whole block is interior: store lane-wise (background keeps 255/65535).
+                let at = dy * w + x0;
+                let zs_row: &[f32; L] = z0[(y0 + dy) * w + x0..][..L].try_into().expect("L depths");
+                let vis_row: &mut [u8; L] = (&mut vis[at..at + L]).try_into().expect("L values");
+                let key_row: &mut [u16; L] = (&mut key[at..at + L]).try_into().expect("L keys");
+                #[cfg(target_arch = "x86_64")]
+                if K == AVX512 {
+                    // SAFETY: as above; the rows hold L values each.
+                    unsafe { avx512::store_block_avx512::<L>(row, zs_row, u.key_far_z, vis_row, key_row) };
+                    continue;
+                } else if K == AVX2 {
+                    // SAFETY: K = AVX2 only inside the AVX2 wrapper (features detected, L = 8).
+                    unsafe { avx2::store_block_avx2::<L>(row, zs_row, u.key_far_z, vis_row, key_row) };
+                    continue;
+                }
+                for l in 0..L {
+                    let background = zs_row[l] <= BACKGROUND_Z;
+                    let (v, k) = (pack_visibility(row[l]), pack_key(zs_row[l], u.key_far_z));
+                    vis_row[l] = if background { 255 } else { v };
+                    key_row[l] = if background { KEY_MAX } else { k };
+                }
+            } else {
+                for (l, &al) in row.iter().enumerate() {
+                    store_pixel(u, zs, y0, (x0 + l, dy), al, vis, key);
+                }
+            }
+        }
+        x0 += L;
+    }
+    if x0 < end {
+        // Blocks stopped short of the strip's end: the scalar tail finishes the row.
+        quads_from(u, taps, zs, y0, x0, vis, key);
+    }
+}
+
+#[inline(always)]
+fn obscurance_rows<const L: usize, const K: u8>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    y0: usize,
+    strip: (usize, usize),
+    vis: &mut [u8],
+    key: &mut [u16],
+) {
+    match u.falloff {
+        0 => obscurance_quad_row::<L, K, 0>(u, taps, zs, y0, strip, vis, key),
+        1 => obscurance_quad_row::<L, K, 1>(u, taps, zs, y0, strip, vis, key),
+        2 => obscurance_quad_row::<L, K, 2>(u, taps, zs, y0, strip, vis, key),
+        _ => obscurance_quad_row::<L, K, 3>(u, taps, zs, y0, strip, vis, key),
+    }
+}
+
+dispatch! {
+    /// Raw obscurance of the blocks of one quad row (rows `y0` and `y0 + 1`, whose slices
+    /// `vis` and `key` are, already filled with the background values) that start in
+    /// `strip` = [begin, end) (begin on the 16-pixel block grid from the interior's first
+    /// even column), with the kernels of `isa`; the strip where the blocks stop short of its
+    /// end also does the row's scalar tail.
+    obscurance_quad_row_fast => obscurance_rows(
+        u: &SaoUniforms, taps: &[SpiralTap], zs: &ZPyramid, y0: usize, strip: (usize, usize), vis: &mut [u8], key: &mut [u16]
+    )
+}
