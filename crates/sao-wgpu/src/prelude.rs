@@ -19,7 +19,7 @@ use sao::{DepthFormat, Falloff, SaoUniforms};
 
 pub use sao::constants::TURN_TO_RADIANS;
 
-/// Coefficients of the rotation's cos/sin polynomial (`sao::obscurance::cos_sin_turns`),
+/// Coefficients of the rotation's cos/sin polynomial (`sao::pixel::obscurance::cos_sin_turns`),
 /// named for the WGSL prelude: (name, value), from [`ROTATION_SIN_COEFFICIENTS`] and
 /// [`ROTATION_COS_COEFFICIENTS`].
 pub fn cos_sin_coefficients() -> [(&'static str, f32); 8] {

@@ -37,7 +37,7 @@ fn unpack_visibility(v: u32) -> f32 {
 }
 
 // The blurred visibility of pixel p along `axis` ((1, 0) or (0, 1)), before rounding, in the
-// core's arrangement of DESIGN's sums (sao::blur::blur_pixel): the edge test on the integer
+// core's arrangement of DESIGN's sums (sao::pixel::blur::blur_pixel): the edge test on the integer
 // keys, `blur_edge_per_key·|K_r − K|`, and the 8-bit values summed as integers with one
 // division: Σ w·v / ((Σ w + BLUR_WEIGHT_EPSILON)·255).
 fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
@@ -57,7 +57,7 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
         let t = clamp(p + axis * (r * stride), vec2<i32>(0), last);
         let tap = load_texel(t);
         // Fused as the CPU's: 1 − edge·|ΔK| and the weighted sum.
-        // The centre weighs g[0] alone (sao::blur::tap_weight), the others 0.3 + g[|r|].
+        // The centre weighs g[0] alone (sao::pixel::blur::tap_weight), the others 0.3 + g[|r|].
         let g = select(BLUR_WEIGHT_FLOOR + gauss[abs(r)], gauss[0], r == 0);
         let weight = g * max(fma(-edge, abs(f32(tap.key) - key_c), 1.0), 0.0);
         sum = fma(weight, f32(tap.visibility), sum);

@@ -99,7 +99,7 @@ fn normal_from_derivatives(dy: vec3<f32>, dx: vec3<f32>) -> vec3<f32> {
 }
 
 // clamp(⌊log2(ssR)⌋ − LOG_MAX_OFFSET, 0, MAX_MIP_LEVEL) with ⌊log2⌋ the float's exponent,
-// exactly as sao::obscurance::mip_level (0 below one pixel).
+// exactly as sao::pixel::obscurance::mip_level (0 below one pixel).
 fn mip_level(ss_r: f32) -> u32 {
     let exponent = i32((bitcast<u32>(ss_r) >> 23u) & 0xffu) - 127;
     return u32(clamp(exponent - LOG_MAX_OFFSET, 0i, i32(MAX_MIP_LEVEL)));
@@ -113,7 +113,7 @@ fn rotation_turns(x: u32, y: u32) -> u32 {
 }
 
 // (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn: the core's branch-free
-// polynomial (sao::obscurance::cos_sin_turns), not the GPU's sin/cos, so both sides agree
+// polynomial (sao::pixel::obscurance::cos_sin_turns), not the GPU's sin/cos, so both sides agree
 // to the bit. Quadrant from the top bits, offset in [−π/4, π/4), degree-8/9 Taylor terms
 // with sao::constants::ROTATION_{SIN,COS}_COEFFICIENTS from the prelude.
 fn cos_sin_turns(turns: u32) -> vec2<f32> {
@@ -133,7 +133,7 @@ fn cos_sin_turns(turns: u32) -> vec2<f32> {
 }
 
 // The falloff kernel with vv = v·v and vn_b = v·n − β as two factors whose product is the
-// term, fused into the sum (sao::obscurance::falloff_kernel).
+// term, fused into the sum (sao::pixel::obscurance::falloff_kernel).
 fn falloff(vv: f32, vn_b: f32) -> vec2<f32> {
     switch FALLOFF {
         case FALLOFF_A: {
@@ -155,7 +155,7 @@ fn falloff(vv: f32, vn_b: f32) -> vec2<f32> {
 }
 
 // A tap's pixel offset trunc(ssR·unit), toward zero, bounded to ±2²⁴ so that adding it to a
-// pixel coordinate cannot overflow (sao::obscurance::tap_offset).
+// pixel coordinate cannot overflow (sao::pixel::obscurance::tap_offset).
 fn tap_offset(offset: f32) -> i32 {
     return i32(clamp(offset, -MAX_DISK_RADIUS, MAX_DISK_RADIUS));
 }
@@ -188,7 +188,7 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         // a real surface point (the core crate's departure from DESIGN §3.3, documented in
         // sao::obscurance).
         let v = tap_vector(f32(tap.source.x) + 0.5, f32(tap.source.y) + 0.5, tap.z, c);
-        // sao::obscurance::tap_dots: fused chains from z inwards.
+        // sao::pixel::obscurance::tap_dots: fused chains from z inwards.
         let vv = fma(v.x, v.x, fma(v.y, v.y, v.z * v.z));
         let vn_b = fma(v.x, n.x, fma(v.y, n.y, fma(v.z, n.z, -u.bias)));
         let f = falloff(vv, vn_b);
