@@ -35,7 +35,7 @@ use sao::{Falloff, Sao, Settings};
 use sao_scene::ground_truth::{self, GroundTruth, TruthSettings};
 use sao_scene::metrics::{self, Metrics};
 use sao_scene::shared::{self, SharedScene};
-use sao_scene::{render, Camera, Frame, Scene, Tracer, View};
+use sao_scene::{quality, render, Camera, Frame, Scene, Tracer, View};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -167,35 +167,18 @@ impl Case {
     }
 }
 
-/// The same test as quality.rs's pending `near_depth_edges` (a 5 % relative step in linear
-/// depth or a surface/background step between 4-neighbours, dilated by 2 frame pixels),
-/// read at the truth's pixels.
-fn near_edges(frame: &Frame, truth: &GroundTruth) -> Vec<bool> {
-    let (w, h) = (frame.width as usize, frame.height as usize);
-    let z = &frame.linear_depth;
-    let surface = |z: f32| z.is_finite() && z > 0.0;
-    let step = |a: f32, b: f32| match (surface(a), surface(b)) {
-        (true, true) => (a - b).abs() > 0.05 * a.min(b),
-        (sa, sb) => sa != sb,
-    };
-    let at = |x: usize, y: usize| {
-        let i = y * w + x;
-        (x + 1 < w && step(z[i], z[i + 1]))
-            || (y + 1 < h && step(z[i], z[i + w]))
-            || (x > 0 && step(z[i], z[i - 1]))
-            || (y > 0 && step(z[i], z[i - w]))
-    };
+/// Per truth pixel: whether its frame pixel is near a depth edge ([`quality::near_depth_edges`]).
+fn near_edges(frame: &Frame, truth: &GroundTruth) -> Res<Vec<bool>> {
+    let near = quality::near_depth_edges(&frame.linear_depth, frame.width, frame.height)?;
+    let w = frame.width as usize;
     let mut out = Vec::with_capacity(truth.visibility.len());
     for j in 0..truth.height {
         for i in 0..truth.width {
             let (x, y) = truth.frame_pixel(i, j);
-            let (x, y) = (x as usize, y as usize);
-            let near = (y.saturating_sub(2)..=(y + 2).min(h - 1))
-                .any(|yy| (x.saturating_sub(2)..=(x + 2).min(w - 1)).any(|xx| at(xx, yy)));
-            out.push(near);
+            out.push(near[y as usize * w + x as usize]);
         }
     }
-    out
+    Ok(out)
 }
 
 /// A candidate's identity for the cache: falloff, samples and the bits of I, β, k.
@@ -666,7 +649,7 @@ fn load_case(source: Source, train: bool, o: &Options) -> Res<Case> {
     let idx = (0..truth.mask.len() as u32)
         .filter(|&i| truth.mask[i as usize])
         .collect();
-    let near_edge = near_edges(&frame, &truth);
+    let near_edge = near_edges(&frame, &truth)?;
     Ok(Case {
         source,
         train,
