@@ -113,8 +113,9 @@ fn rotation_turns(x: u32, y: u32) -> u32 {
 }
 
 // (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn: the core's branch-free
-// polynomial (sao::pixel::obscurance::cos_sin_turns), not the GPU's sin/cos, so both sides agree
-// to the bit. Quadrant from the top bits, offset in [−π/4, π/4), degree-8/9 Taylor terms
+// polynomial (sao::pixel::obscurance::cos_sin_turns), not the GPU's sin/cos, so both sides run
+// the same operations (bit-identical on lavapipe; the rotation test allows 3e-7, for GPUs
+// that fuse or round otherwise). Quadrant from the top bits, offset in [−π/4, π/4), degree-8/9 Taylor terms
 // with sao::constants::ROTATION_{SIN,COS}_COEFFICIENTS from the prelude.
 fn cos_sin_turns(turns: u32) -> vec2<f32> {
     let shifted = turns + (1u << 29u);
