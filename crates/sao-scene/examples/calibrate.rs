@@ -170,15 +170,7 @@ impl Case {
 /// Per truth pixel: whether its frame pixel is near a depth edge ([`quality::near_depth_edges`]).
 fn near_edges(frame: &Frame, truth: &GroundTruth) -> Res<Vec<bool>> {
     let near = quality::near_depth_edges(&frame.linear_depth, frame.width, frame.height)?;
-    let w = frame.width as usize;
-    let mut out = Vec::with_capacity(truth.visibility.len());
-    for j in 0..truth.height {
-        for i in 0..truth.width {
-            let (x, y) = truth.frame_pixel(i, j);
-            out.push(near[y as usize * w + x as usize]);
-        }
-    }
-    Ok(out)
+    Ok(truth.sample_frame(&near)?)
 }
 
 /// A candidate's identity for the cache: falloff, samples and the bits of I, β, k.

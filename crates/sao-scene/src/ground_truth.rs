@@ -123,9 +123,9 @@ impl GroundTruth {
         frame_pixel(self.stride, i, j)
     }
 
-    /// Picks the values of a full-frame image (e.g. SAO's visibility, `frame_width ×
-    /// frame_height`, row-major) at the truth grid's pixels.
-    pub fn sample_frame(&self, image: &[f32]) -> Result<Vec<f32>> {
+    /// Picks the values of a full-frame image (e.g. SAO's visibility or a per-pixel mask,
+    /// `frame_width × frame_height`, row-major) at the truth grid's pixels.
+    pub fn sample_frame<T: Copy>(&self, image: &[T]) -> Result<Vec<T>> {
         let (fw, fh) = (self.frame_width as usize, self.frame_height as usize);
         if image.len() != fw * fh {
             return Err(SceneError::Invalid(format!(

@@ -204,14 +204,12 @@ pub fn edge_metrics(sao_visibility: &[f32], truth: &GroundTruth, near_edge: &[bo
         )));
     }
     let sampled = truth.sample_frame(sao_visibility)?;
-    let mut mask = Vec::with_capacity(sampled.len());
-    for j in 0..truth.height {
-        for i in 0..truth.width {
-            let (x, y) = truth.frame_pixel(i, j);
-            let k = mask.len();
-            mask.push(truth.mask.get(k) == Some(&true) && near_edge[y as usize * fw + x as usize]);
-        }
-    }
+    let near = truth.sample_frame(near_edge)?;
+    let mask: Vec<bool> = near
+        .iter()
+        .enumerate()
+        .map(|(k, &n)| n && truth.mask.get(k) == Some(&true))
+        .collect();
     let pixels = mask.iter().filter(|&&m| m).count();
     let mae = match pixels {
         0 => None,
