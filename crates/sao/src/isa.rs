@@ -173,11 +173,13 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn detection_agrees_with_the_cpu_flags() {
+        // Linux only: elsewhere there is no /proc/cpuinfo to compare with.
+        let Ok(cpuinfo) = std::fs::read_to_string("/proc/cpuinfo") else {
+            return;
+        };
         let avx512 = ["avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"]
             .iter()
-            .all(|f| std::fs::read_to_string("/proc/cpuinfo").is_ok_and(|c| c.contains(f)));
-        if std::path::Path::new("/proc/cpuinfo").exists() {
-            assert_eq!(IsaKind::Avx512.is_available(), avx512);
-        }
+            .all(|f| cpuinfo.contains(f));
+        assert_eq!(IsaKind::Avx512.is_available(), avx512);
     }
 }

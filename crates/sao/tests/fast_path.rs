@@ -40,7 +40,7 @@ fn first_difference<T: PartialEq + std::fmt::Debug>(a: &[T], b: &[T], w: usize) 
         .map(|i| format!("({}, {}): {:?} vs {:?}", i % w, i / w, a[i], b[i]))
 }
 
-pub fn assert_all_paths_equal(
+fn assert_all_paths_equal(
     what: &str,
     depth: &[f32],
     w: usize,

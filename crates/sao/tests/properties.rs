@@ -3,6 +3,8 @@
 use proptest::prelude::*;
 use sao::{DepthFormat, DepthImage, Falloff, Isa, Projection, Sao, Settings};
 
+use crate::fast_path::frame;
+
 fn settings() -> impl Strategy<Value = Settings> {
     (
         0.01f32..8.0,
@@ -127,17 +129,9 @@ proptest! {
             })
             .collect();
         let format = [DepthFormat::Window, DepthFormat::Linear, DepthFormat::Distance][format];
-        let image = DepthImage::new(&data, w, h, format).unwrap();
-        let mut reference = Sao::new(s).unwrap();
-        reference.set_isa(Isa::REFERENCE);
-        reference.compute(&image, &p).unwrap();
-        let mut fast = Sao::new(s).unwrap();
-        fast.set_isa(Isa::detected());
-        fast.compute(&image, &p).unwrap();
-        prop_assert_eq!(fast.raw_visibility(), reference.raw_visibility());
-        prop_assert_eq!(fast.keys(), reference.keys());
-        prop_assert_eq!(fast.blurred_h(), reference.blurred_h());
-        prop_assert!(fast.visibility().iter().zip(reference.visibility()).all(|(a, b)| a.to_bits() == b.to_bits()));
-        prop_assert_eq!(fast.visibility_u8(), reference.visibility_u8());
+        // Every output, the pyramid included (fast_path's frame).
+        let reference = frame(Isa::REFERENCE, &data, w, h, format, &p, s);
+        let fast = frame(Isa::detected(), &data, w, h, format, &p, s);
+        prop_assert!(fast == reference, "the fastest kernels differ from the reference");
     }
 }
