@@ -140,6 +140,8 @@ pub enum PresetArg {
     High,
     /// 80 samples.
     Future,
+    /// 12 samples with the horizon estimator, fitted to ray-traced truth.
+    Accurate,
 }
 
 impl PresetArg {
@@ -150,6 +152,7 @@ impl PresetArg {
             PresetArg::Pc => sao::Preset::Pc,
             PresetArg::High => sao::Preset::High,
             PresetArg::Future => sao::Preset::Future,
+            PresetArg::Accurate => sao::Preset::Accurate,
         }
     }
 
@@ -160,6 +163,7 @@ impl PresetArg {
             PresetArg::Pc => "pc",
             PresetArg::High => "high",
             PresetArg::Future => "future",
+            PresetArg::Accurate => "accurate",
         }
     }
 }
@@ -193,7 +197,8 @@ impl FalloffArg {
 #[derive(Debug, Clone, Default, Args)]
 #[command(next_help_heading = "SAO settings")]
 pub struct SettingsArgs {
-    /// Quality preset: samples per pixel 6 (console), 11 (pc, default), 20 (high), 80 (future).
+    /// Quality preset: samples per pixel 6 (console), 11 (pc, default), 20 (high), 80 (future);
+    /// accurate: 12 samples on 2 slices with the horizon estimator, fitted to ray-traced truth.
     #[arg(long, value_enum, value_name = "NAME")]
     pub preset: Option<PresetArg>,
     /// World-space sampling radius r, metres (> 0). Default 1.

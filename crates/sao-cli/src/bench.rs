@@ -154,7 +154,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
                     backend: engine.backend().name().to_string(),
                     preset: preset.to_string(),
                     samples: settings.samples,
-                    falloff: falloff_name(settings.falloff).to_string(),
+                    falloff: falloff_name(&settings).to_string(),
                     blur_radius: settings.blur_radius,
                     mip: settings.use_mip,
                     csz_ms: m[0],
@@ -189,9 +189,12 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The falloff's name as `--falloff` spells it.
-fn falloff_name(f: sao::Falloff) -> &'static str {
-    match f {
+/// The falloff's name as `--falloff` spells it, or "horizon" for the horizon estimator.
+fn falloff_name(s: &sao::Settings) -> &'static str {
+    if s.estimator == sao::Estimator::Horizon {
+        return "horizon";
+    }
+    match s.falloff {
         sao::Falloff::A => "a",
         sao::Falloff::B => "b",
         sao::Falloff::C => "c",
@@ -205,7 +208,7 @@ fn describe(preset: &str, s: &sao::Settings) -> String {
     format!(
         "preset {preset}, {} samples, falloff {}, bias {} m, intensity {}, blur radius {} stride {} sharpness {}, key far {} m, guard band {} px, mips {}, quad filter {}",
         s.samples,
-        falloff_name(s.falloff),
+        falloff_name(s),
         s.bias,
         s.intensity,
         s.blur_radius,

@@ -24,7 +24,8 @@ use crate::usage;
 SCENE is \"builtin\", a scene of the shared data folder by name (sponza, van-gogh, cornell,
 bunny; needs SAO_DATA_DIR), or a .gltf/.glb/.obj file with a camera JSON beside it
 (SCENE.json: {\"eye\": [x,y,z], \"target\": [x,y,z], \"fov_y_degrees\": 60, \"near\": 0.1,
-\"far\": 100}). Each variant is a sample count (from --presets and --samples) with a falloff;
+\"far\": 100}). Each variant is a sample count (from --presets and --samples) with a falloff,
+or the accurate preset (its horizon estimator has no falloff);
 all are compared with one truth per scene at the same radius. MAE, RMSE and SSIM are of the
 visibility (1 = unoccluded) over the pixels that show a surface; bias is the mean of SAO −
 truth there (negative: SAO is darker). Edge MAE is the MAE over those of them within 2 pixels
@@ -37,7 +38,7 @@ pub struct CompareArgs {
     /// Scenes: "builtin", a shared scene name, or a .gltf/.glb/.obj file.
     #[arg(required = true, value_name = "SCENE")]
     pub scenes: Vec<String>,
-    /// Presets to compare, comma-separated (console, pc, high, future). Default pc, or none
+    /// Presets to compare, comma-separated (console, pc, high, future, accurate). Default pc, or none
     /// when --samples is given.
     #[arg(long, value_name = "NAME,...")]
     pub presets: Option<List<String>>,
@@ -103,38 +104,78 @@ pub struct CompareRow {
 
 struct Variant {
     name: String,
+    preset: sao::Preset,
     samples: u32,
-    falloff: FalloffArg,
+    /// `None` for the accurate preset, whose horizon estimator has no falloff kernel.
+    falloff: Option<FalloffArg>,
+}
+
+impl Variant {
+    fn settings(&self, radius: f32) -> sao::Settings {
+        let mut s = sao::Settings::from_preset(self.preset);
+        s.radius = radius;
+        s.samples = self.samples;
+        if let Some(f) = self.falloff {
+            s.falloff = f.falloff();
+        }
+        s
+    }
+
+    fn falloff_name(&self) -> String {
+        self.falloff
+            .map_or("horizon".into(), |f| format!("{f:?}").to_ascii_lowercase())
+    }
 }
 
 fn variants(a: &CompareArgs) -> anyhow::Result<Vec<Variant>> {
     use clap::ValueEnum;
-    let mut counts: Vec<(String, u32)> = Vec::new();
+    let mut counts: Vec<(String, sao::Preset, u32)> = Vec::new();
     let presets: Vec<String> = match (&a.presets, &a.samples) {
         (Some(p), _) => p.0.clone(),
         (None, Some(_)) => Vec::new(),
         (None, None) => vec!["pc".into()],
     };
     for p in presets {
-        let preset = PresetArg::from_str(&p, true)
-            .map_err(|_| usage(format!("unknown preset {p:?} (console, pc, high, future)")))?;
-        counts.push((preset.name().to_string(), preset.preset().samples()));
+        let preset = PresetArg::from_str(&p, true).map_err(|_| {
+            usage(format!(
+                "unknown preset {p:?} (console, pc, high, future, accurate)"
+            ))
+        })?;
+        counts.push((
+            preset.name().to_string(),
+            preset.preset(),
+            preset.preset().samples(),
+        ));
     }
     for &n in a.samples.iter().flat_map(|s| s.0.iter()) {
         if !(1..=99).contains(&n) {
             return Err(usage(format!("--samples must be in 1..=99, got {n}")));
         }
-        counts.push((n.to_string(), n));
+        counts.push((n.to_string(), sao::Preset::Custom { samples: n }, n));
+    }
+    let mut falloffs = Vec::new();
+    for f in a.falloffs.iter() {
+        let falloff = FalloffArg::from_str(f, true)
+            .map_err(|_| usage(format!("unknown falloff {f:?} (a, b, c, d)")))?;
+        falloffs.push((f.to_ascii_lowercase(), falloff));
     }
     let mut out = Vec::new();
-    for (name, samples) in counts {
-        for f in a.falloffs.iter() {
-            let falloff = FalloffArg::from_str(f, true)
-                .map_err(|_| usage(format!("unknown falloff {f:?} (a, b, c, d)")))?;
+    for (name, preset, samples) in counts {
+        if preset == sao::Preset::Accurate {
             out.push(Variant {
-                name: format!("{name}/{}", f.to_ascii_lowercase()),
+                name,
+                preset,
                 samples,
-                falloff,
+                falloff: None,
+            });
+            continue;
+        }
+        for (f, falloff) in &falloffs {
+            out.push(Variant {
+                name: format!("{name}/{f}"),
+                preset,
+                samples,
+                falloff: Some(*falloff),
             });
         }
     }
@@ -216,12 +257,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
         let truth = ground_truth::obscurance(&tracer, &view, &truth_settings, Some(&report))?;
         bar.finish_and_clear();
         for v in &variants {
-            let settings = sao::Settings {
-                radius,
-                samples: v.samples,
-                falloff: v.falloff.falloff(),
-                ..sao::Settings::pc()
-            };
+            let settings = v.settings(radius);
             let mut engine = factory.engine(settings)?;
             let depth = frame.depth_image();
             let m = measure(&mut engine, &depth, &view.projection, 3)?;
@@ -232,7 +268,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
                 scene: name.clone(),
                 variant: v.name.clone(),
                 samples: v.samples,
-                falloff: format!("{:?}", v.falloff).to_ascii_lowercase(),
+                falloff: v.falloff_name(),
                 ms: m[5],
                 mae: cmp.metrics.mae,
                 rmse: cmp.metrics.rmse,

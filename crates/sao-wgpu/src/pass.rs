@@ -604,8 +604,12 @@ impl SaoPass {
                 label: Some("sao.obscurance"),
                 timestamp_writes: ts.map(|ts| ts.compute(2)),
             });
-            p.obscurance
-                .record(&mut pass, self.settings.falloff, &t.obscurance_group, t.size);
+            p.obscurance.record(
+                &mut pass,
+                (self.settings.estimator, self.settings.falloff),
+                &t.obscurance_group,
+                t.size,
+            );
         }
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {

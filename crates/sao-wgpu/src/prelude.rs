@@ -8,10 +8,10 @@
 use std::mem::{offset_of, size_of};
 
 use sao::constants::{
-    BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR, EPSILON,
-    FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET,
-    MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES, QUAD_FILTER_MAX_DZ,
-    ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, WORKGROUP_SIZE,
+    ACOS_COEFFICIENTS, BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR,
+    EPSILON, FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE, HASH_MULTIPLIER, HORIZON_KERNEL, KEY_MAX,
+    LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES, MAX_SLICES,
+    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, WORKGROUP_SIZE,
 };
 use sao::obscurance::SpiralTap;
 use sao::uniforms::{FLAG_ORTHOGRAPHIC, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -69,7 +69,7 @@ impl FieldType {
 /// The fields of [`SaoUniforms`] in declaration order, with their Rust offsets. The WGSL
 /// struct is written from this table, and [`check_layouts`] proves that WGSL's layout rules
 /// place every field at the offset `#[repr(C)]` gives it.
-fn uniform_fields() -> [(&'static str, FieldType, usize); 22] {
+fn uniform_fields() -> [(&'static str, FieldType, usize); 26] {
     use FieldType::*;
     macro_rules! field {
         ($name:ident, $ty:expr) => {
@@ -97,6 +97,10 @@ fn uniform_fields() -> [(&'static str, FieldType, usize); 22] {
         field!(blur_stride, U32),
         field!(depth_format, U32),
         field!(blur_edge_per_key, F32),
+        field!(estimator, U32),
+        field!(arms, U32),
+        field!(horizon_fade_add, F32),
+        field!(horizon_neg_fade_mul, F32),
         field!(_pad, U32),
         // Sentinel: the struct's end, checked against its size.
         ("", F32, size_of::<SaoUniforms>()),
@@ -241,6 +245,18 @@ pub fn wgsl_prelude() -> String {
     }
     for (name, falloff) in ["A", "B", "C", "D"].iter().zip(Falloff::ALL) {
         line(format!("const FALLOFF_{name}: u32 = {}u;", falloff.index()));
+    }
+    line(format!("const HORIZON_KERNEL: u32 = {HORIZON_KERNEL}u;"));
+    line(format!("const MAX_SLICES: u32 = {MAX_SLICES}u;"));
+    line(format!(
+        "const PI: f32 = {}; // π",
+        wgsl_f32(std::f32::consts::PI)
+    ));
+    for (i, value) in ACOS_COEFFICIENTS.iter().enumerate() {
+        line(format!(
+            "const ACOS_A{i}: f32 = {}; // {value:e}",
+            wgsl_f32(*value)
+        ));
     }
     line("struct SaoUniforms {".into());
     for (name, ty, offset) in uniform_fields() {

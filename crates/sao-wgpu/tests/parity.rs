@@ -467,6 +467,42 @@ fn all_falloffs() {
 }
 
 #[test]
+fn horizon_estimator() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (96, 64);
+    for (name, p) in projections(w, h) {
+        let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        check(
+            &mut g,
+            &format!("accurate, {name}"),
+            &image,
+            &p,
+            &Settings::accurate(),
+        );
+    }
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    for (slices, steps) in [(1, 4), (3, 2), (4, 3)] {
+        let s = Settings {
+            slices,
+            samples: 2 * slices * steps,
+            horizon_falloff: 0.5,
+            horizon_reach: 1.3,
+            ..Settings::accurate()
+        };
+        check(
+            &mut g,
+            &format!("horizon, {slices} slices × {steps}"),
+            &image,
+            &p,
+            &s,
+        );
+    }
+}
+
+#[test]
 fn sample_counts() {
     let Some(mut g) = gpu() else { return };
     let (w, h) = (80, 56);

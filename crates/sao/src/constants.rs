@@ -54,6 +54,17 @@ pub const ROTATION_COS_COEFFICIENTS: [f32; 4] = [-0.5, 1.0 / 24.0, -1.0 / 720.0,
 /// of two, so exact).
 pub const TURN_TO_RADIANS: f32 = std::f32::consts::TAU / 4_294_967_296.0;
 
+/// Coefficients a0..a3 of acos(x) ≈ √(1 − x)·(a0 + a1·x + a2·x² + a3·x³) on [0, 1]
+/// (Abramowitz and Stegun 4.4.45, |error| ≤ 6.7e-5 rad): the horizon estimator's angles.
+pub const ACOS_COEFFICIENTS: [f32; 4] = [1.570_728_8, -0.212_114_4, 0.074_261, -0.018_729_3];
+
+/// The falloff index that the CPU kernels and the obscurance shader take for the horizon
+/// estimator, after falloffs A–D's 0..=3.
+pub const HORIZON_KERNEL: u32 = 4;
+
+/// Most slices of the horizon estimator (each is two arms of the tap star).
+pub const MAX_SLICES: u32 = 4;
+
 /// Largest supported sample count (the length of [`SPIRAL_TURNS`]).
 pub const MAX_SAMPLES: u32 = 99;
 

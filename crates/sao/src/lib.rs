@@ -50,7 +50,7 @@ pub use context::{compute, PassTimings, Sao};
 pub use depth::{DepthFormat, DepthImage};
 pub use error::{DepthError, Error, ProjectionError, SettingsError};
 pub use isa::{Isa, IsaKind};
-pub use settings::{Falloff, Preset, Settings};
+pub use settings::{Estimator, Falloff, Preset, Settings};
 pub use uniforms::SaoUniforms;
 
 /// The README's library example, compiled and run as a doctest.

@@ -1,6 +1,6 @@
 //! Settings and presets of SAO (DESIGN.md §4; the slides' "hard-coded constants").
 
-use crate::constants::{spiral_turns, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_SAMPLES};
+use crate::constants::{spiral_turns, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_SAMPLES, MAX_SLICES};
 use crate::error::SettingsError;
 
 /// The falloff kernel that weights each tap (the slides' "Falloff Kernel" A–D, DESIGN §3.3).
@@ -27,6 +27,26 @@ impl Falloff {
     }
 }
 
+/// What turns the taps into visibility.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Estimator {
+    /// SAO's estimate (the paper): `max(0, 1 − intensity·5/s·Σ falloff)` over the taps.
+    #[default]
+    Sum,
+    /// Cosine-weighted visibility from the highest horizon per arm of the tap star, by
+    /// GTAO's slice integral (`accurate`; see [`Settings::slices`]). Needs
+    /// `samples = 2·slices·K` and takes K spiral turns, which lays the spiral's taps on
+    /// `2·slices` straight arms of K taps each; falloff and bias are not used.
+    Horizon,
+}
+
+impl Estimator {
+    /// Index as the uniforms carry it (Sum = 0, Horizon = 1).
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+}
+
 /// Quality presets of the slides, by sample count. `Custom` takes any count in 1..=99.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Preset {
@@ -39,6 +59,9 @@ pub enum Preset {
     High,
     /// 80 samples: the slides' "future" budget, close to converged without a blur.
     Future,
+    /// 12 taps on 2 slices with the horizon estimator, fitted to ray-traced truth
+    /// ([`Settings::accurate`]).
+    Accurate,
     /// Any sample count in 1..=99.
     Custom {
         /// Taps per pixel.
@@ -54,6 +77,7 @@ impl Preset {
             Preset::Pc => 11,
             Preset::High => 20,
             Preset::Future => 80,
+            Preset::Accurate => 12,
             Preset::Custom { samples } => samples,
         }
     }
@@ -75,8 +99,21 @@ pub struct Settings {
     /// Spiral turns τ; `None` takes the minimum-discrepancy table entry for `samples`.
     /// When set, ≥ 1.
     pub spiral_turns: Option<u32>,
-    /// Falloff kernel. Default B.
+    /// Falloff kernel of [`Estimator::Sum`]. Default B.
     pub falloff: Falloff,
+    /// What turns the taps into visibility. Default [`Estimator::Sum`].
+    pub estimator: Estimator,
+    /// Slices of [`Estimator::Horizon`], 1..=4: the tap star has `2·slices` arms.
+    /// Default 2.
+    pub slices: u32,
+    /// Where [`Estimator::Horizon`]'s falloff starts, as a fraction of the radius in
+    /// [0, 1): a tap's horizon counts fully within `horizon_falloff·r` and fades linearly
+    /// to nothing at r. Default 0.6.
+    pub horizon_falloff: f32,
+    /// How far [`Estimator::Horizon`]'s taps reach, as a multiple of the radius, ≥ 1: the
+    /// tap disk is `horizon_reach·r`, so that the few taps of an arm still find the horizon
+    /// near r. Default 1.
+    pub horizon_reach: f32,
     /// Bilateral blur taps on each side of the centre, 0..=6 (0 disables both blurs). Default 4.
     pub blur_radius: u32,
     /// Pixels between blur taps, 1..=8. Default 2.
@@ -103,15 +140,20 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// The defaults with the sample count of `preset`.
+    /// The defaults with the sample count of `preset`; [`Preset::Accurate`] gives
+    /// [`Settings::accurate`].
     pub fn from_preset(preset: Preset) -> Settings {
-        Settings {
+        let s = Settings {
             radius: 1.0,
             bias: 0.012,
             intensity: 1.0,
             samples: preset.samples(),
             spiral_turns: None,
             falloff: Falloff::B,
+            estimator: Estimator::Sum,
+            slices: 2,
+            horizon_falloff: 0.6,
+            horizon_reach: 1.0,
             blur_radius: 4,
             blur_stride: 2,
             sharpness: 1.0,
@@ -119,7 +161,29 @@ impl Settings {
             guard_band: 0,
             quad_filter: true,
             use_mip: true,
+        };
+        match preset {
+            // Fitted on the built-in scene and Sponza (crates/sao-scene/examples/fit_accurate.rs,
+            // docs/QUALITY.md): the falloff wants a near-hard cut at r, the intensity makes
+            // up for the horizons that an arm's few taps and one depth layer miss, and the
+            // bias only has to hide taps that land on the pixel itself.
+            Preset::Accurate => Settings {
+                estimator: Estimator::Horizon,
+                slices: 2,
+                horizon_falloff: 0.95,
+                horizon_reach: 1.0,
+                intensity: 1.6,
+                bias: 0.0002,
+                ..s
+            },
+            _ => s,
         }
+    }
+
+    /// 12 taps on 2 slices with [`Estimator::Horizon`] ([`Preset::Accurate`]): the
+    /// constants fitted to ray-traced truth (docs/QUALITY.md).
+    pub fn accurate() -> Settings {
+        Settings::from_preset(Preset::Accurate)
     }
 
     /// 6 samples ([`Preset::Console`]).
@@ -142,10 +206,14 @@ impl Settings {
         Settings::from_preset(Preset::Future)
     }
 
-    /// Spiral turns in effect: the explicit value or the table's entry for `samples`.
+    /// Spiral turns in effect: the explicit value or the table's entry for `samples`; for
+    /// [`Estimator::Horizon`], `samples / (2·slices)`, the turns that make the star.
     ///
     /// Only meaningful for validated settings; returns 1 for an out-of-range sample count.
     pub fn effective_spiral_turns(&self) -> u32 {
+        if self.estimator == Estimator::Horizon {
+            return (self.samples / (2 * self.slices.max(1))).max(1);
+        }
         self.spiral_turns
             .or_else(|| spiral_turns(self.samples))
             .unwrap_or(1)
@@ -175,6 +243,33 @@ impl Settings {
         if let Some(turns) = self.spiral_turns {
             if turns == 0 {
                 return Err(bad("spiral_turns", ">= 1", turns));
+            }
+        }
+        if self.estimator == Estimator::Horizon {
+            if !(1..=MAX_SLICES).contains(&self.slices) {
+                return Err(bad("slices", "in 1..=4", self.slices));
+            }
+            if !self.samples.is_multiple_of(2 * self.slices) {
+                return Err(bad(
+                    "samples",
+                    "a multiple of 2·slices with the horizon estimator",
+                    self.samples,
+                ));
+            }
+            if let Some(turns) = self.spiral_turns {
+                if turns != self.effective_spiral_turns() {
+                    return Err(bad(
+                        "spiral_turns",
+                        "unset or samples / (2·slices) with the horizon estimator",
+                        turns,
+                    ));
+                }
+            }
+            if !(self.horizon_falloff >= 0.0 && self.horizon_falloff < 1.0) {
+                return Err(bad("horizon_falloff", "in [0, 1)", self.horizon_falloff));
+            }
+            if !(self.horizon_reach.is_finite() && self.horizon_reach >= 1.0) {
+                return Err(bad("horizon_reach", ">= 1 and finite", self.horizon_reach));
             }
         }
         if self.blur_radius > MAX_BLUR_RADIUS {

@@ -6,7 +6,7 @@ use bytemuck::{Pod, Zeroable};
 use crate::camera::{Projection, ProjectionKind};
 use crate::constants::{BLUR_EDGE_SCALE, MAX_DISK_RADIUS, TWO_SIGMA};
 use crate::depth::DepthFormat;
-use crate::settings::{Falloff, Settings};
+use crate::settings::{Estimator, Falloff, Settings};
 
 /// Bit of [`SaoUniforms::flags`]: the 2×2 quad filter is on.
 pub const FLAG_QUAD_FILTER: u32 = 1;
@@ -16,7 +16,7 @@ pub const FLAG_USE_MIP: u32 = 2;
 pub const FLAG_ORTHOGRAPHIC: u32 = 4;
 
 /// Everything a pass needs besides its images, as a `#[repr(C)]` block a GPU can take
-/// verbatim (16-byte multiple, 112 bytes).
+/// verbatim (16-byte multiple, 128 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct SaoUniforms {
@@ -32,7 +32,8 @@ pub struct SaoUniforms {
     pub flags: u32,
     /// `projScale = H·P[1][1]/2`, pixels per metre at z = −1.
     pub proj_scale: f32,
-    /// World-space radius r, metres.
+    /// World-space radius of the tap disk, metres: r, or `horizon_reach·r` for the horizon
+    /// estimator.
     pub radius: f32,
     /// r².
     pub radius_sq: f32,
@@ -40,7 +41,8 @@ pub struct SaoUniforms {
     pub inv_radius_sq: f32,
     /// Bias β, metres.
     pub bias: f32,
-    /// Multiplier of the tap sum: `intensity·5/s`, and `/r⁶` for falloff B.
+    /// Multiplier of the tap sum: `intensity·5/s`, and `/r⁶` for falloff B; the intensity
+    /// alone for the horizon estimator.
     pub obscurance_scale: f32,
     /// Camera-space z of key 1 (metres, < 0).
     pub key_far_z: f32,
@@ -61,11 +63,20 @@ pub struct SaoUniforms {
     /// The blur's edge test per step of the 16-bit key: `2000·sharpness/65535`, so that
     /// `2000·sharpness·|Δkey|` is `blur_edge_per_key·|ΔK|` on the integer keys.
     pub blur_edge_per_key: f32,
+    /// [`Estimator::index`]: 0 sums falloff terms, 1 integrates horizons.
+    pub estimator: u32,
+    /// Arms of the horizon estimator's tap star, `2·slices`.
+    pub arms: u32,
+    /// The horizon falloff `clamp(fade_add − |v|·fade_mul, 0, 1)`: `1/(1 − f)` for the
+    /// falloff start f.
+    pub horizon_fade_add: f32,
+    /// −fade_mul: `−1/(r·(1 − f))`.
+    pub horizon_neg_fade_mul: f32,
     /// Padding to a multiple of 16 bytes.
     pub _pad: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<SaoUniforms>() == 112);
+const _: () = assert!(std::mem::size_of::<SaoUniforms>() == 128);
 const _: () = assert!(std::mem::size_of::<SaoUniforms>().is_multiple_of(16));
 const _: () = assert!(std::mem::align_of::<SaoUniforms>() == 4);
 
@@ -81,10 +92,15 @@ impl SaoUniforms {
     ) -> SaoUniforms {
         let clip = projection.clip_constants();
         let r = settings.radius as f64;
+        let horizon = settings.estimator == Estimator::Horizon;
         let mut scale = settings.intensity as f64 * TWO_SIGMA as f64 / settings.samples as f64;
         if settings.falloff == Falloff::B {
             scale /= r.powi(6);
         }
+        if horizon {
+            scale = settings.intensity as f64;
+        }
+        let fade = 1.0 / (1.0 - settings.horizon_falloff as f64);
         let mut flags = 0;
         if settings.quad_filter {
             flags |= FLAG_QUAD_FILTER;
@@ -107,7 +123,11 @@ impl SaoUniforms {
             guard_band: settings.guard_band,
             flags,
             proj_scale: projection.proj_scale(height) as f32,
-            radius: settings.radius,
+            radius: if horizon {
+                (r * settings.horizon_reach as f64) as f32
+            } else {
+                settings.radius
+            },
             radius_sq: (r * r) as f32,
             inv_radius_sq: (1.0 / (r * r)) as f32,
             bias: settings.bias,
@@ -121,6 +141,10 @@ impl SaoUniforms {
             blur_stride: settings.blur_stride,
             depth_format: format.index(),
             blur_edge_per_key: (BLUR_EDGE_SCALE as f64 * settings.sharpness as f64 / 65535.0) as f32,
+            estimator: settings.estimator.index(),
+            arms: if horizon { 2 * settings.slices } else { 0 },
+            horizon_fade_add: fade as f32,
+            horizon_neg_fade_mul: (-fade / r) as f32,
             _pad: 0,
         }
     }
@@ -133,6 +157,11 @@ impl SaoUniforms {
     /// Height in pixels.
     pub fn height(&self) -> usize {
         self.size[1] as usize
+    }
+
+    /// True for the horizon estimator.
+    pub fn is_horizon(&self) -> bool {
+        self.estimator == Estimator::Horizon.index()
     }
 
     /// True for an orthographic projection.

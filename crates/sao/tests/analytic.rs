@@ -280,3 +280,90 @@ fn guard_band_is_one_and_background_keyed() {
     }
     assert!(inside_dark, "the interior is still computed");
 }
+
+/// Cosine-weighted visibility within r of a point on one of two perpendicular infinite planes,
+/// at distance d from the other: the rays that reach it within r are those whose component
+/// toward it exceeds c = d/r, and cosine-weighted directions are uniform on the unit disk, so
+/// the hidden fraction is the disk's segment beyond c over π.
+fn crease_truth(d: f64, r: f64) -> f64 {
+    let c = (d / r).min(1.0);
+    1.0 - (c.acos() - c * (1.0 - c * c).sqrt()) / std::f64::consts::PI
+}
+
+/// The horizon estimator alone (intensity 1, no blur, 10 taps per arm) on a floor meeting a
+/// wall, against [`crease_truth`]: within 0.06 on both planes from 5 cm to 1.2 m off the
+/// crease (measured: within 0.05).
+#[test]
+fn horizon_estimator_matches_the_crease_in_closed_form() {
+    const W: usize = 480;
+    const H: usize = 360;
+    let p = perspective(W, H);
+    let cam = Camera::look_at(DVec3::new(0.4, 1.6, 1.0), DVec3::new(0.0, 0.4, -3.0), p);
+    let wall = Shape::Plane {
+        point: DVec3::new(0.0, 0.0, -3.0),
+        normal: DVec3::Z,
+    };
+    let depth = render(&[floor(), wall], &cam, W, H);
+    let r = 1.0;
+    let sao = run(
+        &depth,
+        W,
+        H,
+        &p,
+        Settings {
+            radius: r as f32,
+            intensity: 1.0,
+            samples: 40,
+            blur_radius: 0,
+            ..Settings::accurate()
+        },
+    );
+    let v = sao.visibility();
+    // The mean over 7×7 pixels: the per-pixel rotation's two slices are noisy alone.
+    let mean_at = |world: DVec3| {
+        let (x, y) = cam.pixel_of(world, W, H);
+        let mut s = 0.0;
+        for dy in -3..=3i32 {
+            for dx in -3..=3i32 {
+                s += v[(y as i32 + dy) as usize * W + (x as i32 + dx) as usize];
+            }
+        }
+        (s / 49.0) as f64
+    };
+    for d in [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.2] {
+        let truth = crease_truth(d, r);
+        for (what, got) in [
+            ("floor", mean_at(DVec3::new(0.0, 0.0, -3.0 + d))),
+            ("wall", mean_at(DVec3::new(0.0, d, -3.0))),
+        ] {
+            assert!(
+                (got - truth).abs() < 0.06,
+                "{what} {d} m from the crease: {got:.3}, truth {truth:.3}"
+            );
+        }
+    }
+}
+
+#[test]
+fn horizon_estimator_leaves_planes_unoccluded_at_any_tilt() {
+    const W: usize = 640;
+    const H: usize = 360;
+    let p = perspective(W, H);
+    for eye in [
+        DVec3::new(0.0, 3.0, 3.0),
+        DVec3::new(0.0, 1.5, 5.0),
+        DVec3::new(0.7, 4.0, 1.0),
+    ] {
+        let cam = Camera::look_at(eye, DVec3::new(0.0, 0.0, -1.0), p);
+        let depth = render(&[floor()], &cam, W, H);
+        for slices in 1..=4 {
+            let s = Settings {
+                slices,
+                samples: 6 * slices,
+                ..Settings::accurate()
+            };
+            let min = interior_min(run(&depth, W, H, &p, s).visibility(), W, H, 8);
+            assert!(min >= UNOCCLUDED, "eye {eye} {slices} slices: min {min}");
+        }
+    }
+}

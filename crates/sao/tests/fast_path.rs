@@ -171,6 +171,53 @@ fn kernels_equal_the_reference_across_settings_and_projections() {
 }
 
 #[test]
+fn kernels_equal_the_reference_with_the_horizon_estimator() {
+    let (w, h) = (97, 66); // odd: partial blocks, a last single row
+    let projections = [
+        ("standard", perspective(w, h)),
+        (
+            "reversed",
+            Projection::perspective_reversed(1.0, 1.5, 0.1, 50.0).unwrap(),
+        ),
+        (
+            "ortho",
+            Projection::orthographic(5.0, 1.5, 0.1, 50.0, false).unwrap(),
+        ),
+    ];
+    for (name, p) in projections {
+        let depth = scene(w, h, p);
+        for slices in 1..=4u32 {
+            for steps in [1u32, 3, 5] {
+                let s = Settings {
+                    slices,
+                    samples: 2 * slices * steps,
+                    radius: 0.4 + 0.3 * steps as f32,
+                    horizon_falloff: 0.2 * slices as f32,
+                    horizon_reach: 1.0 + 0.1 * steps as f32,
+                    guard_band: steps % 3,
+                    use_mip: steps != 5,
+                    quad_filter: slices != 3,
+                    ..Settings::accurate()
+                };
+                assert_all_paths_equal(&format!("{name} {s:?}"), &depth, w, h, DepthFormat::Window, &p, s);
+            }
+        }
+    }
+    let p = Projection::perspective(1.2, 1.0, 0.05, 80.0).unwrap();
+    for (w, h, seed) in [(64, 64, 3u64), (33, 50, 11)] {
+        let mut rng = Rng(seed);
+        let depth: Vec<f32> = (0..w * h).map(|_| 0.5 + rng.next_f32() * 4.0).collect();
+        for format in [DepthFormat::Linear, DepthFormat::Distance] {
+            let s = Settings {
+                radius: 0.8,
+                ..Settings::accurate()
+            };
+            assert_all_paths_equal(&format!("random {w}x{h} {format:?}"), &depth, w, h, format, &p, s);
+        }
+    }
+}
+
+#[test]
 fn kernels_equal_the_reference_on_random_depth() {
     let p = Projection::perspective(1.2, 1.0, 0.05, 80.0).unwrap();
     for (w, h, seed) in [(64, 64, 1u64), (50, 33, 7), (17, 90, 99)] {

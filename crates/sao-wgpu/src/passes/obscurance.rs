@@ -4,9 +4,9 @@
 
 use std::mem::size_of;
 
-use sao::constants::MAX_SAMPLES;
+use sao::constants::{HORIZON_KERNEL, MAX_SAMPLES};
 use sao::obscurance::SpiralTap;
-use sao::{Falloff, SaoUniforms};
+use sao::{Estimator, Falloff, SaoUniforms};
 
 use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
 
@@ -20,7 +20,7 @@ pub(crate) const TAPS_BYTES: u64 = (MAX_SAMPLES as usize * size_of::<SpiralTap>(
 #[derive(Debug)]
 pub(crate) struct ObscurancePass {
     layout: wgpu::BindGroupLayout,
-    pipelines: [wgpu::ComputePipeline; 4],
+    pipelines: [wgpu::ComputePipeline; 5],
 }
 
 impl ObscurancePass {
@@ -39,22 +39,26 @@ impl ObscurancePass {
             ],
         });
         let module = shader(device, "sao.obscurance", SOURCE);
-        let pipelines = Falloff::ALL.map(|falloff| {
+        let kernels = [0, 1, 2, 3, HORIZON_KERNEL].map(|k| k as f64);
+        let pipelines = kernels.map(|kernel| {
             compute_pipeline(
                 device,
                 "sao.obscurance",
                 &layout,
                 &module,
                 "obscurance",
-                &[("FALLOFF", falloff.index() as f64)],
+                &[("FALLOFF", kernel)],
             )
         });
         ObscurancePass { layout, pipelines }
     }
 
-    /// The pipeline for one falloff kernel.
-    pub(crate) fn pipeline(&self, falloff: Falloff) -> &wgpu::ComputePipeline {
-        &self.pipelines[falloff.index() as usize]
+    /// The pipeline for one falloff kernel of the sum estimator, or the horizon estimator.
+    pub(crate) fn pipeline(&self, estimator: Estimator, falloff: Falloff) -> &wgpu::ComputePipeline {
+        match estimator {
+            Estimator::Sum => &self.pipelines[falloff.index() as usize],
+            Estimator::Horizon => &self.pipelines[HORIZON_KERNEL as usize],
+        }
     }
 
     pub(crate) fn bind_group(
@@ -82,11 +86,11 @@ impl ObscurancePass {
     pub(crate) fn record(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
-        falloff: Falloff,
+        (estimator, falloff): (Estimator, Falloff),
         bind_group: &wgpu::BindGroup,
         size: (u32, u32),
     ) {
-        pass.set_pipeline(self.pipeline(falloff));
+        pass.set_pipeline(self.pipeline(estimator, falloff));
         pass.set_bind_group(0, bind_group, &[]);
         pass.dispatch_workgroups(groups(size.0.div_ceil(2)), groups(size.1.div_ceil(2)), 1);
     }

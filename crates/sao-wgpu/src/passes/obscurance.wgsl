@@ -15,7 +15,8 @@
 // fetches cache-local, so the texture cache serves them better than any tile we could stage.
 //
 // The falloff kernel is an override constant (one pipeline per kernel), so the tap loop
-// carries no kernel switch.
+// carries no kernel switch; FALLOFF = HORIZON_KERNEL is the accurate preset's horizon
+// estimator (sao::pixel::horizon, followed operation for operation below).
 
 override FALLOFF: u32 = FALLOFF_B;
 
@@ -161,6 +162,74 @@ fn tap_offset(offset: f32) -> i32 {
     return i32(clamp(offset, -MAX_DISK_RADIUS, MAX_DISK_RADIUS));
 }
 
+// acos(x) to within 7e-5 rad: Abramowitz and Stegun 4.4.45 (sao::pixel::horizon::acos_poly).
+fn acos_poly(x: f32) -> f32 {
+    let ax = abs(x);
+    let p = fma(ax, fma(ax, fma(ax, ACOS_A3, ACOS_A2), ACOS_A1), ACOS_A0);
+    let r = sqrt(max(1.0 - ax, 0.0)) * p;
+    return select(r, PI - r, x < 0.0);
+}
+
+// A slice's frame: |projected normal|, cos γ, sin γ (sao::pixel::horizon::slice_frame).
+struct SliceFrame {
+    len: f32,
+    cos: f32,
+    sin: f32,
+}
+
+fn slice_frame(n: vec3<f32>, view: vec3<f32>, dir: vec2<f32>) -> SliceFrame {
+    var sign = -1.0;
+    if (u.flags & FLAG_ORTHOGRAPHIC) != 0u {
+        sign = 1.0;
+    }
+    let d = vec2<f32>(dir.x * u.proj_info.x * sign, dir.y * u.proj_info.y * sign);
+    var ax = d.y * view.z;
+    var ay = -(d.x * view.z);
+    var az = d.x * view.y - d.y * view.x;
+    let alen = sqrt(fma(ax, ax, fma(ay, ay, az * az)));
+    ax = ax / alen;
+    ay = ay / alen;
+    az = az / alen;
+    let na = fma(n.x, ax, fma(n.y, ay, n.z * az));
+    let p = vec3<f32>(n.x - ax * na, n.y - ay * na, n.z - az * na);
+    let len = sqrt(fma(p.x, p.x, fma(p.y, p.y, p.z * p.z)));
+    let pv = fma(p.x, view.x, fma(p.y, view.y, p.z * view.z));
+    var cos_g = 1.0;
+    if len > 0.0 {
+        cos_g = min(max(pv / len, 0.0), 1.0);
+    }
+    let dv = fma(d.x, view.x, d.y * view.y);
+    let side = fma(d.x, p.x, d.y * p.y) - dv * pv;
+    let s = sqrt(max(1.0 - cos_g * cos_g, 0.0));
+    return SliceFrame(len, cos_g, select(s, -s, side < 0.0));
+}
+
+// One side's arc (cos γ + 2h·sin γ − cos(2h − γ))/4 (sao::pixel::horizon::arc).
+fn arc(f: SliceFrame, h: f32, cos_2h_g: f32) -> f32 {
+    return (fma(2.0 * h, f.sin, f.cos) - cos_2h_g) * 0.25;
+}
+
+// A slice's (visible, open) integrals (sao::pixel::horizon::slice_integrals).
+fn slice_integrals(f: SliceFrame, first: f32, second: f32) -> vec2<f32> {
+    let s1 = min(first / f.len, 1.0);
+    let s0 = min(second / f.len, 1.0);
+    let a1 = acos_poly(s1);
+    let a0 = acos_poly(s0);
+    var gamma = acos_poly(f.cos);
+    if f.sin < 0.0 {
+        gamma = -gamma;
+    }
+    let c1 = fma(2.0 * s1, s1, -1.0);
+    let c0 = fma(2.0 * s0, s0, -1.0);
+    let t1 = (2.0 * s1) * sqrt(max(1.0 - s1 * s1, 0.0));
+    let t0 = (2.0 * s0) * sqrt(max(1.0 - s0 * s0, 0.0));
+    let cos_first = fma(f.cos, c1, -(f.sin * t1));
+    let cos_second = fma(f.cos, c0, f.sin * t0);
+    let visible = f.len * (arc(f, gamma - a0, cos_second) + arc(f, gamma + a1, cos_first));
+    let open = f.len * fma(gamma, f.sin, f.cos);
+    return vec2<f32>(visible, open);
+}
+
 // Unfiltered visibility of pixel (x, y) with position c and normal n (pixel_visibility).
 fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32) -> f32 {
     // ssDiskRadius, at most MAX_DISK_RADIUS (SaoUniforms::disk_radius).
@@ -172,8 +241,31 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
     }
     disk = min(disk, MAX_DISK_RADIUS);
     // The rotation scaled by the disk once per pixel; unfused, as the CPU.
-    let disk_cs = disk * cos_sin_turns(rotation_turns(u32(x), u32(y)));
+    let rotation = cos_sin_turns(rotation_turns(u32(x), u32(y)));
+    let disk_cs = disk * rotation;
     let use_mip = (u.flags & FLAG_USE_MIP) != 0u;
+    let horizon = FALLOFF == HORIZON_KERNEL;
+    // The horizon estimator's slice frames (sao::pixel::horizon::pixel_visibility).
+    var frames: array<SliceFrame, MAX_SLICES>;
+    var highest: array<f32, 8>;
+    let slices = u.arms / 2u;
+    if horizon {
+        var view = vec3<f32>(0.0, 0.0, 1.0);
+        if (u.flags & FLAG_ORTHOGRAPHIC) == 0u {
+            let len = sqrt(fma(c.x, c.x, fma(c.y, c.y, c.z * c.z)));
+            view = vec3<f32>(-c.x / len, -c.y / len, -c.z / len);
+        }
+        for (var j = 0u; j < slices; j++) {
+            let t = taps[j];
+            let dx = t.x / t.alpha;
+            let dy = t.y / t.alpha;
+            let d = vec2<f32>(dx * rotation.x - dy * rotation.y, dy * rotation.x + dx * rotation.y);
+            frames[j] = slice_frame(n, view, d);
+        }
+        for (var a = 0u; a < 8u; a++) {
+            highest[a] = 0.0;
+        }
+    }
     var sum = 0.0;
     for (var i = 0u; i < u.samples; i++) {
         let t = taps[i];
@@ -192,8 +284,33 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         // sao::pixel::obscurance::tap_dots: fused chains from z inwards.
         let vv = fma(v.x, v.x, fma(v.y, v.y, v.z * v.z));
         let vn_b = fma(v.x, n.x, fma(v.y, n.y, fma(v.z, n.z, -u.bias)));
+        if horizon {
+            // horizon_candidate and raise: a NaN candidate (v = 0) leaves the horizon.
+            let len = sqrt(vv);
+            let w = min(max(fma(len, u.horizon_neg_fade_mul, u.horizon_fade_add), 0.0), 1.0);
+            let candidate = w * (vn_b / len);
+            let a = i % u.arms;
+            if candidate > highest[a] {
+                highest[a] = candidate;
+            }
+            continue;
+        }
         let f = falloff(vv, vn_b);
         sum = fma(f.x, f.y, sum);
+    }
+    if horizon {
+        var seen = 0.0;
+        var open = 0.0;
+        for (var j = 0u; j < slices; j++) {
+            let o = slice_integrals(frames[j], highest[j], highest[j + slices]);
+            seen += o.x;
+            open += o.y;
+        }
+        var ratio = 1.0;
+        if open > 0.0 {
+            ratio = seen / open;
+        }
+        return min(max(fma(1.0 - ratio, -u.obscurance_scale, 1.0), 0.0), 1.0);
     }
     return max(1.0 - sum * u.obscurance_scale, 0.0);
 }

@@ -6,13 +6,15 @@
 
 use std::arch::x86_64::*;
 
-use super::{Levels, TapLanes};
+use super::{Levels, TapLanes, TapOutput, HORIZON};
 use crate::constants::{BACKGROUND_Z, BLUR_WEIGHT_EPSILON, EPSILON, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL};
+use crate::pixel::horizon::MAX_ARMS;
 use crate::pixel::obscurance::SpiralTap;
 use crate::pixel::pyramid::{ZPyramid, SOURCE_OFFSETS};
 use crate::uniforms::{SaoUniforms, FLAG_USE_MIP};
 
-/// AVX2 version of `kernels::obscurance::tap_sums` for L = 8.
+/// AVX2 version of `kernels::obscurance::tap_sums` for L = 8: Σ falloff, or with
+/// [`HORIZON`] each arm's highest horizon.
 ///
 /// # Safety
 /// The CPU must have AVX2, and `L` must be 8.
@@ -23,7 +25,7 @@ pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32, const RULE: boo
     zs: &ZPyramid,
     levels: &Levels,
     p: &TapLanes<L>,
-) -> [f32; L] {
+) -> TapOutput<L> {
     assert_eq!(L, 8);
     // The source gather below reads `sources` only without the rule.
     assert!(if RULE { levels.rule } else { zs.has_sources() });
@@ -136,9 +138,14 @@ pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32, const RULE: boo
         };
         (zq, packed)
     };
-    let mut sum = zero;
+    let (fade_add, neg_fade_mul) = (
+        _mm256_set1_ps(u.horizon_fade_add),
+        _mm256_set1_ps(u.horizon_neg_fade_mul),
+    );
+    let arms = (u.arms as usize).max(1);
+    let mut acc = [zero; MAX_ARMS];
     let Some(first) = taps.first() else {
-        return [0.0; L];
+        return [[0.0; L]; MAX_ARMS];
     };
     let mut next = fetch(first);
     let mut after = taps.get(1).map(&fetch).unwrap_or(next);
@@ -159,6 +166,18 @@ pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32, const RULE: boo
         let vz = _mm256_sub_ps(zq, cz);
         let vv = _mm256_fmadd_ps(vx, vx, _mm256_fmadd_ps(vy, vy, _mm256_mul_ps(vz, vz)));
         let vn_b = _mm256_fmadd_ps(vx, nx, _mm256_fmadd_ps(vy, ny, _mm256_fmsub_ps(vz, nz, bias)));
+        if F == HORIZON {
+            // horizon_candidate, then raise (max returns its second operand for NaN).
+            let len = _mm256_sqrt_ps(vv);
+            let w = _mm256_min_ps(
+                _mm256_max_ps(_mm256_fmadd_ps(len, neg_fade_mul, fade_add), zero),
+                one,
+            );
+            let candidate = _mm256_mul_ps(w, _mm256_div_ps(vn_b, len));
+            let a = i % arms;
+            acc[a] = _mm256_max_ps(candidate, acc[a]);
+            continue;
+        }
         let inside = |vv| _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);
         let (a, b) = falloff_factors!(
             F,
@@ -175,11 +194,13 @@ pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32, const RULE: boo
             inside
         );
         // falloff_kernel's factors, the product fused into the sum.
-        sum = _mm256_fmadd_ps(a, b, sum);
+        acc[0] = _mm256_fmadd_ps(a, b, acc[0]);
     }
-    let mut out = [0.0f32; L];
-    // SAFETY: `out` holds 8 f32.
-    unsafe { _mm256_storeu_ps(out.as_mut_ptr(), sum) };
+    let mut out = [[0.0f32; L]; MAX_ARMS];
+    for (o, a) in out.iter_mut().zip(&acc).take(if F == HORIZON { arms } else { 1 }) {
+        // SAFETY: `o` holds 8 f32.
+        unsafe { _mm256_storeu_ps(o.as_mut_ptr(), *a) };
+    }
     out
 }
 

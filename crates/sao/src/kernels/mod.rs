@@ -111,6 +111,13 @@ impl Levels {
     }
 }
 
+/// The falloff index the kernels take for the horizon estimator (after A–D's 0..=3).
+const HORIZON: u32 = crate::constants::HORIZON_KERNEL;
+
+/// What a tap loop returns: per lane, Σ falloff in `[0]`, or with [`HORIZON`] each arm's
+/// highest horizon in `[arm]`.
+type TapOutput<const L: usize> = [[f32; L]; crate::pixel::horizon::MAX_ARMS];
+
 /// What the tap loop needs of L pixels of one row (x = `x`..`x + L`).
 struct TapLanes<const L: usize> {
     x: i32,

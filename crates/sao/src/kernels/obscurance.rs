@@ -14,12 +14,19 @@ use crate::pixel::obscurance::{
 use crate::pixel::pyramid::{source_by_rule, ZPyramid};
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 
-use super::{Levels, TapLanes};
+use crate::constants::MAX_SLICES;
+use crate::pixel::horizon::{
+    arm_direction, horizon_candidate, raise, slice_frame, slice_integrals, view_vector, visibility_from,
+    SliceFrame, MAX_ARMS,
+};
+
+use super::{Levels, TapLanes, TapOutput, HORIZON};
 
 #[cfg(target_arch = "x86_64")]
 use super::{avx2, avx512, AVX2, AVX512};
 
-/// Σ falloff over the taps, per lane: [`crate::pixel::obscurance::pixel_visibility`]'s loop.
+/// Σ falloff over the taps per lane in `[0]`, or with [`HORIZON`] each arm's highest
+/// horizon: [`crate::pixel::obscurance::pixel_visibility`]'s loop.
 #[inline(always)]
 fn tap_sums<const L: usize, const FALLOFF: u32>(
     u: &SaoUniforms,
@@ -27,12 +34,14 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
     zs: &ZPyramid,
     levels: &Levels,
     p: &TapLanes<L>,
-) -> [f32; L] {
+) -> TapOutput<L> {
     let use_mip = u.flags & FLAG_USE_MIP != 0;
     let all = zs.all_levels();
     let sources = zs.sources();
-    let mut sum = [0.0f32; L];
-    for t in taps {
+    let arms = (u.arms as usize).max(1);
+    let mut out = [[0.0f32; L]; MAX_ARMS];
+    for (i, t) in taps.iter().enumerate() {
+        let acc = &mut out[if FALLOFF == HORIZON { i % arms } else { 0 }];
         for l in 0..L {
             let (dc, ds) = (p.disk_cos[l], p.disk_sin[l]);
             let px = p.x + l as i32 + tap_offset(t.x * dc - t.y * ds);
@@ -55,11 +64,38 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
             let c = [p.c[0][l], p.c[1][l], p.c[2][l]];
             let v = u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, zq, c);
             let (vv, vn_b) = tap_dots(u, v, [p.n[0][l], p.n[1][l], p.n[2][l]]);
-            let (a, b) = falloff_kernel::<FALLOFF>(u, vv, vn_b);
-            sum[l] = a.mul_add(b, sum[l]);
+            if FALLOFF == HORIZON {
+                acc[l] = raise(acc[l], horizon_candidate(u, vv, vn_b));
+            } else {
+                let (a, b) = falloff_kernel::<FALLOFF>(u, vv, vn_b);
+                acc[l] = a.mul_add(b, acc[l]);
+            }
         }
     }
-    sum
+    out
+}
+
+/// Per slice and lane, the horizon estimator's slice frame
+/// ([`crate::pixel::horizon::pixel_visibility`]'s first loop).
+#[inline(always)]
+fn slice_frames<const L: usize>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    p: &TapLanes<L>,
+    rotation: &[(f32, f32); L],
+) -> [[SliceFrame; L]; MAX_SLICES as usize] {
+    let mut frames = [[SliceFrame::OPEN; L]; MAX_SLICES as usize];
+    for j in 0..u.arms as usize / 2 {
+        let (dx, dy) = arm_direction(taps, j);
+        for l in 0..L {
+            let c = [p.c[0][l], p.c[1][l], p.c[2][l]];
+            let n = [p.n[0][l], p.n[1][l], p.n[2][l]];
+            let (cos_phi, sin_phi) = rotation[l];
+            let d = (dx * cos_phi - dy * sin_phi, dy * cos_phi + dx * sin_phi);
+            frames[j][l] = slice_frame(u, n, view_vector(u, c), d);
+        }
+    }
+    frames
 }
 
 /// Visibility of the 2·L pixels (xb..xb+L) × (y0, y0+1), after the quad filter.
@@ -114,6 +150,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
         let mut disk = [0.0f32; L];
         let mut disk_cos = [0.0f32; L];
         let mut disk_sin = [0.0f32; L];
+        let mut rotation = [(1.0f32, 0.0f32); L];
         let k_disk = -u.proj_scale * u.radius;
         let ortho_disk = u.proj_scale * u.radius;
         for l in 0..L {
@@ -129,6 +166,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             n[2][l] = if ok { n2 / len } else { 1.0 };
             disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] }.min(MAX_DISK_RADIUS);
             let (cp, sp) = cos_sin_turns(rotation_turns((xb + l) as u32, y));
+            rotation[l] = (cp, sp);
             disk_cos[l] = disk[l] * cp;
             disk_sin[l] = disk[l] * sp;
         }
@@ -141,8 +179,14 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             c: c[r],
             n,
         };
-        // (AVX-512 blocks take `avx512::quad_rows_avx512` instead of this function.)
-        let sum = match K {
+        // (AVX-512 blocks take `avx512::quad_rows_avx512` instead of this function, but for
+        // the horizon estimator.)
+        let frames = if FALLOFF == HORIZON {
+            slice_frames(u, taps, &lanes, &rotation)
+        } else {
+            [[SliceFrame::OPEN; L]; MAX_SLICES as usize]
+        };
+        let out = match K {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: K = AVX2 is only instantiated inside the AVX2 wrapper of `dispatch!`,
             // which runs only where the features were detected; L = 8 there.
@@ -153,10 +197,24 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
                     avx2::tap_sums_avx2::<L, FALLOFF, false>(u, taps, zs, levels, &lanes)
                 }
             },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected, L = 16).
+            AVX512 => unsafe { avx512::tap_sums_for_block::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
             _ => tap_sums::<L, FALLOFF>(u, taps, zs, levels, &lanes),
         };
         for l in 0..L {
-            let visible = (1.0f32 - sum[l] * u.obscurance_scale).max(0.0);
+            let visible = if FALLOFF == HORIZON {
+                let slices = u.arms as usize / 2;
+                let (mut seen, mut open) = (0.0f32, 0.0f32);
+                for j in 0..slices {
+                    let (v, o) = slice_integrals(frames[j][l], out[j][l], out[j + slices][l]);
+                    seen += v;
+                    open += o;
+                }
+                visibility_from(u, seen, open)
+            } else {
+                (1.0f32 - out[0][l] * u.obscurance_scale).max(0.0)
+            };
             a[r][l] = if z[r][l] <= BACKGROUND_Z { 1.0 } else { visible };
         }
     }
@@ -222,7 +280,9 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
             #[cfg(target_arch = "x86_64")]
             // SAFETY: K = AVX512 only inside the AVX-512 wrapper (features detected, L = 16);
             // the block lies inside the image (x0 + L ≤ w, y0 + 1 < h).
-            AVX512 => unsafe { avx512::quad_rows_avx512::<L, FALLOFF>(u, taps, zs, &levels, x0, y0) },
+            AVX512 if FALLOFF != HORIZON => unsafe {
+                avx512::quad_rows_avx512::<L, FALLOFF>(u, taps, zs, &levels, x0, y0)
+            },
             _ => quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0),
         };
         let inside = x0 >= x_lo && x0 + L <= x_hi && y0 >= y_lo && y0 + 2 <= y_hi;
@@ -273,6 +333,9 @@ fn obscurance_rows<const L: usize, const K: u8>(
     vis: &mut [u8],
     key: &mut [u16],
 ) {
+    if u.is_horizon() {
+        return obscurance_quad_row::<L, K, HORIZON>(u, taps, zs, y0, strip, vis, key);
+    }
     match u.falloff {
         0 => obscurance_quad_row::<L, K, 0>(u, taps, zs, y0, strip, vis, key),
         1 => obscurance_quad_row::<L, K, 1>(u, taps, zs, y0, strip, vis, key),

@@ -12,11 +12,14 @@
 //! - [`obscurance`]: the spiral tap, the per-pixel rotation, a tap's offset and mip level, the
 //!   falloff kernels and dot products; the reference visibility of a pixel and a quad, and
 //!   their store.
+//! - [`horizon`]: the `accurate` preset's horizon estimator: slices from the tap star,
+//!   horizons per arm and GTAO's cosine-weighted integral.
 //! - [`blur`]: the blur axis, a tap's weight and the reference blur of one pixel.
 //!
 //! The CSZ pass has no entry here: its scalar function, [`crate::csz::csz_value`], is public
 //! and the kernels only match it.
 
 pub(crate) mod blur;
+pub(crate) mod horizon;
 pub(crate) mod obscurance;
 pub(crate) mod pyramid;

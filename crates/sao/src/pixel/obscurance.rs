@@ -12,6 +12,7 @@ use crate::constants::{
     ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
 };
 use crate::key::{pack_key, pack_visibility};
+use crate::pixel::horizon;
 use crate::pixel::pyramid::ZPyramid;
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 
@@ -178,15 +179,15 @@ pub(crate) fn pixel_visibility(
     n: [f32; 3],
 ) -> f32 {
     let disk = u.disk_radius(c[2]);
-    let (cos_phi, sin_phi) = cos_sin_turns(rotation_turns(x as u32, y as u32));
+    let rotation = cos_sin_turns(rotation_turns(x as u32, y as u32));
+    let (cos_phi, sin_phi) = rotation;
     // ssR·(cos(θ + φ), sin(θ + φ)) is (α cos θ, α sin θ) rotated by φ and scaled by the
     // disk: the disk scales the rotation once per pixel. Not fused: a tap's texel is a
     // discontinuous function of these products, and a GPU that does not fuse (Mesa's
     // lavapipe) then picks the very same texels.
     let (disk_cos, disk_sin) = (disk * cos_phi, disk * sin_phi);
     let use_mip = u.flags & FLAG_USE_MIP != 0;
-    let mut sum = 0.0f32;
-    for t in taps {
+    let tap_vector = |t: &SpiralTap| {
         let px = x + tap_offset(t.x * disk_cos - t.y * disk_sin);
         let py = y + tap_offset(t.y * disk_cos + t.x * disk_sin);
         let ss_r = t.alpha * disk;
@@ -194,8 +195,14 @@ pub(crate) fn pixel_visibility(
         let (mx, my) = (px >> m, py >> m);
         let z = zs.fetch(m, mx, my);
         let (sx, sy) = zs.source_pixel(m, mx, my);
-        let v = u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, z, c);
-        let (vv, vn_b) = tap_dots(u, v, n);
+        u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, z, c)
+    };
+    if u.is_horizon() {
+        return horizon::pixel_visibility(u, taps, c, n, rotation, tap_vector);
+    }
+    let mut sum = 0.0f32;
+    for t in taps {
+        let (vv, vn_b) = tap_dots(u, tap_vector(t), n);
         let (a, b) = falloff_factors(u, vv, vn_b);
         sum = a.mul_add(b, sum);
     }

@@ -14,7 +14,7 @@ mod pyramid;
 
 pub(super) use blur::{blur_blocks_avx512, blur_pair_v_avx512, blur_row_h_avx512, pack_row_avx512};
 pub(super) use csz::csz_row_avx512;
-pub(super) use obscurance::{quad_rows_avx512, store_block_avx512};
+pub(super) use obscurance::{quad_rows_avx512, store_block_avx512, tap_sums_for_block};
 pub(super) use pyramid::downsample_row_avx512;
 
 /// `round_unit_range` of 16 lanes in [0, 2²³].

@@ -8,7 +8,8 @@ use crate::constants::{
     BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL,
     QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
 };
-use crate::kernels::{Levels, TapLanes};
+use crate::kernels::{Levels, TapLanes, TapOutput, HORIZON};
+use crate::pixel::horizon::MAX_ARMS;
 use crate::pixel::obscurance::SpiralTap;
 use crate::pixel::pyramid::{ZPyramid, SOURCE_OFFSETS};
 use crate::uniforms::{SaoUniforms, FLAG_QUAD_FILTER, FLAG_USE_MIP};
@@ -162,8 +163,8 @@ pub(in crate::kernels) unsafe fn quad_rows_avx512<const L: usize, const F: u32>(
                 tap_sums_avx512::<L, F, false, false>(u, taps, zs, levels, &lanes)
             }
         };
-        // SAFETY: `sum` holds 16 f32.
-        let sum = unsafe { _mm512_loadu_ps(sum.as_ptr()) };
+        // SAFETY: `sum[0]` holds 16 f32.
+        let sum = unsafe { _mm512_loadu_ps(sum[0].as_ptr()) };
         let visible = _mm512_max_ps(
             _mm512_sub_ps(one, _mm512_mul_ps(sum, _mm512_set1_ps(u.obscurance_scale))),
             zero,
@@ -245,7 +246,34 @@ pub(in crate::kernels) unsafe fn store_block_avx512<const L: usize>(
     }
 }
 
-/// AVX-512 version of `kernels::obscurance::tap_sums` for L = 16.
+/// [`tap_sums_avx512`] for a block whose lanes the lane kernel set up (the horizon
+/// estimator's blocks), packed where the taps fit as in [`quad_rows_avx512`].
+///
+/// # Safety
+/// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA, and `L` must be 16.
+#[target_feature(enable = "avx512f,avx512bw,avx512cd,avx512dq,avx512vl,fma")]
+pub(in crate::kernels) unsafe fn tap_sums_for_block<const L: usize, const F: u32>(
+    u: &SaoUniforms,
+    taps: &[SpiralTap],
+    zs: &ZPyramid,
+    levels: &Levels,
+    p: &TapLanes<L>,
+) -> TapOutput<L> {
+    assert_eq!(L, 16);
+    // SAFETY: `disk` holds 16 f32; the caller's contract for the rest.
+    unsafe {
+        if packed_taps_fit(levels, _mm512_loadu_ps(p.disk.as_ptr())) {
+            tap_sums_avx512::<L, F, true, true>(u, taps, zs, levels, p)
+        } else if levels.rule {
+            tap_sums_avx512::<L, F, false, true>(u, taps, zs, levels, p)
+        } else {
+            tap_sums_avx512::<L, F, false, false>(u, taps, zs, levels, p)
+        }
+    }
+}
+
+/// AVX-512 version of `kernels::obscurance::tap_sums` for L = 16: Σ falloff, or with
+/// [`HORIZON`] each arm's highest horizon.
 ///
 /// With `PACKED` the tap addresses are computed on (x, y) pairs of 16-bit halves: one
 /// shift, one clamp and one multiply-add per tap for both axes, and the source pixel of
@@ -268,7 +296,7 @@ pub(in crate::kernels) unsafe fn tap_sums_avx512<
     zs: &ZPyramid,
     levels: &Levels,
     p: &TapLanes<L>,
-) -> [f32; L] {
+) -> TapOutput<L> {
     assert_eq!(L, 16);
     // The gathers below read `sources` only without the rule.
     assert!(if RULE { levels.rule } else { zs.has_sources() });
@@ -403,9 +431,14 @@ pub(in crate::kernels) unsafe fn tap_sums_avx512<
         };
         (zq, source)
     };
-    let mut sum = zero;
+    let (fade_add, neg_fade_mul) = (
+        _mm512_set1_ps(u.horizon_fade_add),
+        _mm512_set1_ps(u.horizon_neg_fade_mul),
+    );
+    let arms = (u.arms as usize).max(1);
+    let mut acc = [zero; MAX_ARMS];
     let Some(first) = taps.first() else {
-        return [0.0; L];
+        return [[0.0; L]; MAX_ARMS];
     };
     // A fetched tap's v·v and v·n − β.
     let dots = |zq: __m512, source: __m512i| {
@@ -421,6 +454,15 @@ pub(in crate::kernels) unsafe fn tap_sums_avx512<
         let vv = _mm512_fmadd_ps(vx, vx, _mm512_fmadd_ps(vy, vy, _mm512_mul_ps(vz, vz)));
         let vn_b = _mm512_fmadd_ps(vx, nx, _mm512_fmadd_ps(vy, ny, _mm512_fmsub_ps(vz, nz, bias)));
         (vv, vn_b)
+    };
+    // horizon_candidate, then raise (max returns its second operand for NaN).
+    let raise = |horizon: __m512, (vv, vn_b): (__m512, __m512)| {
+        let len = _mm512_sqrt_ps(vv);
+        let w = _mm512_min_ps(
+            _mm512_max_ps(_mm512_fmadd_ps(len, neg_fade_mul, fade_add), zero),
+            one,
+        );
+        _mm512_max_ps(_mm512_mul_ps(w, _mm512_div_ps(vn_b, len)), horizon)
     };
     let accumulate = |sum: __m512, (vv, vn_b): (__m512, __m512)| {
         let inside = |vv| _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
@@ -454,16 +496,23 @@ pub(in crate::kernels) unsafe fn tap_sums_avx512<
             after = fetch(t);
         }
         let d = dots(zq, source);
+        if F == HORIZON {
+            let a = i % arms;
+            acc[a] = raise(acc[a], d);
+            continue;
+        }
         if let Some(p) = prev {
-            sum = accumulate(sum, p);
+            acc[0] = accumulate(acc[0], p);
         }
         prev = Some(d);
     }
     if let Some(p) = prev {
-        sum = accumulate(sum, p);
+        acc[0] = accumulate(acc[0], p);
     }
-    let mut out = [0.0f32; L];
-    // SAFETY: `out` holds 16 f32.
-    unsafe { _mm512_storeu_ps(out.as_mut_ptr(), sum) };
+    let mut out = [[0.0f32; L]; MAX_ARMS];
+    for (o, a) in out.iter_mut().zip(&acc).take(if F == HORIZON { arms } else { 1 }) {
+        // SAFETY: `o` holds 16 f32.
+        unsafe { _mm512_storeu_ps(o.as_mut_ptr(), *a) };
+    }
     out
 }
