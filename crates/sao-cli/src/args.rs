@@ -198,7 +198,7 @@ impl FalloffArg {
 #[command(next_help_heading = "SAO settings")]
 pub struct SettingsArgs {
     /// Quality preset: samples per pixel 6 (console), 11 (pc, default), 20 (high), 80 (future);
-    /// accurate: 12 samples on 2 slices with the horizon estimator, fitted to ray-traced truth.
+    /// accurate: 12 samples with the horizon estimator, fitted to ray-traced truth.
     #[arg(long, value_enum, value_name = "NAME")]
     pub preset: Option<PresetArg>,
     /// World-space sampling radius r, metres (> 0). Default 1.

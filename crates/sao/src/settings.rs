@@ -59,7 +59,7 @@ pub enum Preset {
     High,
     /// 80 samples: the slides' "future" budget, close to converged without a blur.
     Future,
-    /// 12 taps on 2 slices with the horizon estimator, fitted to ray-traced truth
+    /// 12 taps with the horizon estimator (one slice: two arms of six), fitted to ray-traced truth
     /// ([`Settings::accurate`]).
     Accurate,
     /// Any sample count in 1..=99.
@@ -107,8 +107,8 @@ pub struct Settings {
     /// Default 2.
     pub slices: u32,
     /// Where [`Estimator::Horizon`]'s falloff starts, as a fraction of the radius in
-    /// [0, 1): a tap's horizon counts fully within `horizon_falloff·r` and fades linearly
-    /// to nothing at r. Default 0.6.
+    /// [0, 1): a tap's horizon counts fully within `horizon_falloff·r` and fades to nothing
+    /// at r (its weight linear in |v|²). Default 0.6.
     pub horizon_falloff: f32,
     /// How far [`Estimator::Horizon`]'s taps reach, as a multiple of the radius, ≥ 1: the
     /// tap disk is `horizon_reach·r`, so that the few taps of an arm still find the horizon
@@ -164,15 +164,17 @@ impl Settings {
         };
         match preset {
             // Fitted on the built-in scene and Sponza (crates/sao-scene/examples/fit_accurate.rs,
-            // docs/QUALITY.md): the falloff wants a near-hard cut at r, the intensity makes
-            // up for the horizons that an arm's few taps and one depth layer miss, and the
-            // bias only has to hide taps that land on the pixel itself.
+            // docs/QUALITY.md). One slice of six taps a side beats two of three: an arm's
+            // horizon is a maximum, which more taps find better, while the blur averages the
+            // neighbours' slice directions. The falloff wants a near-hard cut at r (the
+            // truth's), the intensity makes up for the horizons that an arm's few taps and one
+            // depth layer miss, and the bias only has to hide taps on the pixel itself.
             Preset::Accurate => Settings {
                 estimator: Estimator::Horizon,
-                slices: 2,
-                horizon_falloff: 0.95,
+                slices: 1,
+                horizon_falloff: 0.98,
                 horizon_reach: 1.0,
-                intensity: 1.6,
+                intensity: 1.3,
                 bias: 0.0002,
                 ..s
             },
@@ -180,7 +182,7 @@ impl Settings {
         }
     }
 
-    /// 12 taps on 2 slices with [`Estimator::Horizon`] ([`Preset::Accurate`]): the
+    /// 12 taps with [`Estimator::Horizon`] on one slice per pixel ([`Preset::Accurate`]): the
     /// constants fitted to ray-traced truth (docs/QUALITY.md).
     pub fn accurate() -> Settings {
         Settings::from_preset(Preset::Accurate)

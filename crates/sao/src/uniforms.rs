@@ -67,10 +67,10 @@ pub struct SaoUniforms {
     pub estimator: u32,
     /// Arms of the horizon estimator's tap star, `2·slices`.
     pub arms: u32,
-    /// The horizon falloff `clamp(fade_add − |v|·fade_mul, 0, 1)`: `1/(1 − f)` for the
+    /// The horizon falloff `clamp(fade_add − v·v·fade_mul, 0, 1)`: `1/(1 − f²)` for the
     /// falloff start f.
     pub horizon_fade_add: f32,
-    /// −fade_mul: `−1/(r·(1 − f))`.
+    /// −fade_mul: `−1/(r²·(1 − f²))`.
     pub horizon_neg_fade_mul: f32,
     /// Padding to a multiple of 16 bytes.
     pub _pad: u32,
@@ -100,7 +100,8 @@ impl SaoUniforms {
         if horizon {
             scale = settings.intensity as f64;
         }
-        let fade = 1.0 / (1.0 - settings.horizon_falloff as f64);
+        let f = settings.horizon_falloff as f64;
+        let fade = 1.0 / (1.0 - f * f);
         let mut flags = 0;
         if settings.quad_filter {
             flags |= FLAG_QUAD_FILTER;
@@ -144,7 +145,7 @@ impl SaoUniforms {
             estimator: settings.estimator.index(),
             arms: if horizon { 2 * settings.slices } else { 0 },
             horizon_fade_add: fade as f32,
-            horizon_neg_fade_mul: (-fade / r) as f32,
+            horizon_neg_fade_mul: (-fade / (r * r)) as f32,
             _pad: 0,
         }
     }

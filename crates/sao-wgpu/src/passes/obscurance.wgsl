@@ -173,6 +173,7 @@ fn acos_poly(x: f32) -> f32 {
 // A slice's frame: |projected normal|, cos γ, sin γ (sao::pixel::horizon::slice_frame).
 struct SliceFrame {
     len: f32,
+    inv_len: f32,
     cos: f32,
     sin: f32,
 }
@@ -183,25 +184,23 @@ fn slice_frame(n: vec3<f32>, view: vec3<f32>, dir: vec2<f32>) -> SliceFrame {
         sign = 1.0;
     }
     let d = vec2<f32>(dir.x * u.proj_info.x * sign, dir.y * u.proj_info.y * sign);
-    var ax = d.y * view.z;
-    var ay = -(d.x * view.z);
-    var az = d.x * view.y - d.y * view.x;
-    let alen = sqrt(fma(ax, ax, fma(ay, ay, az * az)));
-    ax = ax / alen;
-    ay = ay / alen;
-    az = az / alen;
-    let na = fma(n.x, ax, fma(n.y, ay, n.z * az));
-    let p = vec3<f32>(n.x - ax * na, n.y - ay * na, n.z - az * na);
+    let ax = d.y * view.z;
+    let ay = -(d.x * view.z);
+    let az = d.x * view.y - d.y * view.x;
+    let aa = fma(ax, ax, fma(ay, ay, az * az));
+    let k = fma(n.x, ax, fma(n.y, ay, n.z * az)) / aa;
+    let p = vec3<f32>(n.x - ax * k, n.y - ay * k, n.z - az * k);
     let len = sqrt(fma(p.x, p.x, fma(p.y, p.y, p.z * p.z)));
+    let inv_len = 1.0 / len;
     let pv = fma(p.x, view.x, fma(p.y, view.y, p.z * view.z));
     var cos_g = 1.0;
     if len > 0.0 {
-        cos_g = min(max(pv / len, 0.0), 1.0);
+        cos_g = min(max(pv * inv_len, 0.0), 1.0);
     }
     let dv = fma(d.x, view.x, d.y * view.y);
     let side = fma(d.x, p.x, d.y * p.y) - dv * pv;
     let s = sqrt(max(1.0 - cos_g * cos_g, 0.0));
-    return SliceFrame(len, cos_g, select(s, -s, side < 0.0));
+    return SliceFrame(len, inv_len, cos_g, select(s, -s, side < 0.0));
 }
 
 // One side's arc (cos γ + 2h·sin γ − cos(2h − γ))/4 (sao::pixel::horizon::arc).
@@ -211,8 +210,8 @@ fn arc(f: SliceFrame, h: f32, cos_2h_g: f32) -> f32 {
 
 // A slice's (visible, open) integrals (sao::pixel::horizon::slice_integrals).
 fn slice_integrals(f: SliceFrame, first: f32, second: f32) -> vec2<f32> {
-    let s1 = min(first / f.len, 1.0);
-    let s0 = min(second / f.len, 1.0);
+    let s1 = min(sqrt(first) * f.inv_len, 1.0);
+    let s0 = min(sqrt(second) * f.inv_len, 1.0);
     let a1 = acos_poly(s1);
     let a0 = acos_poly(s0);
     var gamma = acos_poly(f.cos);
@@ -252,8 +251,8 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
     if horizon {
         var view = vec3<f32>(0.0, 0.0, 1.0);
         if (u.flags & FLAG_ORTHOGRAPHIC) == 0u {
-            let len = sqrt(fma(c.x, c.x, fma(c.y, c.y, c.z * c.z)));
-            view = vec3<f32>(-c.x / len, -c.y / len, -c.z / len);
+            let inv = -1.0 / sqrt(fma(c.x, c.x, fma(c.y, c.y, c.z * c.z)));
+            view = vec3<f32>(c.x * inv, c.y * inv, c.z * inv);
         }
         for (var j = 0u; j < slices; j++) {
             let t = taps[j];
@@ -286,9 +285,8 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         let vn_b = fma(v.x, n.x, fma(v.y, n.y, fma(v.z, n.z, -u.bias)));
         if horizon {
             // horizon_candidate and raise: a NaN candidate (v = 0) leaves the horizon.
-            let len = sqrt(vv);
-            let w = min(max(fma(len, u.horizon_neg_fade_mul, u.horizon_fade_add), 0.0), 1.0);
-            let candidate = w * (vn_b / len);
+            let w = min(max(fma(vv, u.horizon_neg_fade_mul, u.horizon_fade_add), 0.0), 1.0);
+            let candidate = (w * w) * ((vn_b * abs(vn_b)) / vv);
             let a = i % u.arms;
             if candidate > highest[a] {
                 highest[a] = candidate;

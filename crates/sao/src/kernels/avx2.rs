@@ -144,6 +144,7 @@ pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32, const RULE: boo
     );
     let arms = (u.arms as usize).max(1);
     let mut acc = [zero; MAX_ARMS];
+    let mut arm = 0;
     let Some(first) = taps.first() else {
         return [[0.0; L]; MAX_ARMS];
     };
@@ -168,14 +169,14 @@ pub(super) unsafe fn tap_sums_avx2<const L: usize, const F: u32, const RULE: boo
         let vn_b = _mm256_fmadd_ps(vx, nx, _mm256_fmadd_ps(vy, ny, _mm256_fmsub_ps(vz, nz, bias)));
         if F == HORIZON {
             // horizon_candidate, then raise (max returns its second operand for NaN).
-            let len = _mm256_sqrt_ps(vv);
             let w = _mm256_min_ps(
-                _mm256_max_ps(_mm256_fmadd_ps(len, neg_fade_mul, fade_add), zero),
+                _mm256_max_ps(_mm256_fmadd_ps(vv, neg_fade_mul, fade_add), zero),
                 one,
             );
-            let candidate = _mm256_mul_ps(w, _mm256_div_ps(vn_b, len));
-            let a = i % arms;
-            acc[a] = _mm256_max_ps(candidate, acc[a]);
+            let signed = _mm256_mul_ps(vn_b, _mm256_andnot_ps(_mm256_set1_ps(-0.0), vn_b));
+            let candidate = _mm256_mul_ps(_mm256_mul_ps(w, w), _mm256_div_ps(signed, vv));
+            acc[arm] = _mm256_max_ps(candidate, acc[arm]);
+            arm = if arm + 1 == arms { 0 } else { arm + 1 };
             continue;
         }
         let inside = |vv| _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(vv, r2), one);

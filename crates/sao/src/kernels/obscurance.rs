@@ -75,27 +75,70 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
     out
 }
 
-/// Per slice and lane, the horizon estimator's slice frame
-/// ([`crate::pixel::horizon::pixel_visibility`]'s first loop).
-#[inline(always)]
-fn slice_frames<const L: usize>(
-    u: &SaoUniforms,
-    taps: &[SpiralTap],
-    p: &TapLanes<L>,
-    rotation: &[(f32, f32); L],
-) -> [[SliceFrame; L]; MAX_SLICES as usize] {
-    let mut frames = [[SliceFrame::OPEN; L]; MAX_SLICES as usize];
-    for j in 0..u.arms as usize / 2 {
-        let (dx, dy) = arm_direction(taps, j);
+/// The horizon estimator's slice frames of a block, per slice and lane, as lane arrays of
+/// each field (so that the lane loops vectorise).
+struct SliceLanes<const L: usize> {
+    len: [[f32; L]; MAX_SLICES as usize],
+    inv_len: [[f32; L]; MAX_SLICES as usize],
+    cos: [[f32; L]; MAX_SLICES as usize],
+    sin: [[f32; L]; MAX_SLICES as usize],
+}
+
+impl<const L: usize> SliceLanes<L> {
+    /// [`crate::pixel::horizon::pixel_visibility`]'s first loop, lane-wise.
+    #[inline(always)]
+    fn new(u: &SaoUniforms, taps: &[SpiralTap], p: &TapLanes<L>, rotation: &[[f32; L]; 2]) -> SliceLanes<L> {
+        let mut f = SliceLanes {
+            len: [[0.0; L]; MAX_SLICES as usize],
+            inv_len: [[0.0; L]; MAX_SLICES as usize],
+            cos: [[0.0; L]; MAX_SLICES as usize],
+            sin: [[0.0; L]; MAX_SLICES as usize],
+        };
+        let mut view = [[0.0f32; L]; 3];
         for l in 0..L {
-            let c = [p.c[0][l], p.c[1][l], p.c[2][l]];
-            let n = [p.n[0][l], p.n[1][l], p.n[2][l]];
-            let (cos_phi, sin_phi) = rotation[l];
-            let d = (dx * cos_phi - dy * sin_phi, dy * cos_phi + dx * sin_phi);
-            frames[j][l] = slice_frame(u, n, view_vector(u, c), d);
+            let v = view_vector(u, [p.c[0][l], p.c[1][l], p.c[2][l]]);
+            for k in 0..3 {
+                view[k][l] = v[k];
+            }
         }
+        for j in 0..(u.arms as usize / 2).min(MAX_SLICES as usize) {
+            let (dx, dy) = arm_direction(taps, j);
+            for l in 0..L {
+                let (cos_phi, sin_phi) = (rotation[0][l], rotation[1][l]);
+                let d = (dx * cos_phi - dy * sin_phi, dy * cos_phi + dx * sin_phi);
+                let n = [p.n[0][l], p.n[1][l], p.n[2][l]];
+                let frame = slice_frame(u, n, [view[0][l], view[1][l], view[2][l]], d);
+                f.len[j][l] = frame.len;
+                f.inv_len[j][l] = frame.inv_len;
+                f.cos[j][l] = frame.cos;
+                f.sin[j][l] = frame.sin;
+            }
+        }
+        f
     }
-    frames
+
+    /// The visibility of each lane from its arms' horizons `out`: the slices' integrals
+    /// summed in slice order, then [`visibility_from`].
+    #[inline(always)]
+    fn visibility(&self, u: &SaoUniforms, out: &TapOutput<L>) -> [f32; L] {
+        let slices = (u.arms as usize / 2).min(MAX_SLICES as usize);
+        let mut seen = [0.0f32; L];
+        let mut open = [0.0f32; L];
+        for j in 0..slices {
+            for l in 0..L {
+                let frame = SliceFrame {
+                    len: self.len[j][l],
+                    inv_len: self.inv_len[j][l],
+                    cos: self.cos[j][l],
+                    sin: self.sin[j][l],
+                };
+                let (v, o) = slice_integrals(frame, out[j][l], out[j + slices][l]);
+                seen[l] += v;
+                open[l] += o;
+            }
+        }
+        std::array::from_fn(|l| visibility_from(u, seen[l], open[l]))
+    }
 }
 
 /// Visibility of the 2·L pixels (xb..xb+L) × (y0, y0+1), after the quad filter.
@@ -150,7 +193,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
         let mut disk = [0.0f32; L];
         let mut disk_cos = [0.0f32; L];
         let mut disk_sin = [0.0f32; L];
-        let mut rotation = [(1.0f32, 0.0f32); L];
+        let mut rotation = [[1.0f32; L], [0.0f32; L]];
         let k_disk = -u.proj_scale * u.radius;
         let ortho_disk = u.proj_scale * u.radius;
         for l in 0..L {
@@ -166,7 +209,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             n[2][l] = if ok { n2 / len } else { 1.0 };
             disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] }.min(MAX_DISK_RADIUS);
             let (cp, sp) = cos_sin_turns(rotation_turns((xb + l) as u32, y));
-            rotation[l] = (cp, sp);
+            (rotation[0][l], rotation[1][l]) = (cp, sp);
             disk_cos[l] = disk[l] * cp;
             disk_sin[l] = disk[l] * sp;
         }
@@ -181,11 +224,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
         };
         // (AVX-512 blocks take `avx512::quad_rows_avx512` instead of this function, but for
         // the horizon estimator.)
-        let frames = if FALLOFF == HORIZON {
-            slice_frames(u, taps, &lanes, &rotation)
-        } else {
-            [[SliceFrame::OPEN; L]; MAX_SLICES as usize]
-        };
+        let frames = (FALLOFF == HORIZON).then(|| SliceLanes::new(u, taps, &lanes, &rotation));
         let out = match K {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: K = AVX2 is only instantiated inside the AVX2 wrapper of `dispatch!`,
@@ -202,18 +241,11 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             AVX512 => unsafe { avx512::tap_sums_for_block::<L, FALLOFF>(u, taps, zs, levels, &lanes) },
             _ => tap_sums::<L, FALLOFF>(u, taps, zs, levels, &lanes),
         };
+        let horizon = frames.map(|f| f.visibility(u, &out));
         for l in 0..L {
-            let visible = if FALLOFF == HORIZON {
-                let slices = u.arms as usize / 2;
-                let (mut seen, mut open) = (0.0f32, 0.0f32);
-                for j in 0..slices {
-                    let (v, o) = slice_integrals(frames[j][l], out[j][l], out[j + slices][l]);
-                    seen += v;
-                    open += o;
-                }
-                visibility_from(u, seen, open)
-            } else {
-                (1.0f32 - out[0][l] * u.obscurance_scale).max(0.0)
+            let visible = match &horizon {
+                Some(v) => v[l],
+                None => (1.0f32 - out[0][l] * u.obscurance_scale).max(0.0),
             };
             a[r][l] = if z[r][l] <= BACKGROUND_Z { 1.0 } else { visible };
         }

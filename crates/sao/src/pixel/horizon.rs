@@ -48,8 +48,8 @@ pub(crate) fn view_vector(u: &SaoUniforms, c: [f32; 3]) -> [f32; 3] {
     if u.is_orthographic() {
         return [0.0, 0.0, 1.0];
     }
-    let len = c[0].mul_add(c[0], c[1].mul_add(c[1], c[2] * c[2])).sqrt();
-    [-c[0] / len, -c[1] / len, -c[2] / len]
+    let inv = -1.0 / c[0].mul_add(c[0], c[1].mul_add(c[1], c[2] * c[2])).sqrt();
+    [c[0] * inv, c[1] * inv, c[2] * inv]
 }
 
 /// Unit screen direction (x right, y down) of arm `a`, before the pixel's rotation: its
@@ -60,22 +60,15 @@ pub(crate) fn arm_direction(taps: &[SpiralTap], a: usize) -> (f32, f32) {
     (t.x / t.alpha, t.y / t.alpha)
 }
 
-/// A slice's frame: the length of the normal projected onto it, and cos γ, sin γ of the
-/// projected normal's signed angle from V (positive toward the slice's first arm).
+/// A slice's frame: the length of the normal projected onto it and its inverse, and cos γ,
+/// sin γ of the projected normal's signed angle from V (positive toward the slice's first
+/// arm).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SliceFrame {
     pub len: f32,
+    pub inv_len: f32,
     pub cos: f32,
     pub sin: f32,
-}
-
-impl SliceFrame {
-    /// A placeholder frame (the normal toward V).
-    pub(crate) const OPEN: SliceFrame = SliceFrame {
-        len: 1.0,
-        cos: 1.0,
-        sin: 0.0,
-    };
 }
 
 /// The frame of the slice whose first arm points along screen direction (dx, dy), already
@@ -83,23 +76,24 @@ impl SliceFrame {
 ///
 /// The slice plane holds V and the screen line's direction in view space, `d = (dx·p0,
 /// dy·p1, 0)` (negated for a perspective camera, where the screen's x and y grow against
-/// view x and y over z = −1); its axis is `cross(d, V)`, normalised.
+/// view x and y over z = −1); its axis is `a = cross(d, V)`, and the normal projected onto it
+/// `n − a·(n·a)/(a·a)`.
 #[inline(always)]
 pub(crate) fn slice_frame(u: &SaoUniforms, n: [f32; 3], view: [f32; 3], (dx, dy): (f32, f32)) -> SliceFrame {
     let sign = if u.is_orthographic() { 1.0 } else { -1.0 };
     let d = [dx * u.proj_info[0] * sign, dy * u.proj_info[1] * sign];
-    // axis = cross((d0, d1, 0), V)
+    // a = cross((d0, d1, 0), V)
     let ax = d[1] * view[2];
     let ay = -(d[0] * view[2]);
     let az = d[0] * view[1] - d[1] * view[0];
-    let alen = ax.mul_add(ax, ay.mul_add(ay, az * az)).sqrt();
-    let (ax, ay, az) = (ax / alen, ay / alen, az / alen);
-    let na = n[0].mul_add(ax, n[1].mul_add(ay, n[2] * az));
-    let p = [n[0] - ax * na, n[1] - ay * na, n[2] - az * na];
+    let aa = ax.mul_add(ax, ay.mul_add(ay, az * az));
+    let k = n[0].mul_add(ax, n[1].mul_add(ay, n[2] * az)) / aa;
+    let p = [n[0] - ax * k, n[1] - ay * k, n[2] - az * k];
     let len = p[0].mul_add(p[0], p[1].mul_add(p[1], p[2] * p[2])).sqrt();
+    let inv_len = 1.0 / len;
     let pv = p[0].mul_add(view[0], p[1].mul_add(view[1], p[2] * view[2]));
     let cos = if len > 0.0 {
-        (pv / len).max(0.0).min(1.0)
+        (pv * inv_len).max(0.0).min(1.0)
     } else {
         1.0
     };
@@ -109,25 +103,28 @@ pub(crate) fn slice_frame(u: &SaoUniforms, n: [f32; 3], view: [f32; 3], (dx, dy)
     let s = (1.0 - cos * cos).max(0.0).sqrt();
     SliceFrame {
         len,
+        inv_len,
         cos,
         sin: if side < 0.0 { -s } else { s },
     }
 }
 
-/// A tap's horizon candidate from `vv = v·v` and `vn_b = v·n − β`: the sine of its
-/// elevation above the tangent plane less the bias, `(v·n − β)/|v|`, faded by the falloff
-/// `clamp(fade_add − |v|·fade_mul, 0, 1)`. Elevation, not the angle from V: a tap off its
-/// arm's exact direction (offsets are whole pixels) still reads 0 on a plane. The bias hides
-/// taps that land on the pixel itself, whose v is rounding noise (NaN for v = 0, which
-/// [`raise`] skips), and depth quantisation, as in SAO.
+/// A tap's horizon candidate from `vv = v·v` and `vn_b = v·n − β`: the square of the sine
+/// of its elevation above the tangent plane less the bias, with its sign,
+/// `(v·n − β)·|v·n − β|/v·v`, times the square of the falloff
+/// `w = clamp(fade_add − v·v·fade_mul, 0, 1)` (1 within `horizon_falloff·r`, 0 from r on).
+/// Squares, so that a tap costs one division and no square root: the maximum of the squares
+/// is the square of the maximum, whose root [`slice_integrals`] takes once per arm.
+/// Elevation, not the angle from V: a tap off its arm's exact direction (offsets are whole
+/// pixels) still reads 0 on a plane. The bias hides taps that land on the pixel itself, whose
+/// v is rounding noise (NaN for v = 0, which [`raise`] skips), and depth quantisation.
 #[inline(always)]
 pub(crate) fn horizon_candidate(u: &SaoUniforms, vv: f32, vn_b: f32) -> f32 {
-    let len = vv.sqrt();
-    let w = len
+    let w = vv
         .mul_add(u.horizon_neg_fade_mul, u.horizon_fade_add)
         .max(0.0)
         .min(1.0);
-    w * (vn_b / len)
+    (w * w) * ((vn_b * vn_b.abs()) / vv)
 }
 
 /// `max(candidate, horizon)` as the SIMD max computes it: the candidate where it is
@@ -148,14 +145,14 @@ fn arc(f: SliceFrame, h: f32, cos_2h_g: f32) -> f32 {
     ((2.0 * h).mul_add(f.sin, f.cos) - cos_2h_g) * 0.25
 }
 
-/// A slice's (visible, unoccluded) integrals from its arms' highest elevation sines
-/// (`first` toward the slice's first arm). Within the slice, elevation above the tangent
-/// line is the tap's sine over |projected n|, and the horizon angle from V is γ + acos of
-/// it on the first side, γ − acos on the second.
+/// A slice's (visible, unoccluded) integrals from its arms' highest squared elevation sines
+/// (`first` toward the slice's first arm; ≥ 0). Within the slice, elevation above the
+/// tangent line is the tap's sine over |projected n|, and the horizon angle from V is γ + acos
+/// of it on the first side, γ − acos on the second.
 #[inline(always)]
 pub(crate) fn slice_integrals(f: SliceFrame, first: f32, second: f32) -> (f32, f32) {
-    let s1 = (first / f.len).min(1.0);
-    let s0 = (second / f.len).min(1.0);
+    let s1 = (first.sqrt() * f.inv_len).min(1.0);
+    let s0 = (second.sqrt() * f.inv_len).min(1.0);
     let (a1, a0) = (acos_poly(s1), acos_poly(s0));
     let gamma = if f.sin < 0.0 {
         -acos_poly(f.cos)
@@ -196,7 +193,12 @@ pub(crate) fn pixel_visibility(
     let view = view_vector(u, c);
     let arms = u.arms as usize;
     let slices = arms / 2;
-    let mut frames = [SliceFrame::OPEN; MAX_SLICES as usize];
+    let mut frames = [SliceFrame {
+        len: 1.0,
+        inv_len: 1.0,
+        cos: 1.0,
+        sin: 0.0,
+    }; MAX_SLICES as usize];
     for j in 0..slices {
         let (dx, dy) = arm_direction(taps, j);
         let d = (dx * cos_phi - dy * sin_phi, dy * cos_phi + dx * sin_phi);

@@ -437,6 +437,7 @@ pub(in crate::kernels) unsafe fn tap_sums_avx512<
     );
     let arms = (u.arms as usize).max(1);
     let mut acc = [zero; MAX_ARMS];
+    let mut arm = 0;
     let Some(first) = taps.first() else {
         return [[0.0; L]; MAX_ARMS];
     };
@@ -457,12 +458,13 @@ pub(in crate::kernels) unsafe fn tap_sums_avx512<
     };
     // horizon_candidate, then raise (max returns its second operand for NaN).
     let raise = |horizon: __m512, (vv, vn_b): (__m512, __m512)| {
-        let len = _mm512_sqrt_ps(vv);
         let w = _mm512_min_ps(
-            _mm512_max_ps(_mm512_fmadd_ps(len, neg_fade_mul, fade_add), zero),
+            _mm512_max_ps(_mm512_fmadd_ps(vv, neg_fade_mul, fade_add), zero),
             one,
         );
-        _mm512_max_ps(_mm512_mul_ps(w, _mm512_div_ps(vn_b, len)), horizon)
+        let signed = _mm512_mul_ps(vn_b, _mm512_abs_ps(vn_b));
+        let candidate = _mm512_mul_ps(_mm512_mul_ps(w, w), _mm512_div_ps(signed, vv));
+        _mm512_max_ps(candidate, horizon)
     };
     let accumulate = |sum: __m512, (vv, vn_b): (__m512, __m512)| {
         let inside = |vv| _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(vv, r2), zero, one);
@@ -497,8 +499,8 @@ pub(in crate::kernels) unsafe fn tap_sums_avx512<
         }
         let d = dots(zq, source);
         if F == HORIZON {
-            let a = i % arms;
-            acc[a] = raise(acc[a], d);
+            acc[arm] = raise(acc[arm], d);
+            arm = if arm + 1 == arms { 0 } else { arm + 1 };
             continue;
         }
         if let Some(p) = prev {
