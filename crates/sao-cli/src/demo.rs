@@ -30,6 +30,8 @@ pub struct DemoArgs {
     /// Which implementation runs the passes.
     #[arg(long, value_enum, default_value_t, value_name = "NAME")]
     pub backend: Backend,
+    #[command(flatten)]
+    pub settings: SettingsArgs,
 }
 
 /// `sao render`.
@@ -91,7 +93,7 @@ pub fn run_demo(a: DemoArgs) -> anyhow::Result<ExitCode> {
         scene: &scene,
         camera,
         size: a.size,
-        settings: sao::Settings::pc(),
+        settings: a.settings.settings()?,
         factory: &factory,
         out: &a.out,
         truth: true,
