@@ -229,6 +229,83 @@ fn slice_integrals(f: SliceFrame, first: f32, second: f32) -> vec2<f32> {
     return vec2<f32>(visible, open);
 }
 
+// What every tap of pixel (x, y) needs: the pixel, its position and normal, its disk radius,
+// the rotation scaled by it, and the pyramid's last level.
+struct TapFrame {
+    x: i32,
+    y: i32,
+    c: vec3<f32>,
+    n: vec3<f32>,
+    disk: f32,
+    disk_cs: vec2<f32>,
+    last_level: u32,
+}
+
+// (v·v, v·n − β) of tap i (the loop body of sao::pixel::obscurance::pixel_visibility).
+fn tap_dots(f: TapFrame, i: u32) -> vec2<f32> {
+    let t = taps[i];
+    let px = f.x + tap_offset(t.x * f.disk_cs.x - t.y * f.disk_cs.y);
+    let py = f.y + tap_offset(t.y * f.disk_cs.x + t.x * f.disk_cs.y);
+    let ss_r = t.alpha * f.disk;
+    var m = 0u;
+    if (u.flags & FLAG_USE_MIP) != 0u {
+        m = mip_level(ss_r);
+    }
+    let tap = fetch_tap(m, vec2<i32>(px >> m, py >> m), f.last_level);
+    // Q is rebuilt at the centre of the level-0 pixel whose z was read, so every tap is
+    // a real surface point (the core crate's departure from DESIGN §3.3, documented in
+    // sao::obscurance).
+    let v = tap_vector(f32(tap.source.x) + 0.5, f32(tap.source.y) + 0.5, tap.z, f.c);
+    // sao::pixel::obscurance::tap_dots: fused chains from z inwards.
+    let vv = fma(v.x, v.x, fma(v.y, v.y, v.z * v.z));
+    let vn_b = fma(v.x, f.n.x, fma(v.y, f.n.y, fma(v.z, f.n.z, -u.bias)));
+    return vec2<f32>(vv, vn_b);
+}
+
+// The highest squared horizon sine of arm a: horizon_candidate and raise over its taps
+// a, a + arms, … (the maximum does not depend on the order, so an arm at a time keeps
+// everything in registers). A NaN candidate (v = 0) leaves the horizon.
+fn arm_horizon(f: TapFrame, a: u32) -> f32 {
+    var highest = 0.0;
+    for (var i = a; i < u.samples; i += u.arms) {
+        let d = tap_dots(f, i);
+        let w = min(max(fma(d.x, u.horizon_neg_fade_mul, u.horizon_fade_add), 0.0), 1.0);
+        let candidate = (w * w) * ((d.y * abs(d.y)) / d.x);
+        if candidate > highest {
+            highest = candidate;
+        }
+    }
+    return highest;
+}
+
+// The horizon estimator's visibility (sao::pixel::horizon::pixel_visibility), a slice at a
+// time: its frame, its two arms' horizons, its integrals.
+fn horizon_visibility(f: TapFrame, rotation: vec2<f32>) -> f32 {
+    var view = vec3<f32>(0.0, 0.0, 1.0);
+    if (u.flags & FLAG_ORTHOGRAPHIC) == 0u {
+        let inv = -1.0 / sqrt(fma(f.c.x, f.c.x, fma(f.c.y, f.c.y, f.c.z * f.c.z)));
+        view = vec3<f32>(f.c.x * inv, f.c.y * inv, f.c.z * inv);
+    }
+    let slices = u.arms / 2u;
+    var seen = 0.0;
+    var open = 0.0;
+    for (var j = 0u; j < slices; j++) {
+        let t = taps[j];
+        let dx = t.x / t.alpha;
+        let dy = t.y / t.alpha;
+        let d = vec2<f32>(dx * rotation.x - dy * rotation.y, dy * rotation.x + dx * rotation.y);
+        let frame = slice_frame(f.n, view, d);
+        let o = slice_integrals(frame, arm_horizon(f, j), arm_horizon(f, j + slices));
+        seen += o.x;
+        open += o.y;
+    }
+    var ratio = 1.0;
+    if open > 0.0 {
+        ratio = seen / open;
+    }
+    return min(max(fma(1.0 - ratio, -u.obscurance_scale, 1.0), 0.0), 1.0);
+}
+
 // Unfiltered visibility of pixel (x, y) with position c and normal n (pixel_visibility).
 fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32) -> f32 {
     // ssDiskRadius, at most MAX_DISK_RADIUS (SaoUniforms::disk_radius).
@@ -241,74 +318,15 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
     disk = min(disk, MAX_DISK_RADIUS);
     // The rotation scaled by the disk once per pixel; unfused, as the CPU.
     let rotation = cos_sin_turns(rotation_turns(u32(x), u32(y)));
-    let disk_cs = disk * rotation;
-    let use_mip = (u.flags & FLAG_USE_MIP) != 0u;
-    let horizon = FALLOFF == HORIZON_KERNEL;
-    // The horizon estimator's slice frames (sao::pixel::horizon::pixel_visibility).
-    var frames: array<SliceFrame, MAX_SLICES>;
-    var highest: array<f32, 8>;
-    let slices = u.arms / 2u;
-    if horizon {
-        var view = vec3<f32>(0.0, 0.0, 1.0);
-        if (u.flags & FLAG_ORTHOGRAPHIC) == 0u {
-            let inv = -1.0 / sqrt(fma(c.x, c.x, fma(c.y, c.y, c.z * c.z)));
-            view = vec3<f32>(c.x * inv, c.y * inv, c.z * inv);
-        }
-        for (var j = 0u; j < slices; j++) {
-            let t = taps[j];
-            let dx = t.x / t.alpha;
-            let dy = t.y / t.alpha;
-            let d = vec2<f32>(dx * rotation.x - dy * rotation.y, dy * rotation.x + dx * rotation.y);
-            frames[j] = slice_frame(n, view, d);
-        }
-        for (var a = 0u; a < 8u; a++) {
-            highest[a] = 0.0;
-        }
+    let f = TapFrame(x, y, c, n, disk, disk * rotation, last_level);
+    if FALLOFF == HORIZON_KERNEL {
+        return horizon_visibility(f, rotation);
     }
     var sum = 0.0;
     for (var i = 0u; i < u.samples; i++) {
-        let t = taps[i];
-        let px = x + tap_offset(t.x * disk_cs.x - t.y * disk_cs.y);
-        let py = y + tap_offset(t.y * disk_cs.x + t.x * disk_cs.y);
-        let ss_r = t.alpha * disk;
-        var m = 0u;
-        if use_mip {
-            m = mip_level(ss_r);
-        }
-        let tap = fetch_tap(m, vec2<i32>(px >> m, py >> m), last_level);
-        // Q is rebuilt at the centre of the level-0 pixel whose z was read, so every tap is
-        // a real surface point (the core crate's departure from DESIGN §3.3, documented in
-        // sao::obscurance).
-        let v = tap_vector(f32(tap.source.x) + 0.5, f32(tap.source.y) + 0.5, tap.z, c);
-        // sao::pixel::obscurance::tap_dots: fused chains from z inwards.
-        let vv = fma(v.x, v.x, fma(v.y, v.y, v.z * v.z));
-        let vn_b = fma(v.x, n.x, fma(v.y, n.y, fma(v.z, n.z, -u.bias)));
-        if horizon {
-            // horizon_candidate and raise: a NaN candidate (v = 0) leaves the horizon.
-            let w = min(max(fma(vv, u.horizon_neg_fade_mul, u.horizon_fade_add), 0.0), 1.0);
-            let candidate = (w * w) * ((vn_b * abs(vn_b)) / vv);
-            let a = i % u.arms;
-            if candidate > highest[a] {
-                highest[a] = candidate;
-            }
-            continue;
-        }
-        let f = falloff(vv, vn_b);
-        sum = fma(f.x, f.y, sum);
-    }
-    if horizon {
-        var seen = 0.0;
-        var open = 0.0;
-        for (var j = 0u; j < slices; j++) {
-            let o = slice_integrals(frames[j], highest[j], highest[j + slices]);
-            seen += o.x;
-            open += o.y;
-        }
-        var ratio = 1.0;
-        if open > 0.0 {
-            ratio = seen / open;
-        }
-        return min(max(fma(1.0 - ratio, -u.obscurance_scale, 1.0), 0.0), 1.0);
+        let d = tap_dots(f, i);
+        let k = falloff(d.x, d.y);
+        sum = fma(k.x, k.y, sum);
     }
     return max(1.0 - sum * u.obscurance_scale, 0.0);
 }
