@@ -418,6 +418,20 @@ mod tests {
             names,
             ["console/a", "console/d", "future/a", "future/d", "16/a", "16/d"]
         );
+        // The accurate preset is one variant whatever the falloffs, and runs its own settings.
+        let a = parse(&["builtin", "--presets", "pc,accurate", "--falloffs", "b,c"]).unwrap();
+        let v = variants(&a).unwrap();
+        let names: Vec<&str> = v.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["pc/b", "pc/c", "accurate"]);
+        let s = v[2].settings(0.25);
+        assert_eq!(
+            s,
+            sao::Settings {
+                radius: 0.25,
+                ..sao::Settings::accurate()
+            }
+        );
+        assert_eq!(v[2].falloff_name(), "horizon");
         let only = parse(&["builtin", "--samples", "4,8"]).unwrap();
         assert_eq!(variants(&only).unwrap().len(), 2);
         assert!(variants(&parse(&["builtin", "--presets", "ultra"]).unwrap()).is_err());

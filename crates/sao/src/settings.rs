@@ -346,4 +346,48 @@ mod tests {
         s.blur_stride = 0;
         assert!(s.validate().is_err());
     }
+
+    #[test]
+    fn the_accurate_preset_is_a_valid_star_and_its_fields_are_checked() {
+        let a = Settings::accurate();
+        a.validate().unwrap();
+        assert_eq!(a, Settings::from_preset(Preset::Accurate));
+        assert_eq!(a.estimator, Estimator::Horizon);
+        assert_eq!(a.samples, Preset::Accurate.samples());
+        // One slice: two arms of six taps, six turns.
+        assert_eq!(a.effective_spiral_turns(), a.samples / (2 * a.slices));
+        type Case = (fn(&mut Settings), &'static str);
+        let cases: [Case; 6] = [
+            (|s| s.slices = 0, "slices must be in 1..=4, got 0"),
+            (|s| s.slices = 5, "slices must be in 1..=4, got 5"),
+            (
+                |s| s.samples = 13,
+                "samples must be a multiple of 2·slices with the horizon estimator, got 13",
+            ),
+            (
+                |s| s.spiral_turns = Some(5),
+                "spiral_turns must be unset or samples / (2·slices) with the horizon estimator, got 5",
+            ),
+            (
+                |s| s.horizon_falloff = 1.0,
+                "horizon_falloff must be in [0, 1), got 1",
+            ),
+            (
+                |s| s.horizon_reach = 0.5,
+                "horizon_reach must be >= 1 and finite, got 0.5",
+            ),
+        ];
+        for (change, message) in cases {
+            let mut s = Settings::accurate();
+            change(&mut s);
+            assert_eq!(s.validate().unwrap_err().to_string(), message);
+        }
+        // The sum estimator ignores the horizon fields.
+        let s = Settings {
+            slices: 0,
+            horizon_falloff: 7.0,
+            ..Settings::pc()
+        };
+        s.validate().unwrap();
+    }
 }

@@ -173,7 +173,7 @@ fn acos_poly(x: f32) -> f32 {
 // A slice's frame: |projected normal|, cos γ, sin γ (sao::pixel::horizon::slice_frame).
 struct SliceFrame {
     len: f32,
-    inv_len: f32,
+    inv_len_sq: f32,
     cos: f32,
     sin: f32,
 }
@@ -190,8 +190,10 @@ fn slice_frame(n: vec3<f32>, view: vec3<f32>, dir: vec2<f32>) -> SliceFrame {
     let aa = fma(ax, ax, fma(ay, ay, az * az));
     let k = fma(n.x, ax, fma(n.y, ay, n.z * az)) / aa;
     let p = vec3<f32>(n.x - ax * k, n.y - ay * k, n.z - az * k);
-    let len = sqrt(fma(p.x, p.x, fma(p.y, p.y, p.z * p.z)));
-    let inv_len = 1.0 / len;
+    let len_sq = fma(p.x, p.x, fma(p.y, p.y, p.z * p.z));
+    let len = sqrt(len_sq);
+    let inv_len_sq = 1.0 / len_sq;
+    let inv_len = len * inv_len_sq;
     let pv = fma(p.x, view.x, fma(p.y, view.y, p.z * view.z));
     var cos_g = 1.0;
     if len > 0.0 {
@@ -200,7 +202,7 @@ fn slice_frame(n: vec3<f32>, view: vec3<f32>, dir: vec2<f32>) -> SliceFrame {
     let dv = fma(d.x, view.x, d.y * view.y);
     let side = fma(d.x, p.x, d.y * p.y) - dv * pv;
     let s = sqrt(max(1.0 - cos_g * cos_g, 0.0));
-    return SliceFrame(len, inv_len, cos_g, select(s, -s, side < 0.0));
+    return SliceFrame(len, inv_len_sq, cos_g, select(s, -s, side < 0.0));
 }
 
 // One side's arc (cos γ + 2h·sin γ − cos(2h − γ))/4 (sao::pixel::horizon::arc).
@@ -210,18 +212,19 @@ fn arc(f: SliceFrame, h: f32, cos_2h_g: f32) -> f32 {
 
 // A slice's (visible, open) integrals (sao::pixel::horizon::slice_integrals).
 fn slice_integrals(f: SliceFrame, first: f32, second: f32) -> vec2<f32> {
-    let s1 = min(sqrt(first) * f.inv_len, 1.0);
-    let s0 = min(sqrt(second) * f.inv_len, 1.0);
-    let a1 = acos_poly(s1);
-    let a0 = acos_poly(s0);
+    // From q = s²: cos 2A = 2q − 1, sin 2A = 2√(q(1 − q)), A = ½·acos(2q − 1).
+    let q1 = min(first * f.inv_len_sq, 1.0);
+    let q0 = min(second * f.inv_len_sq, 1.0);
+    let c1 = fma(q1, 2.0, -1.0);
+    let c0 = fma(q0, 2.0, -1.0);
+    let a1 = 0.5 * acos_poly(c1);
+    let a0 = 0.5 * acos_poly(c0);
     var gamma = acos_poly(f.cos);
     if f.sin < 0.0 {
         gamma = -gamma;
     }
-    let c1 = fma(2.0 * s1, s1, -1.0);
-    let c0 = fma(2.0 * s0, s0, -1.0);
-    let t1 = (2.0 * s1) * sqrt(max(1.0 - s1 * s1, 0.0));
-    let t0 = (2.0 * s0) * sqrt(max(1.0 - s0 * s0, 0.0));
+    let t1 = 2.0 * sqrt(max(q1 * (1.0 - q1), 0.0));
+    let t0 = 2.0 * sqrt(max(q0 * (1.0 - q0), 0.0));
     let cos_first = fma(f.cos, c1, -(f.sin * t1));
     let cos_second = fma(f.cos, c0, f.sin * t0);
     let visible = f.len * (arc(f, gamma - a0, cos_second) + arc(f, gamma + a1, cos_first));

@@ -79,7 +79,7 @@ fn tap_sums<const L: usize, const FALLOFF: u32>(
 /// each field (so that the lane loops vectorise).
 struct SliceLanes<const L: usize> {
     len: [[f32; L]; MAX_SLICES as usize],
-    inv_len: [[f32; L]; MAX_SLICES as usize],
+    inv_len_sq: [[f32; L]; MAX_SLICES as usize],
     cos: [[f32; L]; MAX_SLICES as usize],
     sin: [[f32; L]; MAX_SLICES as usize],
 }
@@ -90,7 +90,7 @@ impl<const L: usize> SliceLanes<L> {
     fn new(u: &SaoUniforms, taps: &[SpiralTap], p: &TapLanes<L>, rotation: &[[f32; L]; 2]) -> SliceLanes<L> {
         let mut f = SliceLanes {
             len: [[0.0; L]; MAX_SLICES as usize],
-            inv_len: [[0.0; L]; MAX_SLICES as usize],
+            inv_len_sq: [[0.0; L]; MAX_SLICES as usize],
             cos: [[0.0; L]; MAX_SLICES as usize],
             sin: [[0.0; L]; MAX_SLICES as usize],
         };
@@ -109,7 +109,7 @@ impl<const L: usize> SliceLanes<L> {
                 let n = [p.n[0][l], p.n[1][l], p.n[2][l]];
                 let frame = slice_frame(u, n, [view[0][l], view[1][l], view[2][l]], d);
                 f.len[j][l] = frame.len;
-                f.inv_len[j][l] = frame.inv_len;
+                f.inv_len_sq[j][l] = frame.inv_len_sq;
                 f.cos[j][l] = frame.cos;
                 f.sin[j][l] = frame.sin;
             }
@@ -128,7 +128,7 @@ impl<const L: usize> SliceLanes<L> {
             for l in 0..L {
                 let frame = SliceFrame {
                     len: self.len[j][l],
-                    inv_len: self.inv_len[j][l],
+                    inv_len_sq: self.inv_len_sq[j][l],
                     cos: self.cos[j][l],
                     sin: self.sin[j][l],
                 };

@@ -60,13 +60,13 @@ pub(crate) fn arm_direction(taps: &[SpiralTap], a: usize) -> (f32, f32) {
     (t.x / t.alpha, t.y / t.alpha)
 }
 
-/// A slice's frame: the length of the normal projected onto it and its inverse, and cos γ,
-/// sin γ of the projected normal's signed angle from V (positive toward the slice's first
-/// arm).
+/// A slice's frame: the length of the normal projected onto it and its inverse square, and
+/// cos γ, sin γ of the projected normal's signed angle from V (positive toward the slice's
+/// first arm).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SliceFrame {
     pub len: f32,
-    pub inv_len: f32,
+    pub inv_len_sq: f32,
     pub cos: f32,
     pub sin: f32,
 }
@@ -89,8 +89,10 @@ pub(crate) fn slice_frame(u: &SaoUniforms, n: [f32; 3], view: [f32; 3], (dx, dy)
     let aa = ax.mul_add(ax, ay.mul_add(ay, az * az));
     let k = n[0].mul_add(ax, n[1].mul_add(ay, n[2] * az)) / aa;
     let p = [n[0] - ax * k, n[1] - ay * k, n[2] - az * k];
-    let len = p[0].mul_add(p[0], p[1].mul_add(p[1], p[2] * p[2])).sqrt();
-    let inv_len = 1.0 / len;
+    let len_sq = p[0].mul_add(p[0], p[1].mul_add(p[1], p[2] * p[2]));
+    let len = len_sq.sqrt();
+    let inv_len_sq = 1.0 / len_sq;
+    let inv_len = len * inv_len_sq;
     let pv = p[0].mul_add(view[0], p[1].mul_add(view[1], p[2] * view[2]));
     let cos = if len > 0.0 {
         (pv * inv_len).max(0.0).min(1.0)
@@ -103,7 +105,7 @@ pub(crate) fn slice_frame(u: &SaoUniforms, n: [f32; 3], view: [f32; 3], (dx, dy)
     let s = (1.0 - cos * cos).max(0.0).sqrt();
     SliceFrame {
         len,
-        inv_len,
+        inv_len_sq,
         cos,
         sin: if side < 0.0 { -s } else { s },
     }
@@ -147,22 +149,22 @@ fn arc(f: SliceFrame, h: f32, cos_2h_g: f32) -> f32 {
 
 /// A slice's (visible, unoccluded) integrals from its arms' highest squared elevation sines
 /// (`first` toward the slice's first arm; ≥ 0). Within the slice, elevation above the
-/// tangent line is the tap's sine over |projected n|, and the horizon angle from V is γ + acos
-/// of it on the first side, γ − acos on the second.
+/// tangent line is the tap's sine s over |projected n|, and the horizon angle from V is
+/// γ + A on the first side, γ − A on the second, A = acos s. All from q = s²:
+/// cos 2A = 2q − 1, sin 2A = 2√(q(1 − q)) and A = ½·acos(2q − 1).
 #[inline(always)]
 pub(crate) fn slice_integrals(f: SliceFrame, first: f32, second: f32) -> (f32, f32) {
-    let s1 = (first.sqrt() * f.inv_len).min(1.0);
-    let s0 = (second.sqrt() * f.inv_len).min(1.0);
-    let (a1, a0) = (acos_poly(s1), acos_poly(s0));
+    let q1 = (first * f.inv_len_sq).min(1.0);
+    let q0 = (second * f.inv_len_sq).min(1.0);
+    let (c1, c0) = (q1.mul_add(2.0, -1.0), q0.mul_add(2.0, -1.0));
+    let (a1, a0) = (0.5 * acos_poly(c1), 0.5 * acos_poly(c0));
     let gamma = if f.sin < 0.0 {
         -acos_poly(f.cos)
     } else {
         acos_poly(f.cos)
     };
-    // cos 2A = 2s² − 1 and sin 2A = 2s·√(1 − s²).
-    let (c1, c0) = ((2.0 * s1).mul_add(s1, -1.0), (2.0 * s0).mul_add(s0, -1.0));
-    let t1 = (2.0 * s1) * (1.0 - s1 * s1).max(0.0).sqrt();
-    let t0 = (2.0 * s0) * (1.0 - s0 * s0).max(0.0).sqrt();
+    let t1 = 2.0 * (q1 * (1.0 - q1)).max(0.0).sqrt();
+    let t0 = 2.0 * (q0 * (1.0 - q0)).max(0.0).sqrt();
     let cos_first = f.cos.mul_add(c1, -(f.sin * t1));
     let cos_second = f.cos.mul_add(c0, f.sin * t0);
     let visible = f.len * (arc(f, gamma - a0, cos_second) + arc(f, gamma + a1, cos_first));
@@ -195,7 +197,7 @@ pub(crate) fn pixel_visibility(
     let slices = arms / 2;
     let mut frames = [SliceFrame {
         len: 1.0,
-        inv_len: 1.0,
+        inv_len_sq: 1.0,
         cos: 1.0,
         sin: 0.0,
     }; MAX_SLICES as usize];
