@@ -176,6 +176,10 @@ impl Settings {
                 horizon_reach: 1.0,
                 intensity: 1.3,
                 bias: 0.0002,
+                // One slice leaves more pixel-to-pixel noise than SAO's sum, and a stride of 2
+                // never mixes odd and even columns: stripes. Stride 1 is as accurate and does
+                // not show them.
+                blur_stride: 1,
                 ..s
             },
             _ => s,
