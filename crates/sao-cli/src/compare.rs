@@ -183,7 +183,7 @@ fn variants(a: &CompareArgs) -> anyhow::Result<Vec<Variant>> {
 }
 
 /// Loads a scene spec: (name, scene, camera, default radius).
-fn load(spec: &str) -> anyhow::Result<(String, Scene, Camera, f32)> {
+pub(crate) fn load(spec: &str) -> anyhow::Result<(String, Scene, Camera, f32)> {
     if spec == "builtin" {
         let (scene, camera) = Scene::builtin();
         return Ok(("builtin".into(), scene, camera, 1.0));

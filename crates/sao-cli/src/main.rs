@@ -18,6 +18,7 @@ mod compare;
 mod demo;
 mod output;
 mod scenes;
+mod view;
 
 use std::io;
 use std::process::ExitCode;
@@ -66,6 +67,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Time every pass on the built-in scene at several sizes and radii.
     Bench(bench::BenchArgs),
+    /// Rasterise a scene on the GPU, run SAO on its depth and shade it (headless for now).
+    View(view::ViewArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -75,6 +78,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Render(a) => demo::run_render(a),
         Command::Compare(a) => compare::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::View(a) => view::run(a),
     }
 }
 

@@ -12,6 +12,7 @@ mod ao;
 mod bad_input;
 mod bench;
 mod scenes;
+mod view;
 
 /// A test's scratch directory and a `sao` command that runs in it.
 pub struct Setup {

@@ -1,0 +1,108 @@
+//! `sao view`, headless: the screenshot of the visibility view against `sao demo`'s CPU
+//! visibility of the same scene, camera and size, and its errors.
+
+use crate::{read_visibility, setup, stderr};
+
+/// Runs `sao view` with `args` in `s`; `None` (after saying so) when there is no GPU adapter
+/// and `SAO_REQUIRE_GPU` is not 1.
+fn view(s: &crate::Setup, args: &[&str]) -> Option<std::process::Output> {
+    let mut all = vec!["view"];
+    all.extend_from_slice(args);
+    let out = s.sao(&all).env("XDG_RUNTIME_DIR", s.path()).output().unwrap();
+    if !out.status.success() && stderr(&out).starts_with("sao: opening the GPU") {
+        assert!(
+            std::env::var("SAO_REQUIRE_GPU").as_deref() != Ok("1"),
+            "SAO_REQUIRE_GPU=1 but there is no GPU: {}",
+            stderr(&out)
+        );
+        eprintln!(
+            "skipped: {} (set SAO_REQUIRE_GPU=1 to fail instead)",
+            stderr(&out).trim()
+        );
+        return None;
+    }
+    Some(out)
+}
+
+#[test]
+fn visibility_screenshot_equals_the_cpu_on_ray_cast_depth() {
+    let s = setup("view-visibility");
+    let Some(out) = view(
+        &s,
+        &[
+            "--size",
+            "640x360",
+            "--mode",
+            "visibility",
+            "--frames",
+            "3",
+            "--screenshot",
+            "v.png",
+        ],
+    ) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("median frame"), "{text}");
+    assert!(text.contains("wrote v.png"), "{text}");
+    s.sao(&["demo", "--size", "640x360", "--out", "cpu"])
+        .assert()
+        .success();
+    let gpu = read_visibility(&s.join("v.png"), 640, 360);
+    let cpu = read_visibility(&s.join("cpu/visibility.png"), 640, 360);
+    let diffs: Vec<f32> = gpu.iter().zip(&cpu).map(|(a, b)| (a - b).abs()).collect();
+    let mae = diffs.iter().sum::<f32>() / diffs.len() as f32;
+    let close = diffs.iter().filter(|&&d| d <= 8.0 / 255.0 + 1e-6).count() as f32 / diffs.len() as f32;
+    assert!(mae <= 0.01, "MAE {mae}");
+    assert!(close >= 0.99, "{close} within 8/255");
+}
+
+#[test]
+fn every_mode_writes_its_screenshot() {
+    let s = setup("view-modes");
+    for mode in ["shaded", "visibility", "raw", "depth", "normals"] {
+        let file = format!("{mode}.png");
+        let args = [
+            "--size",
+            "96x54",
+            "--mode",
+            mode,
+            "--frames",
+            "1",
+            "--screenshot",
+            &file,
+        ];
+        let Some(out) = view(&s, &args) else { return };
+        assert!(out.status.success(), "{mode}: {}", stderr(&out));
+        assert!(s.join(&file).is_file(), "{mode}");
+    }
+}
+
+#[test]
+fn bad_view_arguments_are_usage_errors() {
+    let s = setup("view-bad");
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["--mode", "sepia", "--frames", "1", "--screenshot", "x.png"],
+            "unknown --mode \"sepia\"",
+        ),
+        (&["--frames", "1"], "the interactive window is not built yet"),
+        (
+            &["--frames", "0", "--screenshot", "x.png"],
+            "--frames must be >= 1",
+        ),
+        (
+            &["nowhere.glb", "--frames", "1", "--screenshot", "x.png"],
+            "is not \"builtin\"",
+        ),
+    ];
+    for (args, message) in cases {
+        let mut all = vec!["view"];
+        all.extend_from_slice(args);
+        let out = s.sao(&all).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(message), "{args:?}: {}", stderr(&out));
+        assert!(!s.join("x.png").exists(), "{args:?} wrote a file");
+    }
+}
