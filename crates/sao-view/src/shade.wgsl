@@ -76,7 +76,8 @@ fn fs(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
             let v = textureLoad(visibility, q, 0).r;
             let albedo = vec3<f32>(0.7);
             let sun = max(dot(normalize(n.xyz), shade.sun.xyz), 0.0);
-            let c = albedo * (sky * 0.45 * v + vec3<f32>(1.0, 0.93, 0.8) * 0.45 * sun * (0.3 + 0.7 * v));
+            // No shadow map: the sun too is dimmed by the visibility, so contacts read.
+            let c = albedo * (sky * 0.75 * v + vec3<f32>(1.0, 0.93, 0.8) * 0.4 * sun * (0.2 + 0.8 * v));
             return vec4<f32>(to_srgb(min(c, vec3<f32>(1.0))), 1.0);
         }
     }
