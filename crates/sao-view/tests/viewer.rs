@@ -3,38 +3,16 @@
 //! depth, every view mode, a settings change and a resize. Skips without an adapter unless
 //! `SAO_REQUIRE_GPU=1`.
 
-use std::sync::OnceLock;
-
 use sao::{DepthFormat, DepthImage, Sao, Settings};
 use sao_scene::{quality, render, DepthConvention, Scene, Tracer, View};
 use sao_view::{ViewMode, Viewer};
-use sao_wgpu::{Error, GpuSao};
+use sao_wgpu::GpuSao;
 
 const W: u32 = 640;
 const H: u32 = 360;
 
 fn gpu() -> Option<GpuSao> {
-    static BASE: OnceLock<Option<GpuSao>> = OnceLock::new();
-    let base = BASE.get_or_init(|| match GpuSao::new() {
-        Ok(g) => {
-            eprintln!("{}", g.describe_adapter());
-            Some(g)
-        }
-        Err(e @ Error::NoAdapter(_)) => {
-            if std::env::var("SAO_REQUIRE_GPU").as_deref() == Ok("1") {
-                panic!("SAO_REQUIRE_GPU=1 but no GPU adapter: {e}");
-            }
-            None
-        }
-        Err(e) => panic!("a GPU adapter exists but SAO could not start on it: {e}"),
-    });
-    match base {
-        Some(g) => Some(g.share()),
-        None => {
-            eprintln!("skipped: no GPU adapter (set SAO_REQUIRE_GPU=1 to fail instead)");
-            None
-        }
-    }
+    GpuSao::for_test()
 }
 
 /// The built-in scene, its start view at W×H in `depth`'s convention, and the ray-cast frame.

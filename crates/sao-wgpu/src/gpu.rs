@@ -2,7 +2,7 @@
 //! owns an instance, adapter and device, uploads a CPU depth image, runs [`SaoPass`] and reads
 //! the visibility back, with per-pass GPU times.
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use sao::constants::Z_LEVELS;
@@ -181,6 +181,34 @@ impl GpuSao {
             health,
             frame: None,
         })
+    }
+
+    /// The GPU for a test, shared by the tests of one binary: a [`GpuSao::share`] of one
+    /// context made once, or `None` (after printing that the test is skipped) when there is
+    /// no adapter. With `SAO_REQUIRE_GPU=1` a missing adapter panics instead, and so, always,
+    /// does an adapter that SAO cannot start on: only a missing GPU is a skip.
+    pub fn for_test() -> Option<GpuSao> {
+        static BASE: OnceLock<Option<GpuSao>> = OnceLock::new();
+        let base = BASE.get_or_init(|| match GpuSao::new() {
+            Ok(g) => {
+                eprintln!("{}", g.describe_adapter());
+                Some(g)
+            }
+            Err(e @ Error::NoAdapter(_)) => {
+                if std::env::var("SAO_REQUIRE_GPU").as_deref() == Ok("1") {
+                    panic!("SAO_REQUIRE_GPU=1 but no GPU adapter: {e}");
+                }
+                None
+            }
+            Err(e) => panic!("a GPU adapter exists but SAO could not start on it: {e}"),
+        });
+        match base {
+            Some(g) => Some(g.share()),
+            None => {
+                eprintln!("skipped: no GPU adapter (set SAO_REQUIRE_GPU=1 to fail instead)");
+                None
+            }
+        }
     }
 
     /// A second context on the same device and pipelines, with its own frame storage (for

@@ -7,8 +7,6 @@
 //! `SAO_REQUIRE_GPU=1`, where they fail. One device is shared by all tests (creating one
 //! per test is slow on lavapipe); each test takes its own context on it.
 
-use std::sync::OnceLock;
-
 use glam::DVec3;
 use sao::{ClipDepth, DepthFormat, DepthImage, Falloff, Intrinsics, Projection, Sao, Settings};
 use sao_wgpu::{Error, GpuSao, SaoPass, SaoPassDescriptor};
@@ -18,27 +16,7 @@ const MEAN_DIFF: f64 = 0.25;
 const Z_REL: f32 = 1e-6;
 
 fn gpu() -> Option<GpuSao> {
-    static BASE: OnceLock<Option<GpuSao>> = OnceLock::new();
-    let base = BASE.get_or_init(|| match GpuSao::new() {
-        Ok(g) => {
-            eprintln!("{}", g.describe_adapter());
-            Some(g)
-        }
-        Err(e @ Error::NoAdapter(_)) => {
-            if std::env::var("SAO_REQUIRE_GPU").as_deref() == Ok("1") {
-                panic!("SAO_REQUIRE_GPU=1 but no GPU adapter: {e}");
-            }
-            None
-        }
-        Err(e) => panic!("a GPU adapter exists but SAO could not start on it: {e}"),
-    });
-    match base {
-        Some(g) => Some(g.share()),
-        None => {
-            eprintln!("skipped: no GPU adapter (set SAO_REQUIRE_GPU=1 to fail instead)");
-            None
-        }
-    }
+    GpuSao::for_test()
 }
 
 // ---------------------------------------------------------------------------------------
