@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 
-use crate::args::{SettingsArgs, Size};
+use crate::args::{SettingsArgs, Size, Vec3Arg};
 use crate::output::median;
 use crate::usage;
 
@@ -44,8 +44,81 @@ pub struct ViewArgs {
     /// Reversed-Z: the depth pre-pass clears to 0 and keeps the greater depth.
     #[arg(long)]
     pub reversed_z: bool,
+    /// Start camera's eye, scene units (with --target and --fovy; instead of the scene's).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, requires_all = ["target", "fovy"])]
+    pub eye: Option<Vec3Arg>,
+    /// Point the start camera looks at.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, requires_all = ["eye", "fovy"])]
+    pub target: Option<Vec3Arg>,
+    /// Start camera's vertical field of view, degrees.
+    #[arg(long, value_name = "DEG", requires_all = ["eye", "target"])]
+    pub fovy: Option<f64>,
+    /// A scene file's positions times K (e.g. 0.01 for centimetres to metres).
+    #[arg(long, value_name = "K", default_value_t = 1.0)]
+    pub scale: f32,
+    /// Leave out a scene file's nodes, meshes, materials or OBJ groups with this exact name
+    /// (repeatable).
+    #[arg(long, value_name = "NAME", num_args = 1..)]
+    pub drop: Vec<String>,
     #[command(flatten)]
     pub settings: SettingsArgs,
+}
+
+/// The scene and start camera of `a`: `sao compare`'s scene names, or a file loaded with
+/// `--scale` and `--drop`; `--eye/--target/--fovy` replace the camera (keeping its near, far
+/// and depth convention), which a file then needs no JSON for.
+#[cfg(feature = "gpu")]
+fn load(a: &ViewArgs) -> anyhow::Result<(String, sao_scene::Scene, sao_scene::Camera, f32)> {
+    if !(a.scale.is_finite() && a.scale > 0.0) {
+        return Err(usage(format!("--scale must be > 0, got {}", a.scale)));
+    }
+    let flags = match (a.eye, a.target, a.fovy) {
+        (Some(eye), Some(target), Some(fovy)) => Some(sao_scene::Camera::look_at(eye.0, target.0, fovy)),
+        _ => None,
+    };
+    let path = std::path::Path::new(&a.scene);
+    let is_file = path.is_file();
+    if is_file && (flags.is_some() || a.scale != 1.0 || !a.drop.is_empty()) {
+        let options = sao_scene::LoadOptions {
+            scale: a.scale,
+            exclude: a.drop.clone(),
+        };
+        let scene = sao_scene::Scene::load(path, &options)
+            .with_context(|| format!("loading scene {}", path.display()))?;
+        let camera = match flags {
+            Some(c) => c,
+            None => {
+                let json = path.with_extension("json");
+                let text = std::fs::read_to_string(&json).map_err(|e| {
+                    usage(format!(
+                        "scene {} needs a camera: {} ({e})",
+                        a.scene,
+                        json.display()
+                    ))
+                })?;
+                sao_scene::Camera::from_json(&text)
+                    .with_context(|| format!("reading camera {}", json.display()))?
+            }
+        };
+        let name = path
+            .file_stem()
+            .map_or(a.scene.clone(), |s| s.to_string_lossy().into_owned());
+        return Ok((name, scene, camera, 1.0));
+    }
+    if !is_file && (a.scale != 1.0 || !a.drop.is_empty()) {
+        return Err(usage("--scale and --drop apply to scene files only"));
+    }
+    let (name, scene, camera, radius) = crate::compare::load(&a.scene)?;
+    let camera = match flags {
+        Some(c) => sao_scene::Camera {
+            near: camera.near,
+            far: camera.far,
+            depth: camera.depth,
+            ..c
+        },
+        None => camera,
+    };
+    Ok((name, scene, camera, radius))
 }
 
 /// Runs `sao view`.
@@ -67,7 +140,7 @@ pub fn run(a: ViewArgs) -> anyhow::Result<ExitCode> {
     if frames == 0 {
         return Err(usage("--frames must be >= 1"));
     }
-    let (name, scene, mut camera, default_radius) = crate::compare::load(&a.scene)?;
+    let (name, scene, mut camera, default_radius) = load(&a)?;
     if a.reversed_z {
         camera = camera.with_depth(sao_scene::DepthConvention::Reversed);
     }

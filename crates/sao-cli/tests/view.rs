@@ -80,9 +80,35 @@ fn every_mode_writes_its_screenshot() {
 }
 
 #[test]
+fn a_camera_from_flags_moves_the_view() {
+    let s = setup("view-camera");
+    let base = ["--size", "96x54", "--mode", "depth", "--frames", "1"];
+    let Some(out) = view(&s, &[&base[..], &["--screenshot", "a.png"]].concat()) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let flags = [
+        "--eye",
+        "3,2,6",
+        "--target",
+        "0,0.5,0",
+        "--fovy",
+        "50",
+        "--screenshot",
+        "b.png",
+    ];
+    let out = view(&s, &[&base[..], &flags[..]].concat()).unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_ne!(
+        std::fs::read(s.join("a.png")).unwrap(),
+        std::fs::read(s.join("b.png")).unwrap()
+    );
+}
+
+#[test]
 fn bad_view_arguments_are_usage_errors() {
     let s = setup("view-bad");
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 6] = [
         (
             &["--mode", "sepia", "--frames", "1", "--screenshot", "x.png"],
             "unknown --mode \"sepia\"",
@@ -95,6 +121,14 @@ fn bad_view_arguments_are_usage_errors() {
         (
             &["nowhere.glb", "--frames", "1", "--screenshot", "x.png"],
             "is not \"builtin\"",
+        ),
+        (
+            &["--scale", "0.5", "--frames", "1", "--screenshot", "x.png"],
+            "--scale and --drop apply to scene files only",
+        ),
+        (
+            &["--eye", "0,1,2", "--frames", "1", "--screenshot", "x.png"],
+            "required",
         ),
     ];
     for (args, message) in cases {

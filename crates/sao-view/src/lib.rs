@@ -9,17 +9,20 @@
 //! wgpu's examples do. It renders into its own texture, which a window blits or a headless
 //! run reads back ([`Viewer::read_view`]): the same code path either way.
 //!
+//! - [`controls`]: orbit and fly camera controls, as plain state.
 //! - [`mesh`]: the scene's triangles as a vertex buffer.
 //! - [`raster`]: the depth and normal pre-pass (`raster.wgsl`).
 //! - [`shade`]: the composing pass and its view modes (`shade.wgsl`).
 //! - [`viewer`]: [`Viewer`], the targets and one frame.
 
+pub mod controls;
 pub mod error;
 pub mod mesh;
 pub mod raster;
 pub mod shade;
 pub mod viewer;
 
+pub use controls::{CameraControls, ControlMode};
 pub use error::{Error, Result};
 pub use shade::ViewMode;
 pub use viewer::{FrameTimes, Viewer, VIEW_FORMAT};
