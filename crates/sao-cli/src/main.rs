@@ -67,7 +67,7 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Time every pass on the built-in scene at several sizes and radii.
     Bench(bench::BenchArgs),
-    /// Rasterise a scene on the GPU, run SAO on its depth and shade it (headless for now).
+    /// A scene rasterised on the GPU with SAO, in a window with every setting on a panel.
     View(view::ViewArgs),
 }
 

@@ -1,8 +1,7 @@
-//! `sao view`: a scene rasterised on the GPU with SaoPass and a shading pass (`sao-view`),
-//! rendered for `--frames N` frames from the scene's camera and written to `--screenshot`.
-//!
-//! This is the viewer's frame loop run headless; the interactive window (winit, egui panel,
-//! camera controls) is not built yet, so both flags are required for now.
+//! `sao view`: a scene rasterised on the GPU with SaoPass and a shading pass, in a window with
+//! every setting on a panel (`sao-view`); with `--frames N --screenshot FILE` the same window
+//! renders N frames, writes the view and closes (offscreen, with no window, where there is no
+//! display).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,10 +18,18 @@ use crate::usage;
 #[command(after_long_help = "\
 SCENE is \"builtin\" (the default), a scene of the shared data folder by name (sponza,
 van-gogh, cornell, bunny; needs SAO_DATA_DIR), or a .gltf/.glb/.obj file with a camera JSON
-beside it (SCENE.json), as `sao compare` takes them. The scene is rasterised on the GPU
-(WGPU_BACKEND picks the adapter) into Depth32Float, SAO runs on that depth, and the shading
-pass composes the view. Prints the adapter, the median frame time and SAO's per-pass GPU times
-(where the adapter has timestamp queries), and writes the view (exactly WxH) as a PNG.
+beside it (SCENE.json) or --eye/--target/--fovy, as `sao compare` and `sao render` take them.
+The scene is rasterised on the GPU (WGPU_BACKEND picks the adapter) into Depth32Float, SAO runs
+on that depth, and the shading pass composes the view.
+
+In the window: left drag orbits (fly mode: looks), right drag pans, the wheel zooms, Tab
+switches orbit and fly, W/A/S/D/Q/E fly, F12 or P writes sao-view-N.png (the 3D view only),
+Esc quits; the panel holds every SAO setting, the view mode, the frame times and the adapter.
+
+With --frames N --screenshot FILE.png the window renders N frames from the start camera,
+writes the view (exactly WxH) and closes; without a display (no DISPLAY or WAYLAND_DISPLAY)
+the same frames are rendered offscreen. Prints the adapter, the median frame time and SAO's
+per-pass GPU times where the adapter has timestamp queries.
 
 Exit codes: 0 done, 1 a file or the GPU at fault, 2 a usage error.")]
 pub struct ViewArgs {
@@ -132,12 +139,10 @@ pub fn run(a: ViewArgs) -> anyhow::Result<ExitCode> {
             a.mode
         ))
     })?;
-    let (Some(frames), Some(screenshot)) = (a.frames, &a.screenshot) else {
-        return Err(usage(
-            "the interactive window is not built yet: give --frames N and --screenshot FILE.png",
-        ));
-    };
-    if frames == 0 {
+    if a.frames.is_some() != a.screenshot.is_some() {
+        return Err(usage("--frames N and --screenshot FILE.png go together"));
+    }
+    if a.frames == Some(0) {
         return Err(usage("--frames must be >= 1"));
     }
     let (name, scene, mut camera, default_radius) = load(&a)?;
@@ -152,21 +157,47 @@ pub fn run(a: ViewArgs) -> anyhow::Result<ExitCode> {
     let view = camera
         .view(w, h)
         .with_context(|| format!("the camera of {name}"))?;
-    let gpu = sao_wgpu::GpuSao::new().context("opening the GPU")?;
-    println!("{}", gpu.describe_adapter());
-    let mut viewer = Viewer::new(gpu, &scene, (w, h), settings, 10.0 * settings.radius)?;
-    viewer.set_mode(mode);
-    let mut frame_ms = Vec::new();
-    let mut passes: Vec<sao::PassTimings> = Vec::new();
-    for _ in 0..frames {
-        let t = viewer.render(&view)?;
-        frame_ms.push(t.frame_ms);
-        passes.extend(t.sao);
-    }
-    let rgba = viewer.read_view()?;
-    let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-    sao_scene::formats::write_rgb8_png(screenshot, w, h, &rgb)
-        .with_context(|| format!("writing {}", screenshot.display()))?;
+    let depth_scale = 10.0 * settings.radius;
+    let display = ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|d| !d.is_empty()));
+    let (frame_ms, passes) = if display || a.frames.is_none() {
+        let report = sao_view::run_window(sao_view::WindowOptions {
+            scene,
+            camera,
+            size: (w, h),
+            settings,
+            mode,
+            depth_scale,
+            frames: a.frames,
+            screenshot: a.screenshot.clone(),
+        })
+        .context("the viewer's window")?;
+        println!("{}", report.adapter);
+        let frame_ms: Vec<f64> = report.frames.iter().map(|t| t.frame_ms).collect();
+        let passes: Vec<sao::PassTimings> = report.frames.iter().filter_map(|t| t.sao).collect();
+        (frame_ms, passes)
+    } else {
+        println!("no display (DISPLAY and WAYLAND_DISPLAY unset): rendering offscreen");
+        let gpu = sao_wgpu::GpuSao::new().context("opening the GPU")?;
+        println!("{}", gpu.describe_adapter());
+        let mut viewer = Viewer::new(gpu, &scene, (w, h), settings, depth_scale)?;
+        viewer.set_mode(mode);
+        let mut frame_ms = Vec::new();
+        let mut passes = Vec::new();
+        for _ in 0..a.frames.unwrap_or(1) {
+            let t = viewer.render(&view)?;
+            frame_ms.push(t.frame_ms);
+            passes.extend(t.sao);
+        }
+        let rgba = viewer.read_view()?;
+        let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let screenshot = a.screenshot.as_ref().expect("checked with --frames");
+        sao_scene::formats::write_rgb8_png(screenshot, w, h, &rgb)
+            .with_context(|| format!("writing {}", screenshot.display()))?;
+        (frame_ms, passes)
+    };
+    let frames = frame_ms.len();
     println!(
         "{name} {w}x{h}, {} mode, {} samples, r = {} m: median frame {:.2} ms over {frames} frames (submit to done)",
         mode.name(),
@@ -192,7 +223,9 @@ pub fn run(a: ViewArgs) -> anyhow::Result<ExitCode> {
             m(|p| p.blur_v)
         );
     }
-    println!("wrote {}", screenshot.display());
+    if let Some(screenshot) = &a.screenshot {
+        println!("wrote {}", screenshot.display());
+    }
     Ok(ExitCode::SUCCESS)
 }
 

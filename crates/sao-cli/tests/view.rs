@@ -1,5 +1,6 @@
-//! `sao view`, headless: the screenshot of the visibility view against `sao demo`'s CPU
-//! visibility of the same scene, camera and size, and its errors.
+//! `sao view --frames N --screenshot FILE`: in the window where there is a display (CI runs
+//! the tests under Xvfb), offscreen where there is none; the screenshot of the visibility view
+//! against `sao demo`'s CPU visibility of the same scene, camera and size; its errors.
 
 use crate::{read_visibility, setup, stderr};
 
@@ -59,6 +60,52 @@ fn visibility_screenshot_equals_the_cpu_on_ray_cast_depth() {
 }
 
 #[test]
+fn without_a_display_the_frames_render_offscreen() {
+    let s = setup("view-offscreen");
+    let mut cmd = s.sao(&[
+        "view",
+        "--size",
+        "96x54",
+        "--frames",
+        "2",
+        "--screenshot",
+        "o.png",
+    ]);
+    cmd.env("XDG_RUNTIME_DIR", s.path())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY");
+    let out = cmd.output().unwrap();
+    if !out.status.success() && stderr(&out).starts_with("sao: opening the GPU") {
+        eprintln!("skipped: no GPU adapter");
+        return;
+    }
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("rendering offscreen"), "{text}");
+    read_visibility(&s.join("o.png"), 96, 54);
+}
+
+#[test]
+fn with_a_display_the_frames_render_in_the_window() {
+    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
+        eprintln!("skipped: no DISPLAY (CI runs the tests under Xvfb)");
+        return;
+    }
+    let s = setup("view-window");
+    let Some(out) = view(
+        &s,
+        &["--size", "160x90", "--frames", "3", "--screenshot", "w.png"],
+    ) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!text.contains("offscreen"), "{text}");
+    assert!(text.contains("over 3 frames"), "{text}");
+    read_visibility(&s.join("w.png"), 160, 90);
+}
+
+#[test]
 fn every_mode_writes_its_screenshot() {
     let s = setup("view-modes");
     for mode in ["shaded", "visibility", "raw", "depth", "normals"] {
@@ -113,7 +160,10 @@ fn bad_view_arguments_are_usage_errors() {
             &["--mode", "sepia", "--frames", "1", "--screenshot", "x.png"],
             "unknown --mode \"sepia\"",
         ),
-        (&["--frames", "1"], "the interactive window is not built yet"),
+        (
+            &["--frames", "1"],
+            "--frames N and --screenshot FILE.png go together",
+        ),
         (
             &["--frames", "0", "--screenshot", "x.png"],
             "--frames must be >= 1",

@@ -14,6 +14,7 @@
 //! - [`raster`]: the depth and normal pre-pass (`raster.wgsl`).
 //! - [`shade`]: the composing pass and its view modes (`shade.wgsl`).
 //! - [`viewer`]: [`Viewer`], the targets and one frame.
+//! - [`window`]: the winit window, the blit to its surface and the egui settings panel.
 
 pub mod controls;
 pub mod error;
@@ -21,8 +22,10 @@ pub mod mesh;
 pub mod raster;
 pub mod shade;
 pub mod viewer;
+pub mod window;
 
 pub use controls::{CameraControls, ControlMode};
 pub use error::{Error, Result};
 pub use shade::ViewMode;
 pub use viewer::{FrameTimes, Viewer, VIEW_FORMAT};
+pub use window::{run_window, WindowError, WindowOptions, WindowReport};
