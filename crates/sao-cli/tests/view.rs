@@ -153,6 +153,21 @@ fn a_camera_from_flags_moves_the_view() {
 }
 
 #[test]
+fn a_scene_file_with_a_bad_camera_is_an_error() {
+    let s = setup("view-bad-camera");
+    std::fs::write(s.join("tri.obj"), "v 0 0 -2\nv 1 0 -2\nv 0 1 -2\nf 1 2 3\n").unwrap();
+    std::fs::write(s.join("tri.json"), "{\"eye\": [0, 0]").unwrap();
+    let out = s
+        .sao(&["view", "tri.obj", "--frames", "1", "--screenshot", "x.png"])
+        .output()
+        .unwrap();
+    let code = out.status.code();
+    assert!(code == Some(1) || code == Some(2), "{code:?}: {}", stderr(&out));
+    assert!(stderr(&out).contains("tri.json"), "{}", stderr(&out));
+    assert!(!s.join("x.png").exists());
+}
+
+#[test]
 fn bad_view_arguments_are_usage_errors() {
     let s = setup("view-bad");
     let cases: [(&[&str], &str); 6] = [
