@@ -54,6 +54,48 @@ impl ViewMode {
 
 const SOURCE: &str = include_str!("shade.wgsl");
 
+/// A render pipeline that draws one fullscreen triangle (`fullscreen.wgsl`) with the fragment
+/// stage `fs` of `fragment` into `format`, its inputs in bind group 0 of `layout`.
+pub(crate) fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    fragment: &str,
+    layout: &wgpu::BindGroupLayout,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let source = format!("{}\n{fragment}", include_str!("fullscreen.wgsl"));
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 /// The `Shade` uniform of `shade.wgsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -79,10 +121,6 @@ pub struct ShadePass {
 impl ShadePass {
     /// Builds the pass for `device`, writing `format`.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> ShadePass {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sao_view.shade"),
-            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
-        });
         let texture = |binding, sample_type| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::FRAGMENT,
@@ -113,32 +151,7 @@ impl ShadePass {
                 texture(4, float),
             ],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sao_view.shade"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sao_view.shade"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs"),
-                compilation_options: Default::default(),
-                targets: &[Some(format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = fullscreen_pipeline(device, "sao_view.shade", SOURCE, &layout, format);
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sao_view.shade"),
             size: std::mem::size_of::<ShadeUniform>() as u64,

@@ -1,5 +1,6 @@
-// The composing pass (sao_view::shade): one fullscreen triangle that reads the pre-pass's
-// depth and normals and SaoPass's visibility, and writes the view in the selected mode.
+// The composing pass (sao_view::shade): the fragment stage of a fullscreen triangle
+// (fullscreen.wgsl) that reads the pre-pass's depth and normals and SaoPass's visibility, and
+// writes the view in the selected mode.
 
 struct Shade {
     // ViewMode::index.
@@ -20,11 +21,6 @@ struct Shade {
 @group(0) @binding(2) var normals: texture_2d<f32>;
 @group(0) @binding(3) var visibility: texture_2d<f32>;
 @group(0) @binding(4) var raw: texture_2d<f32>;
-
-@vertex
-fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    return vec4<f32>(vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0, 0.0, 1.0);
-}
 
 fn to_srgb(c: vec3<f32>) -> vec3<f32> {
     let lo = c * 12.92;

@@ -23,7 +23,7 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 use crate::controls::{CameraControls, ControlMode};
-use crate::shade::ViewMode;
+use crate::shade::{fullscreen_pipeline, ViewMode};
 use crate::viewer::{FrameTimes, Viewer, VIEW_FORMAT};
 
 /// What the window shows and how it starts.
@@ -672,9 +672,6 @@ struct Blit {
 
 const BLIT_WGSL: &str = "
 @group(0) @binding(0) var view: texture_2d<f32>;
-@vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    return vec4<f32>(vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0, 0.0, 1.0);
-}
 @fragment fn fs(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
     let size = vec2<i32>(textureDimensions(view));
     return textureLoad(view, min(vec2<i32>(p.xy), size - 1), 0);
@@ -682,10 +679,6 @@ const BLIT_WGSL: &str = "
 
 impl Blit {
     fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Blit {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sao_view.blit"),
-            source: wgpu::ShaderSource::Wgsl(BLIT_WGSL.into()),
-        });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sao_view.blit"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -699,32 +692,7 @@ impl Blit {
                 count: None,
             }],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sao_view.blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sao_view.blit"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs"),
-                compilation_options: Default::default(),
-                targets: &[Some(format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = fullscreen_pipeline(device, "sao_view.blit", BLIT_WGSL, &layout, format);
         debug_assert_eq!(VIEW_FORMAT, wgpu::TextureFormat::Rgba8Unorm);
         Blit { pipeline, layout }
     }
