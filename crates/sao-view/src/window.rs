@@ -414,6 +414,17 @@ impl App {
         }
         r.viewer.set_mode(mode);
         let jobs = r.egui.tessellate(output.shapes, output.pixels_per_point);
+        // egui's texture changes, applied (and so drained: a TexturesDelta must not be dropped
+        // unapplied) before anything can skip the frame; frees wait for the submit.
+        let device = r.viewer.gpu().device().clone();
+        let queue = r.viewer.gpu().queue().clone();
+        let mut textures = output.textures_delta;
+        for (id, deltas) in textures.set.drain() {
+            for delta in &deltas {
+                r.egui_renderer.update_texture(&device, &queue, id, delta);
+            }
+        }
+        let free: Vec<egui::TextureId> = textures.free.drain().collect();
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [r.config.width, r.config.height],
             pixels_per_point: output.pixels_per_point,
@@ -425,17 +436,14 @@ impl App {
                 // Outdated or lost: reconfigure and draw the next frame.
                 log_surface(&other);
                 r.surface.configure(r.viewer.gpu().device(), &r.config);
+                for id in &free {
+                    r.egui_renderer.free_texture(id);
+                }
                 return Ok(());
             }
         };
         let target = frame.texture.create_view(&Default::default());
-        let device = r.viewer.gpu().device().clone();
-        let queue = r.viewer.gpu().queue().clone();
-        for (id, deltas) in &output.textures_delta.set {
-            for delta in deltas {
-                r.egui_renderer.update_texture(&device, &queue, *id, delta);
-            }
-        }
+
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("sao_view.window"),
         });
@@ -467,7 +475,7 @@ impl App {
         }
         queue.submit(extra.into_iter().chain([encoder.finish()]));
         queue.present(frame);
-        for id in &output.textures_delta.free {
+        for id in &free {
             r.egui_renderer.free_texture(id);
         }
 
