@@ -237,6 +237,10 @@ pub struct SettingsArgs {
     /// Turn off the free 2×2 quad filter.
     #[arg(long)]
     pub no_quad_filter: bool,
+    /// Obscurance and blur at half width and height, then a depth-aware upsample (about a
+    /// third of the cost).
+    #[arg(long)]
+    pub half_res: bool,
 }
 
 impl SettingsArgs {
@@ -288,6 +292,7 @@ impl SettingsArgs {
         }
         s.use_mip = !self.no_mip;
         s.quad_filter = !self.no_quad_filter;
+        s.half_resolution = self.half_res;
         s.validate()
             .map_err(|e| usage(format!("invalid settings: {e}")))?;
         Ok(s)

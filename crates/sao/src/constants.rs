@@ -42,6 +42,23 @@ pub const QUAD_FILTER_MAX_DZ: f32 = 0.02;
 /// `2π · (h · HASH_MULTIPLIER mod 2³²) / 2³²` equals `10·h mod 2π` (DESIGN §3.3).
 pub const HASH_MULTIPLIER: u32 = 0x976F_C894;
 
+/// Temporal accumulation turns the whole spiral by this fraction of a turn per frame (as a
+/// 32-bit fraction, added to the hash's rotation, wrapping): `2³²/φ`, the golden angle the
+/// other way round, so that any run of frames spreads its rotations near-evenly.
+pub const FRAME_ROTATION_TURNS: u32 = 0x9E37_79B9;
+
+/// Temporal accumulation's floor of the new frame's weight in the moving average (the
+/// weight starts at 1/(n + 1) for a pixel with n frames of history).
+pub const TEMPORAL_FLOOR: f32 = 0.1;
+
+/// Temporal accumulation's history rejection: a history texel counts only if its
+/// camera-space z is within this fraction of the z the reprojection expects.
+pub const TEMPORAL_DEPTH_TOLERANCE: f32 = 0.05;
+
+/// Frames of history a pixel can count; the moving average's weight has reached its floor
+/// long before (`1/(n + 1)` ≤ 0.1 from n = 9).
+pub const TEMPORAL_MAX_FRAMES: u32 = 255;
+
 /// Taylor coefficients of sin on [−π/4, π/4] used for the per-pixel rotation
 /// (`sao::pixel::obscurance::cos_sin_turns`): a³, a⁵, a⁷, a⁹ terms.
 pub const ROTATION_SIN_COEFFICIENTS: [f32; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0];

@@ -3,6 +3,8 @@
 
 use std::time::{Duration, Instant};
 
+use glam::DMat4;
+
 use crate::blur::{blur_f32_with, blur_u8_with, Axis};
 use crate::camera::Projection;
 use crate::csz;
@@ -12,7 +14,9 @@ use crate::isa::Isa;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
 use crate::settings::Settings;
+use crate::temporal::{accumulate, frame_turns, Frame, HistoryTexel, TemporalUniforms};
 use crate::uniforms::SaoUniforms;
+use crate::upsample::{half_depth, half_size, half_uniforms, upsample};
 
 /// Wall-clock time of each pass of the last [`Sao::compute`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -27,21 +31,42 @@ pub struct PassTimings {
     pub blur_h: Duration,
     /// Pass 5, vertical blur (and the 8-bit copy).
     pub blur_v: Duration,
+    /// Half resolution's half-size depth and upsample (zero at full resolution).
+    pub upsample: Duration,
+    /// Temporal accumulation (zero without it).
+    pub temporal: Duration,
 }
 
 impl PassTimings {
     /// Sum of the passes.
     pub fn total(&self) -> Duration {
-        self.csz + self.pyramid + self.obscurance + self.blur_h + self.blur_v
+        self.csz + self.pyramid + self.obscurance + self.blur_h + self.blur_v + self.upsample + self.temporal
     }
+}
+
+/// Temporal accumulation's state between frames.
+#[derive(Debug, Clone, Default)]
+struct History {
+    texels: Vec<HistoryTexel>,
+    next: Vec<HistoryTexel>,
+    /// The view and projection of the frame in `texels`; `None` before the first frame and
+    /// after a reset.
+    previous: Option<(DMat4, Projection)>,
+    /// Frames since the context was made: the still camera's frame number.
+    frames: u32,
 }
 
 /// A reusable SAO context.
 ///
 /// The first [`Sao::compute`] at a size allocates the scratch images (about 14.3 bytes per
 /// pixel, 15.7 for the rare sizes where a pyramid level is one texel wide and the pyramid
-/// also keeps its source pixels); later frames of the same size allocate nothing. Results are bit-identical for any
+/// also keeps its source pixels; half resolution needs about 12.6, temporal accumulation 16
+/// more); later frames of the same size allocate nothing. Results are bit-identical for any
 /// rayon thread count.
+///
+/// With [`Settings::temporal`] the context keeps a history: [`Sao::compute_frame`] takes each
+/// frame's view matrix to reproject it, and [`Sao::compute`] treats the frames as a still
+/// camera. A resize, a change of settings or [`Frame::reset`] drops the history.
 ///
 /// ```
 /// use sao::{DepthFormat, DepthImage, Projection, Sao, Settings};
@@ -64,6 +89,14 @@ pub struct Sao {
     blurred_h: Vec<u8>,
     visibility: Vec<f32>,
     visibility_u8: Vec<u8>,
+    /// Half resolution: the full-size z, and the half-size blur's f32 and 8-bit output.
+    full_z: Vec<f32>,
+    half_visibility: Vec<f32>,
+    half_visibility_u8: Vec<u8>,
+    history: History,
+    temporal_uniforms: TemporalUniforms,
+    /// (width, height, half resolution, temporal) the storage was made for.
+    layout: (usize, usize, bool, bool),
     timings: PassTimings,
     isa: Isa,
 }
@@ -83,6 +116,12 @@ impl Sao {
             blurred_h: Vec::new(),
             visibility: Vec::new(),
             visibility_u8: Vec::new(),
+            full_z: Vec::new(),
+            half_visibility: Vec::new(),
+            half_visibility_u8: Vec::new(),
+            history: History::default(),
+            temporal_uniforms: bytemuck::Zeroable::zeroed(),
+            layout: (0, 0, false, false),
             timings: PassTimings::default(),
             isa: Isa::best(),
         })
@@ -93,7 +132,8 @@ impl Sao {
         &self.settings
     }
 
-    /// Replaces the settings (validated first; on error nothing changes).
+    /// Replaces the settings (validated first; on error nothing changes). New settings drop
+    /// temporal accumulation's history.
     pub fn set_settings(&mut self, settings: Settings) -> Result<(), SettingsError> {
         settings.validate()?;
         if settings.samples != self.settings.samples
@@ -101,22 +141,49 @@ impl Sao {
         {
             self.taps = spiral_taps(settings.samples, settings.effective_spiral_turns());
         }
+        if settings != self.settings {
+            self.history.previous = None;
+        }
         self.settings = settings;
         Ok(())
     }
 
+    /// Makes the storage for a `width`×`height` frame with the current settings (nothing when
+    /// it is already there); a new size drops the history.
     fn resize(&mut self, width: usize, height: usize) {
-        if self.size == (width, height) {
+        let (half, temporal) = (self.settings.half_resolution, self.settings.temporal);
+        let layout = (width, height, half, temporal);
+        if self.layout == layout {
             return;
         }
+        if self.size != (width, height) {
+            self.history.previous = None;
+        }
         let n = width * height;
+        let (ww, wh) = if half {
+            half_size(width, height)
+        } else {
+            (width, height)
+        };
+        let wn = ww * wh;
+        self.layout = layout;
         self.size = (width, height);
-        self.pyramid.resize(width, height);
-        self.raw_visibility = vec![0; n];
-        self.keys = vec![0; n];
-        self.blurred_h = vec![0; n];
-        self.visibility = vec![0.0; n];
-        self.visibility_u8 = vec![0; n];
+        self.pyramid.resize(ww, wh);
+        self.raw_visibility.resize(wn, 0);
+        self.keys.resize(wn, 0);
+        self.blurred_h.resize(wn, 0);
+        self.visibility.resize(n, 0.0);
+        self.visibility_u8.resize(n, 0);
+        let (hn, fz) = if half { (wn, n) } else { (0, 0) };
+        self.full_z.resize(fz, 0.0);
+        self.half_visibility.resize(hn, 0.0);
+        self.half_visibility_u8.resize(hn, 0);
+        let tn = if temporal { n } else { 0 };
+        if self.history.texels.len() != tn {
+            self.history.texels = vec![HistoryTexel::default(); tn];
+            self.history.next = vec![HistoryTexel::default(); tn];
+            self.history.previous = None;
+        }
     }
 
     /// Zeroes every scratch image (no allocation): after a failed frame none of them holds a
@@ -128,16 +195,47 @@ impl Sao {
         self.blurred_h.fill(0);
         self.visibility.fill(0.0);
         self.visibility_u8.fill(0);
+        self.full_z.fill(0.0);
+        self.half_visibility.fill(0.0);
+        self.half_visibility_u8.fill(0);
     }
 
     /// Runs all five passes on `depth` seen through `projection`; returns the visibility
     /// (1 = unoccluded), row-major. Invalid input is an error and leaves no partial result
     /// that the accessors would present as valid.
+    ///
+    /// With [`Settings::temporal`] each call is one more frame of a still camera
+    /// ([`Sao::compute_frame`] for a moving one).
     pub fn compute(&mut self, depth: &DepthImage<'_>, projection: &Projection) -> Result<&[f32], Error> {
+        self.run(depth, projection, None)
+    }
+
+    /// [`Sao::compute`] for one frame of a sequence: with [`Settings::temporal`], the frame's
+    /// view matrix reprojects the history of the frames before it (see [`crate::temporal`]),
+    /// its index turns the spiral and [`Frame::reset`] drops the history first. Without
+    /// temporal accumulation the frame is not used.
+    pub fn compute_frame(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        frame: &Frame<'_>,
+    ) -> Result<&[f32], Error> {
+        self.run(depth, projection, Some(frame))
+    }
+
+    fn run(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        frame: Option<&Frame<'_>>,
+    ) -> Result<&[f32], Error> {
         depth.check_size()?;
         let (w, h) = (depth.width, depth.height);
         let g = self.settings.guard_band as usize;
-        if 2 * g >= w || 2 * g >= h {
+        let (half, temporal) = (self.settings.half_resolution, self.settings.temporal);
+        let (ww, wh) = if half { half_size(w, h) } else { (w, h) };
+        let gw = if half { g.div_ceil(2) } else { g };
+        if 2 * g >= w || 2 * g >= h || 2 * gw >= ww || 2 * gw >= wh {
             return Err(DepthError::GuardBandTooLarge {
                 guard_band: self.settings.guard_band,
                 width: w,
@@ -145,21 +243,50 @@ impl Sao {
             }
             .into());
         }
+        if temporal {
+            if let Some(f) = frame {
+                f.validate(w, h)?;
+            }
+        }
         self.resize(w, h);
-        let u = SaoUniforms::new(&self.settings, projection, w as u32, h as u32, depth.format);
+        let mut u = SaoUniforms::new(&self.settings, projection, w as u32, h as u32, depth.format);
+        // Temporal accumulation: this frame's view and number (a still camera without a frame).
+        let view = if temporal {
+            if frame.is_some_and(|f| f.reset) {
+                self.history.previous = None;
+            }
+            let view = match frame {
+                Some(f) => f.view.as_dmat4(),
+                None => self.history.previous.map_or(DMat4::IDENTITY, |(v, _)| v),
+            };
+            u.frame_turns = frame_turns(frame.map_or(self.history.frames, |f| f.index));
+            Some(view)
+        } else {
+            None
+        };
         self.uniforms = u;
+        let uw = if half { half_uniforms(&u) } else { u };
 
         let t0 = Instant::now();
-        if let Err(e) = csz::reconstruct_with(self.isa, depth, &u, self.pyramid.level0_mut()) {
+        let z_out = if half {
+            &mut self.full_z[..]
+        } else {
+            self.pyramid.level0_mut()
+        };
+        if let Err(e) = csz::reconstruct_with(self.isa, depth, &u, z_out) {
             self.clear();
             return Err(e.into());
         }
         let t1 = Instant::now();
+        if half {
+            half_depth(&self.full_z, w, self.pyramid.level0_mut());
+        }
+        let t_half = Instant::now();
         self.pyramid.build_with(self.isa);
         let t2 = Instant::now();
         raw_obscurance_with(
             self.isa,
-            &u,
+            &uw,
             &self.taps,
             &self.pyramid,
             &mut self.raw_visibility,
@@ -168,29 +295,82 @@ impl Sao {
         let t3 = Instant::now();
         blur_u8_with(
             self.isa,
-            &u,
+            &uw,
             &self.raw_visibility,
             &self.keys,
             Axis::Horizontal,
             &mut self.blurred_h,
         );
         let t4 = Instant::now();
+        let (out, out_u8) = if half {
+            (&mut self.half_visibility, &mut self.half_visibility_u8)
+        } else {
+            (&mut self.visibility, &mut self.visibility_u8)
+        };
         blur_f32_with(
             self.isa,
-            &u,
+            &uw,
             &self.blurred_h,
             &self.keys,
             Axis::Vertical,
-            &mut self.visibility,
-            Some(&mut self.visibility_u8),
+            out,
+            Some(out_u8),
         );
         let t5 = Instant::now();
+        if half {
+            upsample(
+                &u,
+                &self.half_visibility_u8,
+                &self.keys,
+                &self.full_z,
+                &mut self.visibility,
+                &mut self.visibility_u8,
+            );
+        }
+        let t6 = Instant::now();
+        if let Some(view) = view {
+            let history = &mut self.history;
+            let (previous_view, previous_projection) = history.previous.unwrap_or((view, *projection));
+            let motion = frame.and_then(|f| f.motion);
+            let t = TemporalUniforms::new(
+                &self.settings,
+                view,
+                previous_view,
+                &previous_projection,
+                w as u32,
+                h as u32,
+                history.previous.is_some(),
+                motion.is_some(),
+            );
+            let z = if half {
+                &self.full_z[..]
+            } else {
+                self.pyramid.level(0)
+            };
+            accumulate(
+                &u,
+                &t,
+                z,
+                motion,
+                &history.texels,
+                &mut self.visibility,
+                &mut self.visibility_u8,
+                &mut history.next,
+            );
+            std::mem::swap(&mut history.texels, &mut history.next);
+            history.previous = Some((view, *projection));
+            history.frames = history.frames.wrapping_add(1);
+            self.temporal_uniforms = t;
+        }
+        let t7 = Instant::now();
         self.timings = PassTimings {
             csz: t1 - t0,
-            pyramid: t2 - t1,
+            pyramid: t2 - t_half,
             obscurance: t3 - t2,
             blur_h: t4 - t3,
             blur_v: t5 - t4,
+            upsample: (t_half - t1) + (t6 - t5),
+            temporal: t7 - t6,
         };
         Ok(&self.visibility)
     }
@@ -212,7 +392,50 @@ impl Sao {
         self.size
     }
 
-    /// Final visibility in [0, 1] (after both blurs), row-major.
+    /// `(width, height)` the obscurance and blur passes ran at: the frame's, or half of it
+    /// (rounded up) with [`Settings::half_resolution`]. [`Sao::raw_visibility`],
+    /// [`Sao::keys`], [`Sao::blurred_h`] and [`Sao::pyramid`] have this size.
+    pub fn working_size(&self) -> (usize, usize) {
+        if self.layout.2 {
+            half_size(self.size.0, self.size.1)
+        } else {
+            self.size
+        }
+    }
+
+    /// Full-size camera-space z of the last frame (the pyramid's level 0, or its own image
+    /// with half resolution).
+    pub fn z(&self) -> &[f32] {
+        if self.layout.2 {
+            &self.full_z
+        } else {
+            self.pyramid.level(0)
+        }
+    }
+
+    /// Half resolution's 8-bit visibility after both blurs, before the upsample (empty at full
+    /// resolution).
+    pub fn half_visibility_u8(&self) -> &[u8] {
+        &self.half_visibility_u8
+    }
+
+    /// Temporal accumulation's history after the last frame (empty without it).
+    pub fn history(&self) -> &[HistoryTexel] {
+        &self.history.texels
+    }
+
+    /// Temporal accumulation's uniforms of the last frame.
+    pub fn temporal_uniforms(&self) -> &TemporalUniforms {
+        &self.temporal_uniforms
+    }
+
+    /// Drops temporal accumulation's history: the next frame starts afresh (a camera cut).
+    pub fn reset_history(&mut self) {
+        self.history.previous = None;
+    }
+
+    /// Final visibility in [0, 1] (after both blurs, the upsample and the accumulation),
+    /// row-major.
     pub fn visibility(&self) -> &[f32] {
         &self.visibility
     }
@@ -222,7 +445,7 @@ impl Sao {
         &self.visibility_u8
     }
 
-    /// Raw obscurance pass output: 8-bit visibility before the blurs.
+    /// Raw obscurance pass output: 8-bit visibility before the blurs ([`Sao::working_size`]).
     pub fn raw_visibility(&self) -> &[u8] {
         &self.raw_visibility
     }
@@ -265,6 +488,10 @@ impl Sao {
             + self.blurred_h.capacity()
             + self.visibility.capacity() * 4
             + self.visibility_u8.capacity()
+            + self.full_z.capacity() * 4
+            + self.half_visibility.capacity() * 4
+            + self.half_visibility_u8.capacity()
+            + (self.history.texels.capacity() + self.history.next.capacity()) * 8
     }
 }
 

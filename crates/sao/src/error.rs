@@ -128,6 +128,9 @@ pub enum DepthError {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// The frame description of temporal accumulation is unusable.
+    #[error(transparent)]
+    Frame(#[from] FrameError),
     /// Invalid settings.
     #[error(transparent)]
     Settings(#[from] SettingsError),
@@ -137,4 +140,39 @@ pub enum Error {
     /// Unusable depth image.
     #[error(transparent)]
     Depth(#[from] DepthError),
+}
+
+/// A [`crate::temporal::Frame`] that temporal accumulation cannot use.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum FrameError {
+    /// The view matrix has a NaN or infinite entry.
+    #[error("frame view matrix has a non-finite entry at row {row}, column {col}")]
+    NonFiniteView {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+    },
+    /// The view matrix cannot be inverted.
+    #[error("frame view matrix is singular (determinant near 0)")]
+    SingularView,
+    /// The motion vectors are not one per pixel.
+    #[error("motion vectors for a {width}x{height} frame must be {width}·{height} pairs, got {actual}")]
+    MotionSize {
+        /// Frame width.
+        width: usize,
+        /// Frame height.
+        height: usize,
+        /// Pairs given.
+        actual: usize,
+    },
+    /// A motion vector is NaN or infinite.
+    #[error("motion vector at pixel ({x}, {y}) is not finite")]
+    NonFiniteMotion {
+        /// Column.
+        x: usize,
+        /// Row.
+        y: usize,
+    },
 }

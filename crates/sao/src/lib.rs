@@ -12,7 +12,9 @@
 //!
 //! The five passes, each usable alone: [`csz`] (camera-space z), [`pyramid`] (rotated-grid
 //! z levels), [`obscurance`] (raw AO and key), [`blur`] (bilateral, horizontal then
-//! vertical). [`Sao`] runs them with reusable storage. Each pass has a `*_with(isa, …)`
+//! vertical). Two options add passes: [`upsample`] (half resolution: the passes at half size,
+//! then a depth-aware upsample) and [`temporal`] (accumulation over frames with
+//! reprojection, [`Sao::compute_frame`]). [`Sao`] runs them with reusable storage. Each pass has a `*_with(isa, …)`
 //! form that picks the SIMD kernels: an [`Isa`] can only come from run-time detection, so
 //! safe code never runs instructions the CPU lacks.
 //!
@@ -43,14 +45,17 @@ pub mod obscurance;
 mod pixel;
 pub mod pyramid;
 mod settings;
+pub mod temporal;
 pub mod uniforms;
+pub mod upsample;
 
 pub use camera::{ClipConstants, ClipDepth, Intrinsics, Projection, ProjectionKind};
 pub use context::{compute, PassTimings, Sao};
 pub use depth::{DepthFormat, DepthImage};
-pub use error::{DepthError, Error, ProjectionError, SettingsError};
+pub use error::{DepthError, Error, FrameError, ProjectionError, SettingsError};
 pub use isa::{Isa, IsaKind};
 pub use settings::{Estimator, Falloff, Preset, Settings};
+pub use temporal::{Frame, HistoryTexel};
 pub use uniforms::SaoUniforms;
 
 /// The README's library example, compiled and run as a doctest.

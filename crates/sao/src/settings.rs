@@ -1,6 +1,9 @@
 //! Settings and presets of SAO (DESIGN.md §4; the slides' "hard-coded constants").
 
-use crate::constants::{spiral_turns, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_SAMPLES, MAX_SLICES};
+use crate::constants::{
+    spiral_turns, MAX_BLUR_RADIUS, MAX_BLUR_STRIDE, MAX_SAMPLES, MAX_SLICES, TEMPORAL_DEPTH_TOLERANCE,
+    TEMPORAL_FLOOR,
+};
 use crate::error::SettingsError;
 
 /// The falloff kernel that weights each tap (the slides' "Falloff Kernel" A–D, DESIGN §3.3).
@@ -131,6 +134,20 @@ pub struct Settings {
     /// Read far taps from the z pyramid (SAO). Off reads every tap from level 0, as
     /// AlchemyAO did; only for measuring what the pyramid buys. Default on.
     pub use_mip: bool,
+    /// Temporal accumulation: each frame turns the spiral by the golden angle and is blended
+    /// into the reprojected history of earlier frames (`crate::temporal`). Default off.
+    pub temporal: bool,
+    /// The smallest weight of a new frame in temporal accumulation's moving average, in
+    /// (0, 1]: the weight is `max(1/(n + 1), temporal_floor)` for n frames of history, so
+    /// about `1/temporal_floor` frames are averaged. Default 0.1.
+    pub temporal_floor: f32,
+    /// Temporal accumulation's history rejection, > 0: history is dropped where its
+    /// camera-space z differs from the reprojected z by more than this fraction of it
+    /// (disocclusion). Default 0.05.
+    pub temporal_depth_tolerance: f32,
+    /// Obscurance and blur at half width and height, then a depth-aware upsample
+    /// (`crate::upsample`). Default off.
+    pub half_resolution: bool,
 }
 
 impl Default for Settings {
@@ -161,6 +178,10 @@ impl Settings {
             guard_band: 0,
             quad_filter: true,
             use_mip: true,
+            temporal: false,
+            temporal_floor: TEMPORAL_FLOOR,
+            temporal_depth_tolerance: TEMPORAL_DEPTH_TOLERANCE,
+            half_resolution: false,
         };
         match preset {
             // Fitted on the built-in scene and Sponza (crates/sao-scene/examples/fit_accurate.rs,
@@ -290,6 +311,16 @@ impl Settings {
         if !(self.key_far_z.is_finite() && self.key_far_z < 0.0) {
             return Err(bad("key_far_z", "< 0 and finite", self.key_far_z));
         }
+        if !(self.temporal_floor > 0.0 && self.temporal_floor <= 1.0) {
+            return Err(bad("temporal_floor", "in (0, 1]", self.temporal_floor));
+        }
+        if !(self.temporal_depth_tolerance.is_finite() && self.temporal_depth_tolerance > 0.0) {
+            return Err(bad(
+                "temporal_depth_tolerance",
+                "> 0 and finite",
+                self.temporal_depth_tolerance,
+            ));
+        }
         Ok(())
     }
 }
@@ -320,7 +351,7 @@ mod tests {
     #[test]
     fn invalid_values_are_named() {
         type Case = (fn(&mut Settings), &'static str);
-        let cases: [Case; 10] = [
+        let cases: [Case; 13] = [
             (|s| s.radius = -1.0, "radius must be > 0 and finite, got -1"),
             (|s| s.radius = f32::NAN, "radius must be > 0 and finite, got NaN"),
             (
@@ -340,6 +371,18 @@ mod tests {
                 "sharpness must be >= 0 and finite, got -0.5",
             ),
             (|s| s.key_far_z = 10.0, "key_far_z must be < 0 and finite, got 10"),
+            (
+                |s| s.temporal_floor = 0.0,
+                "temporal_floor must be in (0, 1], got 0",
+            ),
+            (
+                |s| s.temporal_floor = f32::NAN,
+                "temporal_floor must be in (0, 1], got NaN",
+            ),
+            (
+                |s| s.temporal_depth_tolerance = -0.1,
+                "temporal_depth_tolerance must be > 0 and finite, got -0.1",
+            ),
         ];
         for (change, message) in cases {
             let mut s = Settings::pc();

@@ -72,8 +72,10 @@ pub struct SaoUniforms {
     pub horizon_fade_add: f32,
     /// −fade_mul: `−1/(r²·(1 − f²))`.
     pub horizon_neg_fade_mul: f32,
-    /// Padding to a multiple of 16 bytes.
-    pub _pad: u32,
+    /// This frame's turn of the whole spiral as a 32-bit fraction of a turn, added to every
+    /// pixel's hash rotation (wrapping): `frame·FRAME_ROTATION_TURNS` with temporal
+    /// accumulation, 0 otherwise (the paper's fixed pattern).
+    pub frame_turns: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<SaoUniforms>() == 128);
@@ -146,7 +148,7 @@ impl SaoUniforms {
             arms: if horizon { 2 * settings.slices } else { 0 },
             horizon_fade_add: fade as f32,
             horizon_neg_fade_mul: (-fade / (r * r)) as f32,
-            _pad: 0,
+            frame_turns: 0,
         }
     }
 

@@ -56,5 +56,35 @@ fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel()
         assert_eq!(after - before, 0, "allocations in 5 frames");
         let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
         assert!(per_pixel <= 16.0, "{per_pixel} bytes of scratch per pixel");
+
+        // Half resolution and temporal accumulation allocate nothing after the first frame
+        // either; the history is 16 bytes per pixel (two ping-pong texels).
+        for (half_resolution, temporal, budget) in
+            [(true, false, 13.0), (false, true, 32.0), (true, true, 29.0)]
+        {
+            let mut sao = Sao::new(Settings {
+                half_resolution,
+                temporal,
+                ..Settings::pc()
+            })
+            .unwrap();
+            sao.compute(&image, &p).unwrap();
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            for _ in 0..3 {
+                sao.compute(&image, &p).unwrap();
+            }
+            let after = ALLOCATIONS.load(Ordering::SeqCst);
+            assert_eq!(
+                after - before,
+                0,
+                "allocations, half {half_resolution} temporal {temporal}"
+            );
+            let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
+            assert!(
+                per_pixel <= budget,
+                "half {half_resolution} temporal {temporal}: {per_pixel} B/px"
+            );
+            eprintln!("half {half_resolution} temporal {temporal}: {per_pixel:.1} B/px");
+        }
     });
 }

@@ -8,6 +8,8 @@ mod context;
 mod depth_precision;
 mod fast_path;
 mod formulas;
+mod half_res;
 mod passes;
 mod properties;
+mod temporal;
 mod threads;

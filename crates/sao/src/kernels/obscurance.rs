@@ -8,7 +8,7 @@
 use crate::constants::{BACKGROUND_Z, KEY_MAX, MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ};
 use crate::key::{pack_key, pack_visibility};
 use crate::pixel::obscurance::{
-    cos_sin_turns, falloff_kernel, mip_level, quads_from, rotation_turns, store_pixel, tap_dots, tap_offset,
+    cos_sin_turns, falloff_kernel, mip_level, pixel_turns, quads_from, store_pixel, tap_dots, tap_offset,
     SpiralTap,
 };
 use crate::pixel::pyramid::{source_by_rule, ZPyramid};
@@ -208,7 +208,7 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             n[1][l] = if ok { n1 / len } else { 0.0 };
             n[2][l] = if ok { n2 / len } else { 1.0 };
             disk[l] = if ortho { ortho_disk } else { k_disk / z[r][l] }.min(MAX_DISK_RADIUS);
-            let (cp, sp) = cos_sin_turns(rotation_turns((xb + l) as u32, y));
+            let (cp, sp) = cos_sin_turns(pixel_turns(u, (xb + l) as u32, y));
             (rotation[0][l], rotation[1][l]) = (cp, sp);
             disk_cos[l] = disk[l] * cp;
             disk_sin[l] = disk[l] * sp;

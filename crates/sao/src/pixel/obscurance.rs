@@ -42,6 +42,12 @@ pub(crate) fn rotation_turns(x: u32, y: u32) -> u32 {
     rotation_hash(x, y).wrapping_mul(HASH_MULTIPLIER)
 }
 
+/// The rotation of pixel (x, y) in this frame: the hash's plus the frame's turn (exact).
+#[inline(always)]
+pub(crate) fn pixel_turns(u: &SaoUniforms, x: u32, y: u32) -> u32 {
+    rotation_turns(x, y).wrapping_add(u.frame_turns)
+}
+
 /// (cos φ, sin φ) of an angle given as a 32-bit fraction of a turn.
 ///
 /// A branch-free polynomial (not libm), so that the scalar path, the SIMD kernels and any
@@ -179,7 +185,7 @@ pub(crate) fn pixel_visibility(
     n: [f32; 3],
 ) -> f32 {
     let disk = u.disk_radius(c[2]);
-    let rotation = cos_sin_turns(rotation_turns(x as u32, y as u32));
+    let rotation = cos_sin_turns(pixel_turns(u, x as u32, y as u32));
     let (cos_phi, sin_phi) = rotation;
     // ssR·(cos(θ + φ), sin(θ + φ)) is (α cos θ, α sin θ) rotated by φ and scaled by the
     // disk: the disk scales the rotation once per pixel. Not fused: a tap's texel is a

@@ -94,13 +94,16 @@ pub(in crate::kernels) unsafe fn quad_rows_avx512<const L: usize, const F: u32>(
         };
         let disk = _mm512_min_ps(disk, _mm512_set1_ps(MAX_DISK_RADIUS));
 
-        // cos_sin_turns(rotation_turns(x, y)), lane-wise.
+        // cos_sin_turns(pixel_turns(u, x, y)), lane-wise.
         let yv = _mm512_set1_epi32(y as i32);
         let hash = _mm512_xor_si512(
             _mm512_add_epi32(xs, _mm512_add_epi32(xs, xs)),
             _mm512_add_epi32(yv, _mm512_mullo_epi32(xs, yv)),
         );
-        let turns = _mm512_mullo_epi32(hash, _mm512_set1_epi32(HASH_MULTIPLIER as i32));
+        let turns = _mm512_add_epi32(
+            _mm512_mullo_epi32(hash, _mm512_set1_epi32(HASH_MULTIPLIER as i32)),
+            _mm512_set1_epi32(u.frame_turns as i32),
+        );
         let shifted = _mm512_add_epi32(turns, _mm512_set1_epi32(1 << 29));
         let quadrant = _mm512_srli_epi32::<30>(shifted);
         let offset = _mm512_sub_epi32(
