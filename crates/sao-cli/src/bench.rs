@@ -41,6 +41,10 @@ pub struct BenchArgs {
     /// Print a JSON array instead of the Markdown table.
     #[arg(long)]
     pub json: bool,
+    /// Temporal accumulation on (a still camera: every frame blends into the history), to
+    /// time its pass.
+    #[arg(long)]
+    pub temporal: bool,
     /// What runs (`--no-mip` shows what the pyramid buys).
     #[command(flatten)]
     pub settings: SettingsArgs,
@@ -66,6 +70,10 @@ pub struct BenchRow {
     pub blur_radius: u32,
     /// Whether taps read the depth pyramid's mips (false under `--no-mip`).
     pub mip: bool,
+    /// Whether the passes ran at half resolution (`--half-res`).
+    pub half_res: bool,
+    /// Whether temporal accumulation ran (`--temporal`).
+    pub temporal: bool,
     /// Median of pass 1, ms.
     pub csz_ms: f64,
     /// Median of pass 2, ms.
@@ -76,6 +84,10 @@ pub struct BenchRow {
     pub blur_h_ms: f64,
     /// Median of pass 5, ms.
     pub blur_v_ms: f64,
+    /// Median of half resolution's half-size depth and upsample, ms (0 at full resolution).
+    pub upsample_ms: f64,
+    /// Median of temporal accumulation, ms (0 without it).
+    pub temporal_ms: f64,
     /// Median of the frame total, ms (CPU: the sum of the passes; GPU: submit to done).
     pub total_ms: f64,
     /// The worst frame's total, ms.
@@ -84,15 +96,16 @@ pub struct BenchRow {
     pub ns_per_px: f64,
 }
 
-/// Times `frames` frames after a warm-up; per-pass medians and the worst total.
+/// Times `frames` frames after a warm-up: the medians of the five passes and of the frame
+/// total, the worst total, then the medians of the upsample and the accumulation.
 pub fn measure(
     engine: &mut Engine,
     depth: &sao::DepthImage<'_>,
     projection: &sao::Projection,
     frames: u32,
-) -> anyhow::Result<[f64; 7]> {
+) -> anyhow::Result<[f64; 9]> {
     engine.compute(depth, projection)?;
-    let mut passes: [Vec<f64>; 6] = Default::default();
+    let mut passes: [Vec<f64>; 8] = Default::default();
     for _ in 0..frames {
         engine.compute(depth, projection)?;
         let t = engine.timings();
@@ -103,6 +116,8 @@ pub fn measure(
             t.blur_h,
             t.blur_v,
             engine.frame_time(),
+            t.upsample,
+            t.temporal,
         ]) {
             v.push(d.as_secs_f64() * 1e3);
         }
@@ -116,6 +131,8 @@ pub fn measure(
         median(&passes[4]),
         median(&passes[5]),
         worst,
+        median(&passes[6]),
+        median(&passes[7]),
     ])
 }
 
@@ -134,7 +151,10 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
             "sao bench takes its radii from --radii, not --radius (got --radius {r})"
         )));
     }
-    let base = a.settings.settings()?;
+    let base = sao::Settings {
+        temporal: a.temporal,
+        ..a.settings.settings()?
+    };
     let preset = a.settings.preset_name();
     let mut rows = Vec::new();
     for &size in a.sizes.iter() {
@@ -157,11 +177,15 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
                     falloff: falloff_name(&settings).to_string(),
                     blur_radius: settings.blur_radius,
                     mip: settings.use_mip,
+                    half_res: settings.half_resolution,
+                    temporal: settings.temporal,
                     csz_ms: m[0],
                     pyramid_ms: m[1],
                     ao_ms: m[2],
                     blur_h_ms: m[3],
                     blur_v_ms: m[4],
+                    upsample_ms: m[7],
+                    temporal_ms: m[8],
                     total_ms: m[5],
                     total_max_ms: m[6],
                     ns_per_px: m[5] * 1e6 / size.pixels() as f64,
@@ -206,7 +230,7 @@ fn falloff_name(s: &sao::Settings) -> &'static str {
 fn describe(preset: &str, s: &sao::Settings) -> String {
     let on = |b: bool| if b { "on" } else { "off" };
     format!(
-        "preset {preset}, {} samples, falloff {}, bias {} m, intensity {}, blur radius {} stride {} sharpness {}, key far {} m, guard band {} px, mips {}, quad filter {}",
+        "preset {preset}, {} samples, falloff {}, bias {} m, intensity {}, blur radius {} stride {} sharpness {}, key far {} m, guard band {} px, mips {}, quad filter {}, half resolution {}, temporal {}",
         s.samples,
         falloff_name(s),
         s.bias,
@@ -217,7 +241,9 @@ fn describe(preset: &str, s: &sao::Settings) -> String {
         -s.key_far_z,
         s.guard_band,
         on(s.use_mip),
-        on(s.quad_filter)
+        on(s.quad_filter),
+        on(s.half_resolution),
+        on(s.temporal)
     )
 }
 
@@ -233,6 +259,8 @@ pub fn table(rows: &[BenchRow]) -> Table {
         ">ao ms",
         ">blur h ms",
         ">blur v ms",
+        ">upsample ms",
+        ">temporal ms",
         ">total ms",
         ">worst ms",
         ">ns/px",
@@ -248,6 +276,8 @@ pub fn table(rows: &[BenchRow]) -> Table {
             format!("{:.2}", r.ao_ms),
             format!("{:.2}", r.blur_h_ms),
             format!("{:.2}", r.blur_v_ms),
+            format!("{:.2}", r.upsample_ms),
+            format!("{:.2}", r.temporal_ms),
             format!("{:.2}", r.total_ms),
             format!("{:.2}", r.total_max_ms),
             format!("{:.1}", r.ns_per_px),

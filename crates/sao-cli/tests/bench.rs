@@ -90,17 +90,61 @@ fn bench_table() {
     assert!(lines[1].starts_with("| ----"), "{text}");
     assert!(lines[2].starts_with("| 32x16"), "{text}");
     assert!(text.contains("median of 1 frames"), "{text}");
-    // size, radius, backend, samples, then the five passes, total, worst and ns/px.
+    // size, radius, backend, samples, then the five passes, upsample, temporal, total, worst
+    // and ns/px.
     let cells: Vec<&str> = lines[2].trim_matches('|').split('|').map(str::trim).collect();
     assert_eq!(cells[..4], ["32x16", "1", "cpu", "11"], "{text}");
     let n: Vec<f64> = cells[4..].iter().map(|c| c.parse().unwrap()).collect();
-    assert_eq!(n.len(), 8, "{text}");
+    assert_eq!(n.len(), 10, "{text}");
+    assert_eq!(n[5..7], [0.0, 0.0], "no upsample or accumulation ran: {text}");
     // One frame: the total is the passes' sum (each printed to 0.01 ms) and the worst is it.
-    let sum: f64 = n[..5].iter().sum();
-    assert!(n[5] > 0.0 && (sum - n[5]).abs() <= 0.03, "{text}");
-    assert_eq!(n[6], n[5], "{text}");
-    let per_px = n[5] * 1e6 / 512.0;
-    assert!((n[7] - per_px).abs() <= 0.005 * 1e6 / 512.0 + 0.05, "{text}");
+    let sum: f64 = n[..7].iter().sum();
+    assert!(n[7] > 0.0 && (sum - n[7]).abs() <= 0.04, "{text}");
+    assert_eq!(n[8], n[7], "{text}");
+    let per_px = n[7] * 1e6 / 512.0;
+    assert!((n[9] - per_px).abs() <= 0.005 * 1e6 / 512.0 + 0.05, "{text}");
+}
+
+#[test]
+fn bench_times_half_resolution_and_temporal_accumulation() {
+    let s = setup("bench-half-temporal");
+    let out = s
+        .sao(&[
+            "bench",
+            "--sizes",
+            "64x36",
+            "--radii",
+            "1",
+            "--frames",
+            "2",
+            "--half-res",
+            "--temporal",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &v[0];
+    assert_eq!(
+        (r["half_res"].as_bool(), r["temporal"].as_bool()),
+        (Some(true), Some(true)),
+        "{r}"
+    );
+    let ms = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{k}: {r}"));
+    let passes = [
+        "csz_ms",
+        "pyramid_ms",
+        "ao_ms",
+        "blur_h_ms",
+        "blur_v_ms",
+        "upsample_ms",
+        "temporal_ms",
+    ]
+    .map(ms);
+    assert!(passes.iter().all(|&t| t > 0.0), "{r}");
+    let sum: f64 = passes.iter().sum();
+    assert!((sum - ms("total_ms")).abs() <= 1e-9 * sum.max(1.0), "{r}");
 }
 
 #[test]
