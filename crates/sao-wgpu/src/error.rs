@@ -26,6 +26,9 @@ pub enum Error {
     /// The depth texture given to [`crate::SaoPass::encode`] cannot be used.
     #[error("depth texture: {0}")]
     DepthTexture(String),
+    /// The motion-vector texture given to [`crate::SaoPass::encode_frame`] cannot be used.
+    #[error("motion texture: {0}")]
+    MotionTexture(String),
     /// Invalid settings, projection or depth image (the same errors as the CPU reference).
     #[error(transparent)]
     Sao(#[from] sao::Error),
@@ -57,6 +60,12 @@ impl From<sao::DepthError> for Error {
 
 impl From<sao::ProjectionError> for Error {
     fn from(e: sao::ProjectionError) -> Self {
+        Error::Sao(e.into())
+    }
+}
+
+impl From<sao::FrameError> for Error {
+    fn from(e: sao::FrameError) -> Self {
         Error::Sao(e.into())
     }
 }

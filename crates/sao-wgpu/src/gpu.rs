@@ -6,10 +6,10 @@ use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use sao::constants::Z_LEVELS;
-use sao::{DepthImage, PassTimings, Projection, SaoUniforms, Settings};
+use sao::{DepthImage, HistoryTexel, PassTimings, Projection, SaoUniforms, Settings};
 
 use crate::error::{Error, ErrorScopes, Result};
-use crate::pass::{SaoPass, SaoPassDescriptor, SaoPipelines, Z_FORMAT};
+use crate::pass::{SaoFrame, SaoPass, SaoPassDescriptor, SaoPipelines, Z_FORMAT};
 use crate::readback::Readback;
 
 /// Errors the device reported outside any error scope, and whether it was lost.
@@ -36,6 +36,9 @@ struct Frame {
     pass: SaoPass,
     upload: wgpu::Texture,
     upload_view: wgpu::TextureView,
+    /// Motion vectors of [`GpuSao::compute_frame`] (Rg32Float), made at the first frame of a
+    /// size that has them.
+    motion: Option<(wgpu::Texture, wgpu::TextureView)>,
 }
 
 /// One level of the z pyramid read back from the GPU.
@@ -50,17 +53,27 @@ pub struct ZLevel {
 }
 
 /// The intermediates of one GPU frame, laid out as `sao::Sao`'s accessors lay out the CPU's.
+/// The pyramid, raw visibility, keys and horizontal blur have the working size (half the
+/// frame, rounded up, with half resolution; `sao::Sao::working_size`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Intermediates {
-    /// Levels 0..=MAX_MIP_LEVEL of the z pyramid (level 0 is the CSZ output); as
-    /// `sao::Sao::pyramid().level(i)`.
+    /// Levels 0..=MAX_MIP_LEVEL of the z pyramid (level 0 is the CSZ output, or with half
+    /// resolution its half-size subsample); as `sao::Sao::pyramid().level(i)`.
     pub pyramid: Vec<ZLevel>,
+    /// The full-size camera-space z of CSZ; as `sao::Sao::z()`.
+    pub z: ZLevel,
     /// Raw obscurance, 8-bit visibility before the blurs; as `sao::Sao::raw_visibility()`.
     pub raw_visibility: Vec<u8>,
     /// Packed 16-bit keys (65535 for background and guard band); as `sao::Sao::keys()`.
     pub keys: Vec<u16>,
     /// 8-bit visibility after the horizontal blur; as `sao::Sao::blurred_h()`.
     pub blurred_h: Vec<u8>,
+    /// Half resolution's 8-bit visibility after both blurs, before the upsample (empty at
+    /// full resolution); as `sao::Sao::half_visibility_u8()`.
+    pub half_visibility: Vec<u8>,
+    /// Temporal accumulation's history after the frame (empty without it); as
+    /// `sao::Sao::history()`.
+    pub history: Vec<HistoryTexel>,
 }
 
 /// What [`GpuSao::compute`] returns.
@@ -255,16 +268,35 @@ impl GpuSao {
     }
 
     /// Runs SAO on `depth` seen through `projection`: uploads the depth as R32Float, records
-    /// the five passes, reads the 8-bit visibility back, and the per-pass GPU times where
-    /// the adapter has timestamps. Input is validated as the CPU reference validates it
+    /// the passes, reads the 8-bit visibility back, and the per-pass GPU times where the
+    /// adapter has timestamps. Input is validated as the CPU reference validates it
     /// (settings, size, guard band, every depth value), with the same errors.
+    ///
+    /// With [`Settings::temporal`] each call is one more frame of a still camera, blended
+    /// into the history of the calls before it, as `sao::Sao::compute`
+    /// ([`GpuSao::compute_frame`] for a moving one). A new size or new settings drop the
+    /// history.
     pub fn compute(
         &mut self,
         depth: &DepthImage<'_>,
         projection: &Projection,
         settings: &Settings,
     ) -> Result<GpuFrame> {
-        self.run(depth, projection, settings, false)
+        self.run(depth, projection, settings, None, false)
+    }
+
+    /// [`GpuSao::compute`] for one frame of a sequence, as `sao::Sao::compute_frame`: with
+    /// temporal accumulation, the frame's view matrix (and motion vectors, uploaded as
+    /// Rg32Float) reprojects the history, its index turns the spiral, and `reset` drops the
+    /// history first. Bad frames are the CPU's [`sao::FrameError`]s.
+    pub fn compute_frame(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        settings: &Settings,
+        frame: &sao::Frame<'_>,
+    ) -> Result<GpuFrame> {
+        self.run(depth, projection, settings, Some(frame), false)
     }
 
     /// [`GpuSao::compute`], also reading back every intermediate (for parity tests and
@@ -275,7 +307,18 @@ impl GpuSao {
         projection: &Projection,
         settings: &Settings,
     ) -> Result<GpuFrame> {
-        self.run(depth, projection, settings, true)
+        self.run(depth, projection, settings, None, true)
+    }
+
+    /// [`GpuSao::compute_frame`], also reading back every intermediate.
+    pub fn compute_frame_with_intermediates(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        settings: &Settings,
+        frame: &sao::Frame<'_>,
+    ) -> Result<GpuFrame> {
+        self.run(depth, projection, settings, Some(frame), true)
     }
 
     fn run(
@@ -283,6 +326,7 @@ impl GpuSao {
         depth: &DepthImage<'_>,
         projection: &Projection,
         settings: &Settings,
+        frame: Option<&sao::Frame<'_>>,
         intermediates: bool,
     ) -> Result<GpuFrame> {
         self.health.check()?;
@@ -290,8 +334,13 @@ impl GpuSao {
         depth.check_size()?;
         let (w, h) = (depth.width, depth.height);
         validate_depth(depth, projection, settings)?;
+        if settings.temporal {
+            if let Some(f) = frame {
+                f.validate(w, h)?;
+            }
+        }
         let scopes = ErrorScopes::push(&self.device);
-        let result = self.run_scoped(depth, projection, settings, intermediates);
+        let result = self.run_scoped(depth, projection, settings, frame, intermediates);
         let scoped = scopes.pop();
         self.health.check()?;
         scoped?;
@@ -307,20 +356,19 @@ impl GpuSao {
         })
     }
 
-    fn ensure_frame(&mut self, depth: &DepthImage<'_>, settings: &Settings) -> Result<&mut Frame> {
+    /// The pass and upload texture for `depth`'s size and `settings`. The pass lives on
+    /// across sizes (resized, which drops the history, as `sao::Sao` does), so a still
+    /// camera's frame count continues as the CPU's.
+    fn ensure_frame(
+        &mut self,
+        depth: &DepthImage<'_>,
+        settings: &Settings,
+        motion: bool,
+    ) -> Result<&mut Frame> {
         let size = (depth.width as u32, depth.height as u32);
-        let reuse = matches!(&self.frame, Some(f) if f.pass.size() == size);
-        if reuse {
-            let frame = self.frame.as_mut().expect("checked above");
-            frame.pass.set_settings(*settings)?;
-            frame.pass.set_depth_format(depth.format);
-        } else {
-            self.frame = None; // drop the old size first
-            let mut desc = SaoPassDescriptor::new(size.0, size.1, *settings);
-            desc.depth_format = depth.format;
-            let pass = SaoPass::with_pipelines(&self.device, &self.queue, Arc::clone(&self.pipelines), desc)?;
-            let upload = self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("sao.depth_upload"),
+        let texture = |device: &wgpu::Device, label, format| {
+            let t = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
                 size: wgpu::Extent3d {
                     width: size.0,
                     height: size.1,
@@ -329,18 +377,51 @@ impl GpuSao {
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
-                format: Z_FORMAT,
+                format,
                 usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             });
-            let upload_view = upload.create_view(&Default::default());
-            self.frame = Some(Frame {
-                pass,
-                upload,
-                upload_view,
-            });
+            let view = t.create_view(&Default::default());
+            (t, view)
+        };
+        match self.frame.as_mut() {
+            Some(frame) => {
+                if frame.pass.size() != size {
+                    // Settings first: the guard band must suit the new size.
+                    frame.upload = texture(&self.device, "sao.depth_upload", Z_FORMAT).0;
+                    frame.upload_view = frame.upload.create_view(&Default::default());
+                    frame.motion = None;
+                    let mut fits = *frame.pass.settings();
+                    fits.guard_band = 0;
+                    frame.pass.set_settings(fits)?;
+                    frame.pass.resize(size.0, size.1)?;
+                }
+                frame.pass.set_settings(*settings)?;
+                frame.pass.set_depth_format(depth.format);
+            }
+            None => {
+                let mut desc = SaoPassDescriptor::new(size.0, size.1, *settings);
+                desc.depth_format = depth.format;
+                let pass =
+                    SaoPass::with_pipelines(&self.device, &self.queue, Arc::clone(&self.pipelines), desc)?;
+                let (upload, upload_view) = texture(&self.device, "sao.depth_upload", Z_FORMAT);
+                self.frame = Some(Frame {
+                    pass,
+                    upload,
+                    upload_view,
+                    motion: None,
+                });
+            }
         }
-        Ok(self.frame.as_mut().expect("set above"))
+        let frame = self.frame.as_mut().expect("set above");
+        if motion && frame.motion.is_none() {
+            frame.motion = Some(texture(
+                &self.device,
+                "sao.motion_upload",
+                wgpu::TextureFormat::Rg32Float,
+            ));
+        }
+        Ok(frame)
     }
 
     #[allow(clippy::type_complexity)]
@@ -349,27 +430,57 @@ impl GpuSao {
         depth: &DepthImage<'_>,
         projection: &Projection,
         settings: &Settings,
+        frame: Option<&sao::Frame<'_>>,
         intermediates: bool,
     ) -> Result<(Vec<u8>, Option<PassTimings>, Option<Intermediates>, Duration)> {
         let device = self.device.clone();
         let queue = self.queue.clone();
-        let frame = self.ensure_frame(depth, settings)?;
+        let motion = frame.and_then(|f| f.motion).filter(|_| settings.temporal);
+        let gpu_frame = self.ensure_frame(depth, settings, motion.is_some())?;
         let (w, h) = (depth.width as u32, depth.height as u32);
-        queue.write_texture(
-            frame.upload.as_image_copy(),
-            bytemuck::cast_slice(depth.data),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(4 * w),
-                rows_per_image: Some(h),
-            },
-            frame.upload.size(),
-        );
+        let upload = |texture: &wgpu::Texture, bytes: &[u8], texel: u32| {
+            queue.write_texture(
+                texture.as_image_copy(),
+                bytes,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(texel * w),
+                    rows_per_image: Some(h),
+                },
+                texture.size(),
+            );
+        };
+        upload(&gpu_frame.upload, bytemuck::cast_slice(depth.data), 4);
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sao") });
-        frame.pass.encode(&mut encoder, &frame.upload_view, projection)?;
+        match frame {
+            Some(f) => {
+                let motion_view = match (motion, &gpu_frame.motion) {
+                    (Some(m), Some((texture, view))) => {
+                        upload(texture, bytemuck::cast_slice(m), 8);
+                        Some(view)
+                    }
+                    _ => None,
+                };
+                let f = SaoFrame {
+                    view: f.view,
+                    index: f.index,
+                    motion: motion_view,
+                    reset: f.reset,
+                };
+                gpu_frame
+                    .pass
+                    .encode_frame(&mut encoder, &gpu_frame.upload_view, projection, &f)?;
+            }
+            None => {
+                gpu_frame
+                    .pass
+                    .encode(&mut encoder, &gpu_frame.upload_view, projection)?;
+            }
+        }
         let mut readback = Readback::new();
-        let targets = frame.pass.targets();
+        let pass = &gpu_frame.pass;
+        let targets = pass.targets();
         let vis = readback.copy(&device, &mut encoder, targets.visibility(), 0)?;
         let mut extra = None;
         if intermediates {
@@ -377,35 +488,52 @@ impl GpuSao {
             let levels: Vec<usize> = (0..Z_LEVELS as u32)
                 .map(|i| readback.copy(&device, &mut encoder, targets.pyramid(), i.min(mips - 1)))
                 .collect::<Result<_>>()?;
+            let z = readback.copy(&device, &mut encoder, targets.z(), 0)?;
             let raw = readback.copy(&device, &mut encoder, targets.raw_ao_key(), 0)?;
             let blurred = readback.copy(&device, &mut encoder, targets.blurred_ao_key(), 0)?;
-            extra = Some((levels, raw, blurred));
+            let half = targets
+                .half_visibility()
+                .map(|t| readback.copy(&device, &mut encoder, t, 0))
+                .transpose()?;
+            let history = pass
+                .history()
+                .map(|t| readback.copy(&device, &mut encoder, t, 0))
+                .transpose()?;
+            extra = Some((levels, z, raw, blurred, half, history));
         }
+        let (ww, wh) = targets.working_size();
         let submitted = Instant::now();
         queue.submit([encoder.finish()]);
         let mut bytes = readback.finish(&device)?;
         let submit_to_done = submitted.elapsed();
-        let timings = frame.pass.read_timings()?;
+        let timings = gpu_frame.pass.read_timings()?;
         let visibility = std::mem::take(&mut bytes[vis]);
-        let inter = extra.map(|(levels, raw, blurred)| {
+        let inter = extra.map(|(levels, z, raw, blurred, half, history)| {
             let pyramid = levels
                 .iter()
                 .enumerate()
                 .map(|(i, &index)| ZLevel {
-                    width: (w >> i).max(1) as usize,
-                    height: (h >> i).max(1) as usize,
+                    width: (ww >> i).max(1) as usize,
+                    height: (wh >> i).max(1) as usize,
                     z: bytemuck::pod_collect_to_vec(&bytes[index]),
                 })
                 .collect();
             let raw = &bytes[raw];
             Intermediates {
                 pyramid,
+                z: ZLevel {
+                    width: w as usize,
+                    height: h as usize,
+                    z: bytemuck::pod_collect_to_vec(&bytes[z]),
+                },
                 raw_visibility: raw.chunks_exact(4).map(|t| t[0]).collect(),
                 keys: raw
                     .chunks_exact(4)
                     .map(|t| u16::from_be_bytes([t[1], t[2]]))
                     .collect(),
                 blurred_h: bytes[blurred].chunks_exact(4).map(|t| t[0]).collect(),
+                half_visibility: half.map_or_else(Vec::new, |i| std::mem::take(&mut bytes[i])),
+                history: history.map_or_else(Vec::new, |i| bytemuck::pod_collect_to_vec(&bytes[i])),
             }
         });
         Ok((visibility, timings, inter, submit_to_done))

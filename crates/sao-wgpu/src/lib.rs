@@ -23,8 +23,12 @@
 //! z), minify (pyramid levels 1..=5), obscurance (one invocation per 2×2 quad, so normals and
 //! the quad filter use the CPU's quad differences), blur H (compute) and blur V (a
 //! full-screen triangle into the R8Unorm target). The RGBA8 intermediates hold
-//! R = visibility, G/B = key hi/lo bytes. Conventions are `sao`'s: view space looks down −Z,
-//! window depth in [0, 1], row 0 at the top.
+//! R = visibility, G/B = key hi/lo bytes. Two settings add passes, as on the CPU:
+//! [`sao::Settings::half_resolution`] (a half-size point subsample of the z before the
+//! pyramid, which with the obscurance and blurs then runs at half size, and a depth-aware
+//! upsample after) and [`sao::Settings::temporal`] (a last pass that blends each frame into a
+//! reprojected rg32uint history: [`SaoPass::encode_frame`] with a [`SaoFrame`]). Conventions
+//! are `sao`'s: view space looks down −Z, window depth in [0, 1], row 0 at the top.
 //!
 //! Device errors (validation, out of memory, device lost) and missing capabilities
 //! ([`Error::Unsupported`], naming the limit) are typed [`Error`]s, never panics.
@@ -42,7 +46,7 @@ mod timestamps;
 pub use error::{Error, Result};
 pub use gpu::{describe_adapter, GpuFrame, GpuSao, Intermediates, ZLevel};
 pub use pass::{
-    check_device, SaoPass, SaoPassDescriptor, SaoPipelines, SaoTargets, AO_KEY_FORMAT, OUTPUT_FORMAT,
-    Z_FORMAT,
+    check_device, SaoFrame, SaoPass, SaoPassDescriptor, SaoPipelines, SaoTargets, AO_KEY_FORMAT,
+    HISTORY_TEXEL_FORMAT, OUTPUT_FORMAT, Z_FORMAT,
 };
 pub use readback::{read_texture, Readback};

@@ -1,5 +1,5 @@
 //! The WGSL prelude every pass is compiled with: constants from [`sao::constants`] and the
-//! layouts of [`SaoUniforms`] and [`SpiralTap`], written from the Rust definitions so that no
+//! layouts of [`SaoUniforms`], [`TemporalUniforms`] and [`SpiralTap`], written from the Rust definitions so that no
 //! shader re-declares a value (DESIGN.md §1, STYLE.md "Shaders never re-declare a value").
 //!
 //! Floating-point constants are written as hexadecimal WGSL literals, so the shader holds
@@ -11,9 +11,11 @@ use sao::constants::{
     ACOS_COEFFICIENTS, BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR,
     EPSILON, FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE, HASH_MULTIPLIER, HORIZON_KERNEL, KEY_MAX,
     LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES, MAX_SLICES,
-    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, WORKGROUP_SIZE,
+    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TEMPORAL_MAX_FRAMES,
+    WORKGROUP_SIZE,
 };
 use sao::obscurance::SpiralTap;
+use sao::temporal::{TemporalUniforms, MIN_HISTORY_WEIGHT, TEMPORAL_FLAG_HISTORY, TEMPORAL_FLAG_MOTION};
 use sao::uniforms::{FLAG_ORTHOGRAPHIC, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 use sao::{DepthFormat, Falloff, SaoUniforms};
 
@@ -44,6 +46,8 @@ enum FieldType {
     U32,
     Vec2U32,
     Vec4F32,
+    /// `array<vec4<f32>, 4>`: four rows of a matrix.
+    Rows4,
 }
 
 impl FieldType {
@@ -53,6 +57,7 @@ impl FieldType {
             FieldType::U32 => "u32",
             FieldType::Vec2U32 => "vec2<u32>",
             FieldType::Vec4F32 => "vec4<f32>",
+            FieldType::Rows4 => "array<vec4<f32>, 4>",
         }
     }
 
@@ -62,6 +67,7 @@ impl FieldType {
             FieldType::F32 | FieldType::U32 => (4, 4),
             FieldType::Vec2U32 => (8, 8),
             FieldType::Vec4F32 => (16, 16),
+            FieldType::Rows4 => (64, 16),
         }
     }
 }
@@ -101,10 +107,52 @@ fn uniform_fields() -> [(&'static str, FieldType, usize); 26] {
         field!(arms, U32),
         field!(horizon_fade_add, F32),
         field!(horizon_neg_fade_mul, F32),
-        field!(_pad, U32),
+        field!(frame_turns, U32),
         // Sentinel: the struct's end, checked against its size.
         ("", F32, size_of::<SaoUniforms>()),
     ]
+}
+
+/// The fields of [`TemporalUniforms`], as [`uniform_fields`] lists [`SaoUniforms`]'s. The
+/// Rust `_pad: [u32; 3]` becomes three `u32`s (a uniform array needs 16-byte elements).
+fn temporal_fields() -> [(&'static str, FieldType, usize); 9] {
+    use FieldType::*;
+    let pad = offset_of!(TemporalUniforms, _pad);
+    [
+        ("reprojection", Rows4, offset_of!(TemporalUniforms, reprojection)),
+        ("size", Vec2U32, offset_of!(TemporalUniforms, size)),
+        ("floor", F32, offset_of!(TemporalUniforms, floor)),
+        (
+            "depth_tolerance",
+            F32,
+            offset_of!(TemporalUniforms, depth_tolerance),
+        ),
+        ("flags", U32, offset_of!(TemporalUniforms, flags)),
+        ("_pad0", U32, pad),
+        ("_pad1", U32, pad + 4),
+        ("_pad2", U32, pad + 8),
+        ("", F32, size_of::<TemporalUniforms>()),
+    ]
+}
+
+/// Checks one struct's table against WGSL's layout rules (`align` is the struct's alignment).
+fn check_fields(
+    fields: &[(&'static str, FieldType, usize)],
+    align: usize,
+) -> Result<(), (&'static str, usize, usize)> {
+    let mut offset = 0usize;
+    for &(name, ty, rust) in fields {
+        let (size, field_align) = ty.layout();
+        offset = offset.div_ceil(field_align) * field_align;
+        if name.is_empty() {
+            offset = offset.div_ceil(align) * align;
+        }
+        if offset != rust {
+            return Err((if name.is_empty() { "<size>" } else { name }, offset, rust));
+        }
+        offset += size;
+    }
+    Ok(())
 }
 
 fn spiral_tap_fields() -> [(&'static str, FieldType, usize); 4] {
@@ -117,24 +165,14 @@ fn spiral_tap_fields() -> [(&'static str, FieldType, usize); 4] {
 }
 
 /// Checks that WGSL's struct layout rules reproduce the `#[repr(C)]` offsets of
-/// [`SaoUniforms`] and [`SpiralTap`], so both blocks can be uploaded verbatim.
+/// [`SaoUniforms`], [`TemporalUniforms`] and [`SpiralTap`], so the blocks can be uploaded verbatim.
 ///
 /// Returns the first field whose offsets differ (a bug in this crate or a changed core
 /// struct), as `(field, wgsl_offset, rust_offset)`.
 pub fn check_layouts() -> Result<(), (&'static str, usize, usize)> {
-    let mut offset = 0usize;
-    for (name, ty, rust) in uniform_fields() {
-        let (size, align) = ty.layout();
-        offset = offset.div_ceil(align) * align;
-        if name.is_empty() {
-            // The struct's size rounds up to its alignment (16, from the vec4 fields).
-            offset = offset.div_ceil(16) * 16;
-        }
-        if offset != rust {
-            return Err((if name.is_empty() { "<size>" } else { name }, offset, rust));
-        }
-        offset += size;
-    }
+    // Each struct's size rounds up to its alignment (16, from the vec4 fields).
+    check_fields(&uniform_fields(), 16)?;
+    check_fields(&temporal_fields(), 16)?;
     let mut offset = 0;
     for (name, ty, rust) in spiral_tap_fields() {
         if offset != rust {
@@ -176,7 +214,8 @@ pub fn wgsl_prelude() -> String {
         s.push_str(&text);
         s.push('\n');
     };
-    line("// generated — edit sao::constants (and sao::SaoUniforms, sao::obscurance::SpiralTap);".into());
+    line("// generated — edit sao::constants (and sao::SaoUniforms, sao::temporal::TemporalUniforms,".into());
+    line("// sao::obscurance::SpiralTap);".into());
     line("// written by sao_wgpu::prelude::wgsl_prelude(). Do not edit by hand.".into());
     line(format!("const MAX_MIP_LEVEL: u32 = {MAX_MIP_LEVEL}u;"));
     line(format!("const LOG_MAX_OFFSET: i32 = {LOG_MAX_OFFSET}i;"));
@@ -258,13 +297,31 @@ pub fn wgsl_prelude() -> String {
             wgsl_f32(*value)
         ));
     }
-    line("struct SaoUniforms {".into());
-    for (name, ty, offset) in uniform_fields() {
-        if !name.is_empty() {
-            line(format!("    {name}: {}, // offset {offset}", ty.wgsl()));
+    line(format!(
+        "const TEMPORAL_MAX_FRAMES: u32 = {TEMPORAL_MAX_FRAMES}u;"
+    ));
+    line(format!(
+        "const TEMPORAL_FLAG_HISTORY: u32 = {TEMPORAL_FLAG_HISTORY}u;"
+    ));
+    line(format!(
+        "const TEMPORAL_FLAG_MOTION: u32 = {TEMPORAL_FLAG_MOTION}u;"
+    ));
+    line(format!(
+        "const MIN_HISTORY_WEIGHT: f32 = {}; // {MIN_HISTORY_WEIGHT}",
+        wgsl_f32(MIN_HISTORY_WEIGHT)
+    ));
+    for (name, fields) in [
+        ("SaoUniforms", &uniform_fields()[..]),
+        ("TemporalUniforms", &temporal_fields()[..]),
+    ] {
+        line(format!("struct {name} {{"));
+        for &(field, ty, offset) in fields {
+            if !field.is_empty() {
+                line(format!("    {field}: {}, // offset {offset}", ty.wgsl()));
+            }
         }
+        line("}".into());
     }
-    line("}".into());
     line("struct SpiralTap {".into());
     for (name, ty, _) in spiral_tap_fields() {
         line(format!("    {name}: {},", ty.wgsl()));

@@ -1,7 +1,9 @@
-//! GPU timestamps per pass, where the device has `Features::TIMESTAMP_QUERY`: each of the
-//! five passes writes a timestamp at its start and end; [`crate::SaoPass::read_timings`]
+//! GPU timestamps per pass, where the device has `Features::TIMESTAMP_QUERY`: each pass a
+//! frame records (the five of DESIGN §3, and half resolution's half depth and upsample and
+//! temporal accumulation where the settings ask for them) writes a timestamp at its start
+//! and end, in consecutive query slots in the order they run; [`crate::SaoPass::read_timings`]
 //! turns them into [`sao::PassTimings`], the type the CPU path reports, so `sao bench` can
-//! print both alike.
+//! print both alike (the half depth counts toward `upsample`, as on the CPU).
 //!
 //! On Mesa's lavapipe (a CPU "GPU") the timestamps are written when the commands are queued,
 //! not when llvmpipe has run the compute work, so the per-pass split and even the total are
@@ -15,8 +17,21 @@ use sao::PassTimings;
 
 use crate::error::{Error, Result};
 
-/// Passes timed: csz, pyramid, obscurance, blur_h, blur_v.
-pub(crate) const PASSES: u32 = 5;
+/// A pass that can be timed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum TimedPass {
+    Csz,
+    HalfDepth,
+    Pyramid,
+    Obscurance,
+    BlurH,
+    BlurV,
+    Upsample,
+    Temporal,
+}
+
+/// At most this many passes a frame.
+const PASSES: u32 = 8;
 const QUERIES: u32 = 2 * PASSES;
 const BYTES: u64 = QUERIES as u64 * 8;
 
@@ -26,8 +41,11 @@ pub(crate) struct Timestamps {
     query_set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
-    /// True once a frame has copied its timestamps into `readback`.
-    written: bool,
+    /// The passes of the frame being recorded, in slot order.
+    order: Vec<TimedPass>,
+    /// The passes whose timestamps the last resolved frame copied into `readback` (empty
+    /// before the first).
+    written: Vec<TimedPass>,
 }
 
 impl Timestamps {
@@ -57,12 +75,26 @@ impl Timestamps {
             query_set,
             resolve,
             readback,
-            written: false,
+            order: Vec::with_capacity(PASSES as usize),
+            written: Vec::with_capacity(PASSES as usize),
         })
     }
 
-    /// Timestamp writes for compute pass `index` (0..PASSES).
-    pub(crate) fn compute(&self, index: u32) -> wgpu::ComputePassTimestampWrites<'_> {
+    /// Starts a frame that records `passes`, in this order (at most [`PASSES`]).
+    pub(crate) fn begin(&mut self, passes: &[TimedPass]) {
+        assert!(passes.len() <= PASSES as usize, "more passes than query slots");
+        self.order.clear();
+        self.order.extend_from_slice(passes);
+    }
+
+    fn slot(&self, pass: TimedPass) -> u32 {
+        let index = self.order.iter().position(|&p| p == pass);
+        index.expect("a pass recorded that begin() did not list") as u32
+    }
+
+    /// Timestamp writes for a compute pass of this frame.
+    pub(crate) fn compute(&self, pass: TimedPass) -> wgpu::ComputePassTimestampWrites<'_> {
+        let index = self.slot(pass);
         wgpu::ComputePassTimestampWrites {
             query_set: &self.query_set,
             beginning_of_pass_write_index: Some(2 * index),
@@ -70,8 +102,9 @@ impl Timestamps {
         }
     }
 
-    /// Timestamp writes for render pass `index` (0..PASSES).
-    pub(crate) fn render(&self, index: u32) -> wgpu::RenderPassTimestampWrites<'_> {
+    /// Timestamp writes for a render pass of this frame.
+    pub(crate) fn render(&self, pass: TimedPass) -> wgpu::RenderPassTimestampWrites<'_> {
+        let index = self.slot(pass);
         wgpu::RenderPassTimestampWrites {
             query_set: &self.query_set,
             beginning_of_pass_write_index: Some(2 * index),
@@ -79,16 +112,18 @@ impl Timestamps {
         }
     }
 
-    /// Records the resolve and the copy into the mappable buffer, after the passes.
+    /// Records the resolve of the slots this frame wrote and the copy into the mappable
+    /// buffer, after the passes (unwritten slots are never resolved).
     pub(crate) fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.query_set, 0..QUERIES, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, BYTES);
-        self.written = true;
+        let queries = 2 * self.order.len() as u32;
+        encoder.resolve_query_set(&self.query_set, 0..queries, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, queries as u64 * 8);
+        self.written.clone_from(&self.order);
     }
 
     /// Waits for the last frame that was submitted and returns its per-pass times.
     pub(crate) fn read(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Option<PassTimings>> {
-        if !self.written {
+        if self.written.is_empty() {
             return Ok(None);
         }
         let (send, receive) = mpsc::channel();
@@ -108,16 +143,20 @@ impl Timestamps {
         };
         self.readback.unmap();
         let period = queue.get_timestamp_period() as f64;
-        let pass = |i: usize| {
+        let mut t = PassTimings::default();
+        for (i, pass) in self.written.iter().enumerate() {
             let ns = ticks[2 * i + 1].saturating_sub(ticks[2 * i]) as f64 * period;
-            Duration::from_nanos(ns.round() as u64)
-        };
-        Ok(Some(PassTimings {
-            csz: pass(0),
-            pyramid: pass(1),
-            obscurance: pass(2),
-            blur_h: pass(3),
-            blur_v: pass(4),
-        }))
+            let d = Duration::from_nanos(ns.round() as u64);
+            match pass {
+                TimedPass::Csz => t.csz += d,
+                TimedPass::Pyramid => t.pyramid += d,
+                TimedPass::Obscurance => t.obscurance += d,
+                TimedPass::BlurH => t.blur_h += d,
+                TimedPass::BlurV => t.blur_v += d,
+                TimedPass::HalfDepth | TimedPass::Upsample => t.upsample += d,
+                TimedPass::Temporal => t.temporal += d,
+            }
+        }
+        Ok(Some(t))
     }
 }

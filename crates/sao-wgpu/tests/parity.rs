@@ -7,13 +7,17 @@
 //! `SAO_REQUIRE_GPU=1`, where they fail. One device is shared by all tests (creating one
 //! per test is slow on lavapipe); each test takes its own context on it.
 
-use glam::DVec3;
-use sao::{ClipDepth, DepthFormat, DepthImage, Falloff, Intrinsics, Projection, Sao, Settings};
-use sao_wgpu::{Error, GpuSao, SaoPass, SaoPassDescriptor};
+use glam::{DVec3, Mat4};
+use sao::{ClipDepth, DepthFormat, DepthImage, Falloff, Frame, Intrinsics, Projection, Sao, Settings};
+use sao_wgpu::{Error, GpuSao, SaoFrame, SaoPass, SaoPassDescriptor};
 
 const MAX_DIFF: u32 = 2;
 const MEAN_DIFF: f64 = 0.25;
 const Z_REL: f32 = 1e-6;
+/// Temporal history: z bits within this many ulps (relative 1e-6 is about 8 ulps).
+const HISTORY_Z_ULPS: u32 = 16;
+/// Temporal history: the fraction of pixels whose frame counts may differ.
+const HISTORY_FRAMES_DIFFER: f64 = 0.001;
 
 fn gpu() -> Option<GpuSao> {
     GpuSao::for_test()
@@ -39,6 +43,20 @@ impl Shape {
     fn plane(point: DVec3, normal: DVec3) -> Shape {
         let n = normal.normalize();
         Shape::Plane { n, d: n.dot(point) }
+    }
+
+    /// The shape moved by `d`.
+    fn translated(&self, d: DVec3) -> Shape {
+        match *self {
+            Shape::Plane { n, d: offset } => Shape::Plane {
+                n,
+                d: offset + n.dot(d),
+            },
+            Shape::Box { min, max } => Shape::Box {
+                min: min + d,
+                max: max + d,
+            },
+        }
     }
 
     fn hit(&self, o: DVec3, dir: DVec3) -> Option<f64> {
@@ -287,25 +305,42 @@ fn check_expecting(
     let mut cpu = Sao::new(*settings).unwrap();
     cpu.compute(image, p).unwrap();
     let frame = gpu.compute_with_intermediates(image, p, settings).unwrap();
+    let line = compare(name, &frame, &cpu, expect);
+    eprintln!("{line}");
+    line
+}
+
+/// Checks a GPU frame (read back with its intermediates) against the CPU context that ran
+/// the same frame: the z pyramid (and the full-size z), keys, `raw_visibility()`,
+/// `blurred_h()`, with half resolution `half_visibility_u8()`, and `visibility_u8()`
+/// against the R8Unorm target's bytes; with temporal accumulation the history (see
+/// [`compare_history`]); and that the case is not trivial (`expect`). Returns a one-line
+/// summary.
+fn compare(name: &str, frame: &sao_wgpu::GpuFrame, cpu: &Sao, expect: Expect) -> String {
     let g = frame.intermediates.as_ref().unwrap();
-    let (w, h) = (image.width, image.height);
+    let (w, h) = cpu.size();
+    let (ww, _) = cpu.working_size();
     assert_eq!((frame.width, frame.height), (w, h));
 
     let mut z_rel = 0.0f32;
-    for (level, gl) in g.pyramid.iter().enumerate() {
-        let cl = cpu.pyramid().level(level);
+    let full_z = [(usize::MAX, &g.z.z[..], cpu.z(), g.z.width)];
+    let levels = g.pyramid.iter().enumerate().map(|(level, gl)| {
         assert_eq!(
             (gl.width, gl.height),
             cpu.pyramid().size(level),
             "{name}: level {level} size"
         );
-        for (i, (&a, &b)) in gl.z.iter().zip(cl).enumerate() {
+        (level, &gl.z[..], cpu.pyramid().level(level), gl.width)
+    });
+    for (level, gz, cz, lw) in full_z.into_iter().chain(levels) {
+        assert_eq!(gz.len(), cz.len(), "{name}: z level {level} size");
+        for (i, (&a, &b)) in gz.iter().zip(cz).enumerate() {
             let rel = (a - b).abs() / b.abs();
             assert!(
                 rel <= Z_REL,
-                "{name}: z level {level} texel ({}, {}): gpu {a} cpu {b} (rel {rel:e})",
-                i % gl.width,
-                i / gl.width
+                "{name}: z level {level} (MAX: full size) texel ({}, {}): gpu {a} cpu {b} (rel {rel:e})",
+                i % lw,
+                i / lw
             );
             z_rel = z_rel.max(rel);
         }
@@ -313,40 +348,89 @@ fn check_expecting(
     if let Some(i) = g.keys.iter().zip(cpu.keys()).position(|(a, b)| a != b) {
         panic!(
             "{name}: key at ({}, {}): gpu {} cpu {}",
-            i % w,
-            i / w,
+            i % ww,
+            i / ww,
             g.keys[i],
             cpu.keys()[i]
         );
     }
     let mut line = format!("{name}: z rel {z_rel:.1e}, keys exact");
-    for (pass, gpu_bytes, cpu_bytes) in [
-        ("raw", &g.raw_visibility[..], cpu.raw_visibility()),
-        ("blur_h", &g.blurred_h[..], cpu.blurred_h()),
-        ("final", &frame.visibility[..], cpu.visibility_u8()),
-    ] {
+    let mut images = vec![
+        ("raw", &g.raw_visibility[..], cpu.raw_visibility(), ww),
+        ("blur_h", &g.blurred_h[..], cpu.blurred_h(), ww),
+    ];
+    if cpu.settings().half_resolution {
+        images.push(("half", &g.half_visibility[..], cpu.half_visibility_u8(), ww));
+    }
+    images.push(("final", &frame.visibility[..], cpu.visibility_u8(), w));
+    for &(pass, gpu_bytes, cpu_bytes, iw) in &images {
         let (max, mean, worst) = byte_diff(gpu_bytes, cpu_bytes);
         line += &format!(", {pass} max {max} mean {mean:.4}");
         assert!(
             max <= MAX_DIFF && mean <= MEAN_DIFF,
             "{name}: {pass} max |Δ| {max}/255 (worst at ({}, {}): gpu {} cpu {}), mean {mean:.4}/255; \
              tolerance max {MAX_DIFF}, mean {MEAN_DIFF}",
-            worst % w,
-            worst / w,
+            worst % iw,
+            worst / iw,
             gpu_bytes[worst],
             cpu_bytes[worst]
         );
     }
+    if cpu.settings().temporal {
+        line += &compare_history(name, &g.history, cpu.history(), w);
+    } else {
+        assert!(
+            g.history.is_empty(),
+            "{name}: a history without temporal accumulation"
+        );
+    }
     // GPU == CPU on a scene that is all background, or never occluded, would prove little.
-    for (pass, bytes) in [
-        ("raw", cpu.raw_visibility()),
-        ("blur_h", cpu.blurred_h()),
-        ("final", cpu.visibility_u8()),
-    ] {
+    for &(pass, _, bytes, _) in &images {
         line += &expect.assert_holds(name, pass, bytes);
     }
-    eprintln!("{line}");
     line
+}
+
+/// Temporal accumulation's history, GPU against CPU: each texel's z bits within
+/// [`HISTORY_Z_ULPS`] (they are CSZ's z, equal to relative 1e-6), its frame count equal at
+/// all but [`HISTORY_FRAMES_DIFFER`] of the pixels (a reprojected z that lands within a
+/// rounding of the rejection threshold may be kept on one side and not the other), and its
+/// 16-bit visibility within the 8-bit tolerance: max |Δ| ≤ 2/255, mean ≤ 0.25/255.
+fn compare_history(name: &str, gpu: &[sao::HistoryTexel], cpu: &[sao::HistoryTexel], w: usize) -> String {
+    assert_eq!(gpu.len(), cpu.len(), "{name}: history size");
+    let mut frames_differ = 0;
+    let (mut max, mut sum) = (0.0f32, 0.0f64);
+    let mut max_ulps = 0u32;
+    for (i, (a, b)) in gpu.iter().zip(cpu).enumerate() {
+        let ulps = (a.z_bits as i64 - b.z_bits as i64).unsigned_abs() as u32;
+        max_ulps = max_ulps.max(ulps);
+        assert!(
+            ulps <= HISTORY_Z_ULPS,
+            "{name}: history z at ({}, {}): gpu {} cpu {}",
+            i % w,
+            i / w,
+            a.z(),
+            b.z()
+        );
+        if a.frames() != b.frames() {
+            frames_differ += 1;
+        }
+        let d = (a.visibility() - b.visibility()).abs() * 255.0;
+        max = max.max(d);
+        sum += d as f64;
+    }
+    let n = gpu.len().max(1);
+    let mean = sum / n as f64;
+    let differ = frames_differ as f64 / n as f64;
+    assert!(
+        differ <= HISTORY_FRAMES_DIFFER,
+        "{name}: history frame counts differ at {frames_differ} of {n} pixels"
+    );
+    assert!(
+        max <= MAX_DIFF as f32 && mean <= MEAN_DIFF,
+        "{name}: history visibility max |Δ| {max}/255, mean {mean:.4}/255; tolerance max {MAX_DIFF}, mean {MEAN_DIFF}"
+    );
+    format!(", history z ≤ {max_ulps} ulp, frames differ at {frames_differ}, visibility max {max:.3} mean {mean:.4}")
 }
 
 fn scene_image(shapes: &[Shape], p: &Projection, w: usize, h: usize, format: DepthFormat) -> Vec<f32> {
@@ -744,6 +828,325 @@ fn bad_input_gives_the_cpu_errors() {
     );
     // The context still works afterwards.
     g.compute(&image, &p, &Settings::pc()).unwrap();
+}
+
+// ---------------------------------------------------------------------------------------
+// Half resolution and temporal accumulation (sao::upsample, sao::temporal).
+
+/// Half resolution: the half-size z, pyramid, raw obscurance, keys and blurs, and the
+/// upsampled output against the CPU, with the tolerances of the full-size passes (the
+/// upsample's `fma`s may round apart from the CPU's `mul_add`s where a GPU does not fuse
+/// them, as lavapipe does not: within a step of the 8-bit output). Even and odd sizes, both
+/// estimators, a guard band, random depth.
+#[test]
+fn half_resolution() {
+    let Some(mut g) = gpu() else { return };
+    let half = |s: Settings| Settings {
+        half_resolution: true,
+        ..s
+    };
+    for (w, h) in [(96, 64), (81, 57), (67, 34), (641, 359)] {
+        let p = standard(w, h);
+        let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        check(
+            &mut g,
+            &format!("half res pc {w}x{h}"),
+            &image,
+            &p,
+            &half(Settings::pc()),
+        );
+        check(
+            &mut g,
+            &format!("half res accurate {w}x{h}"),
+            &image,
+            &p,
+            &half(Settings::accurate()),
+        );
+    }
+    let (w, h) = (97, 61);
+    let p = standard(w, h);
+    let depth = scene_image(&crease(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let s = Settings {
+        guard_band: 5,
+        ..half(Settings::pc())
+    };
+    check(&mut g, "half res crease, guard band 5", &image, &p, &s);
+    let depth = random_depth(w, h, 5);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+    check(&mut g, "half res random", &image, &p, &half(Settings::pc()));
+    let p = projections(w, h).pop().unwrap().1;
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    check(&mut g, "half res orthographic", &image, &p, &half(Settings::pc()));
+}
+
+fn temporal(s: Settings) -> Settings {
+    Settings { temporal: true, ..s }
+}
+
+/// One frame of a sequence: the depth and, for a moving camera, the view matrix.
+struct SeqFrame {
+    depth: Vec<f32>,
+    view: Option<Mat4>,
+}
+
+/// Runs `frames` through one CPU and one GPU context (`compute` for a frame without a view,
+/// a still camera; `compute_frame` otherwise) and checks every frame with [`compare`],
+/// history included: each frame's input is the last one's output, so the tolerances hold
+/// only if the two paths stay together over the sequence.
+fn check_sequence(
+    g: &mut GpuSao,
+    name: &str,
+    (w, h): (usize, usize),
+    p: &Projection,
+    s: &Settings,
+    frames: &[SeqFrame],
+) {
+    let mut cpu = Sao::new(*s).unwrap();
+    for (i, f) in frames.iter().enumerate() {
+        let image = DepthImage::new(&f.depth, w, h, DepthFormat::Window).unwrap();
+        let frame = match f.view {
+            None => {
+                cpu.compute(&image, p).unwrap();
+                g.compute_with_intermediates(&image, p, s).unwrap()
+            }
+            Some(view) => {
+                let frame = Frame::new(view, i as u32);
+                cpu.compute_frame(&image, p, &frame).unwrap();
+                g.compute_frame_with_intermediates(&image, p, s, &frame).unwrap()
+            }
+        };
+        let line = compare(&format!("{name}, frame {i}"), &frame, &cpu, OCCLUDED_AND_LIT);
+        let kept = cpu.history().iter().filter(|t| t.frames() > 1).count();
+        eprintln!("{line} [{kept} pixels with history]");
+    }
+}
+
+/// A camera translated along `step` per frame through the boxes: each frame's depth and
+/// view matrix (translation only, so the boxes stay axis-aligned in view space).
+fn moving_camera(p: &Projection, (w, h): (usize, usize), step: DVec3, n: usize) -> Vec<SeqFrame> {
+    (0..n)
+        .map(|i| {
+            let eye = step * i as f64;
+            let shapes: Vec<Shape> = boxes().iter().map(|s| s.translated(-eye)).collect();
+            SeqFrame {
+                depth: scene_image(&shapes, p, w, h, DepthFormat::Window),
+                view: Some(Mat4::from_translation(-eye.as_vec3())),
+            }
+        })
+        .collect()
+}
+
+/// Temporal accumulation of a still camera (repeated `compute` calls on one context) and of
+/// a moving one (`compute_frame` with each frame's view), at full and half resolution:
+/// every frame's output and history against the CPU's. Tolerances: the 8-bit images as the
+/// single-frame passes; the history as [`compare_history`] states (lavapipe keeps the frame
+/// counts and z bits exact here; the 16-bit visibility follows the 8-bit inputs).
+#[test]
+fn temporal_accumulation_still_and_moving() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (96, 64);
+    let p = standard(w, h);
+    let still: Vec<SeqFrame> = (0..4)
+        .map(|_| SeqFrame {
+            depth: scene_image(&boxes(), &p, w, h, DepthFormat::Window),
+            view: None,
+        })
+        .collect();
+    let moving = moving_camera(&p, (w, h), DVec3::new(0.06, 0.02, -0.1), 4);
+    for (label, s) in [
+        ("pc", temporal(Settings::pc())),
+        ("accurate", temporal(Settings::accurate())),
+        (
+            "half res",
+            Settings {
+                half_resolution: true,
+                ..temporal(Settings::pc())
+            },
+        ),
+    ] {
+        let mut g1 = g.share();
+        check_sequence(
+            &mut g1,
+            &format!("temporal still {label}"),
+            (w, h),
+            &p,
+            &s,
+            &still,
+        );
+        let mut g2 = g.share();
+        check_sequence(
+            &mut g2,
+            &format!("temporal moving {label}"),
+            (w, h),
+            &p,
+            &s,
+            &moving,
+        );
+    }
+    // An odd size, a faster camera, a lower floor and a tighter depth test.
+    let (w, h) = (81, 57);
+    let p = standard(w, h);
+    let moving = moving_camera(&p, (w, h), DVec3::new(-0.15, 0.0, -0.25), 3);
+    let s = Settings {
+        temporal_floor: 0.05,
+        temporal_depth_tolerance: 0.01,
+        ..temporal(Settings::pc())
+    };
+    check_sequence(
+        &mut g,
+        "temporal moving 81x57, floor 0.05, tolerance 0.01",
+        (w, h),
+        &p,
+        &s,
+        &moving,
+    );
+}
+
+/// Motion vectors (an Rg32Float texture on the GPU) move the history as on the CPU: a wall
+/// whose every pixel moved 3 px right keeps history everywhere but the first three columns.
+#[test]
+fn temporal_motion_vectors() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (64, 48);
+    let p = standard(w, h);
+    let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let motion: Vec<[f32; 2]> = (0..w * h).map(|i| [3.0, 0.25 * (i % 5) as f32]).collect();
+    let s = temporal(Settings::pc());
+    let mut cpu = Sao::new(s).unwrap();
+    for i in 0..3 {
+        let frame = Frame {
+            motion: (i > 0).then_some(&motion[..]),
+            ..Frame::new(Mat4::IDENTITY, i)
+        };
+        cpu.compute_frame(&image, &p, &frame).unwrap();
+        let gpu_frame = g
+            .compute_frame_with_intermediates(&image, &p, &s, &frame)
+            .unwrap();
+        let line = compare(
+            &format!("motion vectors, frame {i}"),
+            &gpu_frame,
+            &cpu,
+            OCCLUDED_AND_LIT,
+        );
+        eprintln!("{line}");
+        if i == 2 {
+            let history = &gpu_frame.intermediates.as_ref().unwrap().history;
+            let kept = history.iter().filter(|t| t.frames() == 3).count();
+            assert!(kept > w * h / 2, "history kept at {kept} pixels");
+            assert!(history
+                .chunks(w)
+                .all(|row| row[..3].iter().all(|t| t.frames() <= 1)));
+        }
+    }
+}
+
+/// The GPU's history is dropped by a resize, by new settings and by a cut, as the CPU's, and
+/// a still camera's frame count runs on across them (the spiral's turn matches the CPU's).
+#[test]
+fn temporal_history_resets_on_resize_settings_and_cuts() {
+    let Some(mut g) = gpu() else { return };
+    let s = temporal(Settings::pc());
+    let mut cpu = Sao::new(s).unwrap();
+    let max_frames = |f: &sao_wgpu::GpuFrame| {
+        let history = &f.intermediates.as_ref().unwrap().history;
+        history.iter().map(|t| t.frames()).max().unwrap()
+    };
+    let run = |g: &mut GpuSao, cpu: &mut Sao, (w, h): (usize, usize), s: &Settings, reset: bool| {
+        let p = standard(w, h);
+        let depth = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+        let frame = if reset {
+            let f = Frame {
+                reset: true,
+                ..Frame::new(Mat4::IDENTITY, 40)
+            };
+            cpu.compute_frame(&image, &p, &f).unwrap();
+            g.compute_frame_with_intermediates(&image, &p, s, &f).unwrap()
+        } else {
+            cpu.compute(&image, &p).unwrap();
+            g.compute_with_intermediates(&image, &p, s).unwrap()
+        };
+        compare("reset sequence", &frame, cpu, OCCLUDED_AND_LIT);
+        max_frames(&frame)
+    };
+    for i in 1..=3 {
+        assert_eq!(run(&mut g, &mut cpu, (96, 64), &s, false), i);
+    }
+    assert_eq!(
+        run(&mut g, &mut cpu, (80, 60), &s, false),
+        1,
+        "a resize keeps history"
+    );
+    assert_eq!(run(&mut g, &mut cpu, (80, 60), &s, false), 2);
+    assert_eq!(
+        run(&mut g, &mut cpu, (80, 60), &s, true),
+        1,
+        "a cut keeps history"
+    );
+    assert_eq!(run(&mut g, &mut cpu, (80, 60), &s, false), 2);
+    let s2 = Settings { radius: 0.5, ..s };
+    cpu.set_settings(s2).unwrap();
+    assert_eq!(
+        run(&mut g, &mut cpu, (80, 60), &s2, false),
+        1,
+        "new settings keep history"
+    );
+    // Switching half resolution on rebuilds the targets and drops the history too.
+    let s3 = Settings {
+        half_resolution: true,
+        ..s2
+    };
+    cpu.set_settings(s3).unwrap();
+    assert_eq!(run(&mut g, &mut cpu, (80, 60), &s3, false), 1);
+    assert_eq!(run(&mut g, &mut cpu, (80, 60), &s3, false), 2);
+}
+
+/// SaoPass::encode_frame: the CPU's error for a singular view matrix, a typed error for an
+/// unusable motion texture, and a resize drops the pass's history.
+#[test]
+fn sao_pass_encode_frame_checks_and_resets() {
+    let Some(g) = gpu() else { return };
+    let (device, queue) = (g.device(), g.queue());
+    use wgpu::TextureUsages as U;
+    let (w, h) = (32u32, 16u32);
+    let mut pass = SaoPass::with_pipelines(
+        device,
+        queue,
+        g.pipelines().clone(),
+        SaoPassDescriptor::new(w, h, temporal(Settings::pc())),
+    )
+    .unwrap();
+    let p = standard(w as usize, h as usize);
+    let depth = depth_texture(&g, w, h, wgpu::TextureFormat::R32Float, U::TEXTURE_BINDING);
+    let depth = depth.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    let singular = SaoFrame::new(Mat4::ZERO, 0);
+    let e = pass
+        .encode_frame(&mut encoder, &depth, &p, &singular)
+        .unwrap_err();
+    assert!(matches!(e, Error::Sao(sao::Error::Frame(_))), "{e:?}");
+    let r32 = depth_texture(&g, w, h, wgpu::TextureFormat::R32Float, U::TEXTURE_BINDING);
+    let r32 = r32.create_view(&Default::default());
+    let frame = SaoFrame {
+        motion: Some(&r32),
+        ..SaoFrame::new(Mat4::IDENTITY, 0)
+    };
+    let e = pass.encode_frame(&mut encoder, &depth, &p, &frame).unwrap_err();
+    assert!(
+        matches!(e, Error::MotionTexture(_)) && e.to_string().contains("R32Float"),
+        "{e}"
+    );
+    assert!(!pass.has_history());
+    pass.encode_frame(&mut encoder, &depth, &p, &SaoFrame::new(Mat4::IDENTITY, 0))
+        .unwrap();
+    assert!(pass.has_history());
+    pass.resize(40, 16).unwrap();
+    assert!(!pass.has_history(), "a resize keeps history");
+    queue.submit([encoder.finish()]);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -1,15 +1,19 @@
 //! Passes 4 and 5, the bilateral blur (DESIGN.md §3.4), driving `blur.wgsl`: the horizontal
 //! pass is a compute dispatch into the RGBA8 AO + key intermediate; the vertical pass draws a
-//! full-screen triangle into the R8Unorm visibility target (r8unorm is always renderable but
-//! not a core storage format).
+//! full-screen triangle into an R8Unorm target (r8unorm is always renderable but not a core
+//! storage format): the output, or half resolution's half-size visibility, or the frame's
+//! visibility that temporal accumulation reads.
 
 use std::mem::size_of;
 
 use sao::SaoUniforms;
 
-use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
+use super::{
+    bind_group, color_target, compute_pipeline, fullscreen_pipeline, fullscreen_shader, groups,
+    storage_entry, texture_entry, uniform_entry,
+};
 
-/// Format of the final visibility target.
+/// Format of the 8-bit visibility targets (the output and the R8Unorm intermediates).
 pub(crate) const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
 /// Layouts and pipelines of both blur passes.
@@ -40,38 +44,16 @@ impl BlurPass {
                 texture_entry(1, wgpu::ShaderStages::FRAGMENT, unfilterable),
             ],
         });
-        let module = shader(device, "sao.blur", include_str!("blur.wgsl"));
+        let module = fullscreen_shader(device, "sao.blur", include_str!("blur.wgsl"));
         let h_pipeline = compute_pipeline(device, "sao.blur_h", &h_layout, &module, "blur_h", &[]);
-        let v_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sao.blur_v"),
-            bind_group_layouts: &[Some(&v_layout)],
-            immediate_size: 0,
-        });
-        let v_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sao.blur_v"),
-            layout: Some(&v_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("fullscreen"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("blur_v"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: VISIBILITY_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::RED,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let v_pipeline = fullscreen_pipeline(
+            device,
+            "sao.blur_v",
+            &[&v_layout],
+            &module,
+            "blur_v",
+            &[color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED)],
+        );
         BlurPass {
             h_layout,
             h_pipeline,

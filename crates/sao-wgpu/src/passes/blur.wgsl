@@ -7,8 +7,9 @@
 //   2  dst      texture_storage_2d<rgba8unorm>    horizontal pass only: AO + key out
 //
 // blur_h is a compute pass (WORKGROUP_SIZE² per workgroup, one invocation per pixel) that
-// writes the RGBA8 intermediate. blur_v runs as a full-screen triangle into the R8Unorm
-// visibility target: r8unorm is not a storage format in core WebGPU, but it is always a
+// writes the RGBA8 intermediate. blur_v runs as a full-screen triangle (fullscreen.wgsl) into
+// an R8Unorm target (the output, or the intermediate that the upsample or the temporal pass
+// reads): r8unorm is not a storage format in core WebGPU, but it is always a
 // render target. Each pixel reads 2·blur_radius + 1 taps along one row or column, which the
 // texture cache serves; a shared-memory row would save little at radius 4, stride 2.
 // A blur radius of 0 copies its input; background and guard-band pixels (key = KEY_MAX) pass
@@ -85,13 +86,6 @@ fn blur_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     let key = load_texel(p).key;
     let texel = vec4<f32>(f32(v), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
     textureStore(dst, p, texel);
-}
-
-@vertex
-fn fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    // One triangle covering the viewport: (-1, -1), (3, -1), (-1, 3).
-    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
-    return vec4<f32>(xy, 0.0, 1.0);
 }
 
 @fragment

@@ -1,13 +1,16 @@
 //! Pass 2, the z pyramid (DESIGN.md §3.2), driving `minify.wgsl`: one dispatch per level
-//! 1..=5, each reading the level below through a single-mip view.
+//! 1..=5, each reading the level below through a single-mip view. With half resolution, the
+//! same layout's `half_depth` pipeline first writes the half-size level 0 from the full-size z
+//! (`sao::upsample::half_depth`).
 
 use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry};
 
-/// Layout and pipeline of the minify pass.
+/// Layout and pipelines of the minify pass (and of half resolution's half depth).
 #[derive(Debug)]
 pub(crate) struct MinifyPass {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
+    half_depth: wgpu::ComputePipeline,
 }
 
 impl MinifyPass {
@@ -25,10 +28,16 @@ impl MinifyPass {
         });
         let module = shader(device, "sao.minify", include_str!("minify.wgsl"));
         let pipeline = compute_pipeline(device, "sao.minify", &layout, &module, "minify", &[]);
-        MinifyPass { layout, pipeline }
+        let half_depth = compute_pipeline(device, "sao.half_depth", &layout, &module, "half_depth", &[]);
+        MinifyPass {
+            layout,
+            pipeline,
+            half_depth,
+        }
     }
 
-    /// The bind group that builds level `i + 1` from level `i`.
+    /// The bind group that builds level `i + 1` from level `i` (or, for [`MinifyPass::record_half_depth`],
+    /// the half-size level 0 from the full-size z).
     pub(crate) fn bind_group(
         &self,
         device: &wgpu::Device,
@@ -54,6 +63,18 @@ impl MinifyPass {
         dst_size: (u32, u32),
     ) {
         pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.dispatch_workgroups(groups(dst_size.0), groups(dst_size.1), 1);
+    }
+
+    /// Records half resolution's level 0; `dst_size` is the half size.
+    pub(crate) fn record_half_depth(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        bind_group: &wgpu::BindGroup,
+        dst_size: (u32, u32),
+    ) {
+        pass.set_pipeline(&self.half_depth);
         pass.set_bind_group(0, bind_group, &[]);
         pass.dispatch_workgroups(groups(dst_size.0), groups(dst_size.1), 1);
     }

@@ -1,12 +1,16 @@
-//! The five passes of DESIGN.md §3, one module each, beside the WGSL it drives: a pass owns
-//! what lives as long as the device (bind-group layout and pipeline) and records its
-//! dispatches into a pass it is given. Bind-group entries follow each shader's `@binding`
-//! order, listed atop its `.wgsl` file.
+//! The five passes of DESIGN.md §3, and the two that half resolution and temporal
+//! accumulation add (`sao::upsample`, `sao::temporal`), one module each, beside the WGSL it
+//! drives: a pass owns what lives as long as the device (bind-group layout and pipeline) and
+//! records its dispatches into a pass it is given. Bind-group entries follow each shader's
+//! `@binding` order, listed atop its `.wgsl` file. The fragment passes share the vertex stage
+//! of `fullscreen.wgsl`.
 
 pub(crate) mod blur;
 pub(crate) mod csz;
 pub(crate) mod minify;
 pub(crate) mod obscurance;
+pub(crate) mod temporal;
+pub(crate) mod upsample;
 
 use std::borrow::Cow;
 
@@ -19,6 +23,85 @@ pub(crate) fn shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(Cow::Owned(with_prelude(source))),
+    })
+}
+
+/// Compiles a fragment pass's WGSL: the prelude, `source`, then the full-screen triangle's
+/// vertex stage (`fullscreen.wgsl`, entry point `fullscreen`).
+pub(crate) fn fullscreen_shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
+    shader(
+        device,
+        label,
+        &format!("{source}{}", include_str!("fullscreen.wgsl")),
+    )
+}
+
+/// A render pipeline that draws the full-screen triangle of `module` (built by
+/// [`fullscreen_shader`]) with fragment entry point `entry_point` into `targets`, no blending,
+/// with explicit bind-group `layouts`.
+pub(crate) fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+    module: &wgpu::ShaderModule,
+    entry_point: &str,
+    targets: &[Option<wgpu::ColorTargetState>],
+) -> wgpu::RenderPipeline {
+    let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|&l| Some(l)).collect();
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &layouts,
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// A colour target of `format` that a fragment pass writes the red channel of (R8Unorm
+/// visibility), or all channels (`write_mask: ALL`).
+pub(crate) fn color_target(
+    format: wgpu::TextureFormat,
+    write_mask: wgpu::ColorWrites,
+) -> Option<wgpu::ColorTargetState> {
+    Some(wgpu::ColorTargetState {
+        format,
+        blend: None,
+        write_mask,
+    })
+}
+
+/// A colour attachment that clears `view` to `clear` and stores what the pass draws.
+pub(crate) fn attachment(
+    view: &wgpu::TextureView,
+    clear: wgpu::Color,
+) -> Option<wgpu::RenderPassColorAttachment<'_>> {
+    Some(wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: wgpu::LoadOp::Clear(clear),
+            store: wgpu::StoreOp::Store,
+        },
     })
 }
 

@@ -319,8 +319,9 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
         disk = -u.proj_scale * u.radius / c.z;
     }
     disk = min(disk, MAX_DISK_RADIUS);
-    // The rotation scaled by the disk once per pixel; unfused, as the CPU.
-    let rotation = cos_sin_turns(rotation_turns(u32(x), u32(y)));
+    // The rotation (the hash's plus this frame's turn) scaled by the disk once per pixel;
+    // unfused, as the CPU.
+    let rotation = cos_sin_turns(rotation_turns(u32(x), u32(y)) + u.frame_turns);
     let f = TapFrame(x, y, c, n, disk, disk * rotation, last_level);
     if FALLOFF == HORIZON_KERNEL {
         return horizon_visibility(f, rotation);
