@@ -393,7 +393,7 @@ mod tests {
         s.use_mip = false;
         assert_eq!(
             describe("console", &s),
-            "preset console, 6 samples, falloff b, bias 0.012 m, intensity 1, blur radius 4 stride 2 sharpness 1, key far 300 m, guard band 0 px, mips off, quad filter on"
+            "preset console, 6 samples, falloff b, bias 0.012 m, intensity 1, blur radius 4 stride 2 sharpness 1, key far 300 m, guard band 0 px, mips off, quad filter on, half resolution off, temporal off"
         );
     }
 
@@ -408,11 +408,15 @@ mod tests {
             falloff: "b".into(),
             blur_radius: 4,
             mip: true,
+            half_res: false,
+            temporal: false,
             csz_ms: 0.1,
             pyramid_ms: 0.1,
             ao_ms: 1.0,
             blur_h_ms: 0.2,
             blur_v_ms: 0.2,
+            upsample_ms: 0.0,
+            temporal_ms: 0.0,
             total_ms: 1.6,
             total_max_ms: 2.0,
             ns_per_px: 781.25,
@@ -428,11 +432,15 @@ mod tests {
             "falloff",
             "blur_radius",
             "mip",
+            "half_res",
+            "temporal",
             "csz_ms",
             "pyramid_ms",
             "ao_ms",
             "blur_h_ms",
             "blur_v_ms",
+            "upsample_ms",
+            "temporal_ms",
             "total_ms",
             "total_max_ms",
             "ns_per_px",
