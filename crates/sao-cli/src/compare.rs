@@ -30,7 +30,12 @@ all are compared with one truth per scene at the same radius. MAE, RMSE and SSIM
 visibility (1 = unoccluded) over the pixels that show a surface; bias is the mean of SAO −
 truth there (negative: SAO is darker). Edge MAE is the MAE over those of them within 2 pixels
 of a depth edge (a step of more than 5 % of the nearer depth between neighbours, or surface
-against background); n/a (CSV: empty, JSON: null) when no pixel is near one.
+against background); n/a (CSV: empty, JSON: null) when no pixel is near one. Grain is the
+RMS of SAO's deviation from its own 5x5 mean, over the compared pixels where the truth is
+flat (within 0.01 of its 5x5 mean; a linear gradient counts as flat), measured at the
+truth's pixels (so the window spans 10x10 frame pixels): noise that the truth does not have.
+A pixel counts only with its whole window inside the image and at least 13 of its 25
+pixels compared; n/a (empty, null) when none does.
 
 Exit codes: 0 done and every variant within --max-mae, 1 a variant's MAE is over
 --max-mae (each named on stderr), 2 an error (usage, or a scene or file at fault).")]
@@ -100,6 +105,9 @@ pub struct CompareRow {
     pub edge_mae: Option<f64>,
     /// Compared pixels near a depth edge.
     pub edge_pixels: usize,
+    /// RMS of SAO minus its 5×5 mean where the truth is flat (`sao_scene::metrics::grain`);
+    /// `None` when no pixel qualifies.
+    pub grain: Option<f64>,
 }
 
 struct Variant {
@@ -264,6 +272,13 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             let visibility = engine.compute(&depth, &view.projection)?;
             let cmp = quality::compare(visibility, &truth)?;
             let near_edge = quality::edge_metrics(visibility, &truth, &edges)?;
+            let grain = sao_scene::metrics::grain(
+                &cmp.sao_sampled,
+                &truth.visibility,
+                &truth.mask,
+                truth.width,
+                truth.height,
+            )?;
             rows.push(CompareRow {
                 scene: name.clone(),
                 variant: v.name.clone(),
@@ -276,6 +291,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
                 bias: cmp.metrics.bias,
                 edge_mae: near_edge.mae,
                 edge_pixels: near_edge.pixels,
+                grain,
             });
         }
     }
@@ -288,6 +304,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
         ">SSIM",
         ">bias",
         ">edge MAE",
+        ">grain",
     ]);
     for r in &rows {
         t.row(vec![
@@ -299,6 +316,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             format!("{:.3}", r.ssim),
             format!("{:+.4}", r.bias),
             r.edge_mae.map_or("n/a".into(), |e| format!("{e:.4}")),
+            r.grain.map_or("n/a".into(), |g| format!("{g:.4}")),
         ]);
     }
     let stdout = std::io::stdout();
@@ -309,12 +327,12 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
         sao_scene::formats::write_atomic(path, |w| {
             writeln!(
                 w,
-                "scene,variant,samples,falloff,ms,mae,rmse,ssim,bias,edge_mae,edge_pixels"
+                "scene,variant,samples,falloff,ms,mae,rmse,ssim,bias,edge_mae,edge_pixels,grain"
             )?;
             for r in &rows {
                 writeln!(
                     w,
-                    "{},{},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{}",
+                    "{},{},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{},{}",
                     csv_field(&r.scene),
                     csv_field(&r.variant),
                     r.samples,
@@ -326,7 +344,8 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
                     r.bias,
                     // Empty, not 0: no pixel near an edge has no error.
                     r.edge_mae.map_or(String::new(), |e| format!("{e:.6}")),
-                    r.edge_pixels
+                    r.edge_pixels,
+                    r.grain.map_or(String::new(), |g| format!("{g:.6}"))
                 )?;
             }
             Ok(())

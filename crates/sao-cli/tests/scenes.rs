@@ -202,7 +202,9 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.starts_with("| scene"), "{text}");
-    for col in ["variant", "ms", "MAE", "RMSE", "SSIM", "bias", "edge MAE"] {
+    for col in [
+        "variant", "ms", "MAE", "RMSE", "SSIM", "bias", "edge MAE", "grain",
+    ] {
         assert!(text.lines().next().unwrap().contains(col), "{text}");
     }
     // 3 sample counts × 2 falloffs.
@@ -214,7 +216,7 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     let csv = std::fs::read_to_string(s.join("c.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
     assert!(
-        csv.starts_with("scene,variant,samples,falloff,ms,mae,rmse,ssim,bias,edge_mae,edge_pixels\n"),
+        csv.starts_with("scene,variant,samples,falloff,ms,mae,rmse,ssim,bias,edge_mae,edge_pixels,grain\n"),
         "{csv}"
     );
     let json: serde_json::Value =
@@ -225,19 +227,20 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
     // against 48x27 truth with 32 rays. The tolerance, ±1e-5 (0.02 %), leaves room only for
     // libm rounding in the truth's ray directions; a 3 % change of intensity moves pc/b by
     // 2e-4.
-    // Bias and near-edge MAE are pinned the same way (variant, samples, MAE, bias, edge MAE).
+    // Bias, near-edge MAE and grain are pinned the same way (variant, samples, MAE, bias,
+    // edge MAE, grain).
     let pinned = [
-        ("console/b", 6, 0.047113, 0.027856, 0.065980),
-        ("console/c", 6, 0.053463, 0.003921, 0.073730),
-        ("pc/b", 11, 0.053753, 0.021574, 0.075948),
-        ("pc/c", 11, 0.059502, -0.003886, 0.082698),
-        ("16/b", 16, 0.054895, 0.019245, 0.077479),
-        ("16/c", 16, 0.056685, -0.001775, 0.078324),
+        ("console/b", 6, 0.047113, 0.027856, 0.065980, 0.019528),
+        ("console/c", 6, 0.053463, 0.003921, 0.073730, 0.031789),
+        ("pc/b", 11, 0.053753, 0.021574, 0.075948, 0.027034),
+        ("pc/c", 11, 0.059502, -0.003886, 0.082698, 0.039255),
+        ("16/b", 16, 0.054895, 0.019245, 0.077479, 0.036969),
+        ("16/c", 16, 0.056685, -0.001775, 0.078324, 0.040608),
     ];
     assert_eq!(rows.len(), pinned.len());
     let csv_rows: Vec<&str> = csv.lines().skip(1).collect();
     let table: Vec<&str> = text.lines().filter(|l| l.starts_with("| builtin")).collect();
-    for (((r, (variant, samples, mae, bias, edge_mae)), csv_row), line) in
+    for (((r, (variant, samples, mae, bias, edge_mae, grain)), csv_row), line) in
         rows.iter().zip(pinned).zip(csv_rows).zip(table)
     {
         assert_eq!(
@@ -266,14 +269,28 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
         );
         assert!(got_bias.abs() <= got && got_edge <= 1.0, "{variant}: {r}");
         assert_eq!(r["edge_pixels"], 562, "{variant}: {r}");
+        let got_grain = r["grain"].as_f64().unwrap();
+        assert!(
+            (got_grain - grain).abs() <= 1e-5,
+            "{variant}: grain {got_grain} moved from the pinned {grain}"
+        );
         assert_eq!(
             cells[8..],
-            [format!("{got_bias:.6}"), format!("{got_edge:.6}"), "562".into()]
+            [
+                format!("{got_bias:.6}"),
+                format!("{got_edge:.6}"),
+                "562".into(),
+                format!("{got_grain:.6}")
+            ]
         );
         let shown: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
         assert_eq!(
             shown[6..],
-            [format!("{got_bias:+.4}"), format!("{got_edge:.4}")],
+            [
+                format!("{got_bias:+.4}"),
+                format!("{got_edge:.4}"),
+                format!("{got_grain:.4}")
+            ],
             "{variant}: {line}"
         );
     }
@@ -282,7 +299,8 @@ fn compare_prints_markdown_and_writes_csv_and_json() {
 #[test]
 fn compare_without_depth_edges_reports_no_edge_mae() {
     // A floor filling the view, seen straight down: one depth everywhere, no edge, so the
-    // near-edge MAE is absent (n/a, empty, null), never 0.
+    // near-edge MAE is absent (n/a, empty, null), never 0. SAO sees a plane, flat as the
+    // truth, so its grain is 0.
     let s = setup("compare-no-edges");
     std::fs::write(
         s.join("floor.obj"),
@@ -316,18 +334,42 @@ fn compare_without_depth_edges_reports_no_edge_mae() {
         .lines()
         .find(|l| l.starts_with("| floor"))
         .unwrap_or_else(|| panic!("{text}"));
-    assert_eq!(
-        row.trim_matches('|').split('|').map(str::trim).next_back(),
-        Some("n/a"),
-        "{text}"
-    );
+    let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
+    assert_eq!(cells[cells.len() - 2..], ["n/a", "0.0000"], "{text}");
     let csv = std::fs::read_to_string(s.join("f.csv")).unwrap();
-    assert!(csv.lines().nth(1).unwrap().ends_with(",,0"), "{csv}");
+    assert!(csv.lines().nth(1).unwrap().ends_with(",,0,0.000000"), "{csv}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(s.join("f.json")).unwrap()).unwrap();
     assert_eq!(json[0]["edge_mae"], serde_json::Value::Null, "{json}");
     assert_eq!(json[0]["edge_pixels"], 0, "{json}");
+    assert_eq!(json[0]["grain"], 0.0, "{json}");
     assert!(json[0]["bias"].as_f64().is_some(), "{json}");
+    // At 8x8 the truth is 4x4: no pixel has its whole 5x5 window inside, so no grain either.
+    let out = s
+        .sao(&[
+            "compare",
+            "floor.obj",
+            "--size",
+            "8x8",
+            "--rays",
+            "8",
+            "--csv",
+            "g.csv",
+            "--json",
+            "g.json",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = text.lines().find(|l| l.starts_with("| floor")).unwrap();
+    assert!(row.ends_with("|   n/a |"), "{text}");
+    let csv = std::fs::read_to_string(s.join("g.csv")).unwrap();
+    assert!(csv.lines().nth(1).unwrap().ends_with(",,0,"), "{csv}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.join("g.json")).unwrap()).unwrap();
+    assert_eq!(json[0]["grain"], serde_json::Value::Null, "{json}");
 }
 
 #[test]

@@ -7,8 +7,22 @@
 //! SSIM is Wang et al. (2004) with an 11×11 Gaussian window (σ = 1.5), C1 = (0.01)²,
 //! C2 = (0.03)² for a dynamic range of 1, computed over the whole image with background at
 //! its value and averaged over the masked pixels.
+//!
+//! [`grain`] measures noise that the truth does not have: the RMS of the test's deviation
+//! from its local 5×5 mean, over the pixels where the truth is flat in the same sense.
 
 use crate::error::{Result, SceneError};
+
+/// [`grain`]'s window is the (2·`GRAIN_RADIUS` + 1)² block centred on a pixel: 5×5.
+pub const GRAIN_RADIUS: usize = 2;
+
+/// A pixel counts for [`grain`] only if at least this many of its window's 25 pixels are
+/// masked (a majority), so a mean of a few pixels at a silhouette does not pass for one.
+pub const GRAIN_MIN_MASKED: usize = 13;
+
+/// The truth is flat at a pixel, for [`grain`], when it is within this of its own window
+/// mean (visibility units).
+pub const GRAIN_FLAT_TOLERANCE: f64 = 0.01;
 
 /// The raw numbers of one comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -159,6 +173,52 @@ pub fn ssim(test: &[f32], reference: &[f32], mask: &[bool], width: u32, height: 
         sum += ((2.0 * ma * mb + c1) * (2.0 * cov + c2)) / ((ma * ma + mb * mb + c1) * (va + vb + c2));
     }
     Ok(sum / n as f64)
+}
+
+/// Grain: the RMS of `test − mean(test)` over the pixels where the reference is flat,
+/// `|reference − mean(reference)| ≤` [`GRAIN_FLAT_TOLERANCE`]; `None` when no pixel
+/// qualifies (no flat region has no grain, not a zero one).
+///
+/// Each mean is over the masked pixels of the pixel's 5×5 window ([`GRAIN_RADIUS`]). A pixel
+/// qualifies only if it is masked, its whole window lies inside the image (pixels within 2
+/// of the image's border never do) and at least [`GRAIN_MIN_MASKED`] of the window's pixels
+/// are masked. A linear ramp equals its window mean at the window's centre, so a truth that
+/// varies linearly counts as flat, and a test that follows it smoothly has no grain there:
+/// what counts is what a 5×5 box filter would remove, noise and not gradients. Errors as
+/// the other metrics do: images of different lengths, a length that is not
+/// `width × height`, a mask that selects no pixel.
+pub fn grain(test: &[f32], reference: &[f32], mask: &[bool], width: u32, height: u32) -> Result<Option<f64>> {
+    check(test, reference, mask)?;
+    check_size(test.len(), width, height)?;
+    let (w, h, r) = (width as usize, height as usize, GRAIN_RADIUS);
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for y in r..h.saturating_sub(r) {
+        for x in r..w.saturating_sub(r) {
+            if !mask[y * w + x] {
+                continue;
+            }
+            let (mut count, mut sum_t, mut sum_r) = (0usize, 0.0f64, 0.0f64);
+            for yy in y - r..=y + r {
+                for i in yy * w + x - r..=yy * w + x + r {
+                    if mask[i] {
+                        count += 1;
+                        sum_t += test[i] as f64;
+                        sum_r += reference[i] as f64;
+                    }
+                }
+            }
+            let i = y * w + x;
+            if count < GRAIN_MIN_MASKED
+                || (reference[i] as f64 - sum_r / count as f64).abs() > GRAIN_FLAT_TOLERANCE
+            {
+                continue;
+            }
+            let d = test[i] as f64 - sum_t / count as f64;
+            sum += d * d;
+            n += 1;
+        }
+    }
+    Ok((n > 0).then(|| (sum / n as f64).sqrt()))
 }
 
 /// All of MAE, RMSE, bias and SSIM at once.

@@ -1,8 +1,9 @@
 //! SSIM and the error metrics against values derived here: closed forms for constant
 //! regions and small images, and a direct (non-separable) 2-D evaluation of Wang et al.'s
-//! formula with the window, constants and clamped edges `metrics`' docs state.
+//! formula with the window, constants and clamped edges `metrics`' docs state. Grain
+//! against checkerboards whose window means are counted by hand.
 
-use sao_scene::metrics::{compare, mae, rmse, ssim};
+use sao_scene::metrics::{compare, grain, mae, rmse, ssim};
 use sao_scene::SceneError;
 
 const C1: f64 = 0.01 * 0.01;
@@ -275,4 +276,169 @@ fn bad_sizes_and_empty_masks_are_named() {
         "image sizes differ: test 6, reference 6, mask 5"
     );
     assert_eq!(msg(mae(&a, &a, &[false; 6])), "the mask selects no pixel");
+}
+
+/// `c ± a` in a checkerboard, `+` where x + y is even.
+fn checkerboard(w: usize, h: usize, c: f32, a: f32) -> Vec<f32> {
+    (0..w * h)
+        .map(|i| {
+            if (i % w + i / w).is_multiple_of(2) {
+                c + a
+            } else {
+                c - a
+            }
+        })
+        .collect()
+}
+
+#[track_caller]
+fn grain_of(test: &[f32], truth: &[f32], mask: &[bool], w: usize, h: usize) -> Option<f64> {
+    grain(test, truth, mask, w as u32, h as u32).unwrap()
+}
+
+#[test]
+fn grain_of_a_constant_image_is_zero() {
+    let (w, h) = (12usize, 9usize);
+    let mask = vec![true; w * h];
+    assert_eq!(
+        grain_of(&vec![0.7; w * h], &vec![0.4; w * h], &mask, w, h),
+        Some(0.0)
+    );
+    // Only the test's own variation counts, not its difference from the truth.
+    assert_eq!(
+        grain_of(&vec![0.0; w * h], &vec![1.0; w * h], &mask, w, h),
+        Some(0.0)
+    );
+}
+
+#[test]
+fn grain_of_a_checkerboard_by_hand() {
+    // In a full 5×5 window 13 pixels share the centre's sign and 12 have the other, so the
+    // mean is c ± a/25 and every pixel deviates by 24a/25.
+    let (w, h, a) = (14usize, 11usize, 0.1f32);
+    let test = checkerboard(w, h, 0.6, a);
+    let truth = vec![0.5f32; w * h];
+    let full = 24.0 * a as f64 / 25.0;
+    close(
+        grain_of(&test, &truth, &vec![true; w * h], w, h).unwrap(),
+        full,
+        1e-7,
+    );
+    // Background from column 9 on (test and truth 0 there, which no mean may see). Column
+    // 8's window has 3 masked columns: 8 of 15 pixels share its sign, so it deviates by
+    // 14a/15. Column 7's has 4: 10 against 10, so a. Columns 2..=6 have full windows.
+    let mask: Vec<bool> = (0..w * h).map(|i| i % w < 9).collect();
+    let masked = |v: &[f32]| -> Vec<f32> {
+        v.iter()
+            .zip(&mask)
+            .map(|(&v, &m)| if m { v } else { 0.0 })
+            .collect()
+    };
+    let (a, n) = (a as f64, 5.0);
+    let want = ((n * full * full + a * a + (14.0 * a / 15.0).powi(2)) / (n + 2.0)).sqrt();
+    close(
+        grain_of(&masked(&test), &masked(&truth), &mask, w, h).unwrap(),
+        want,
+        1e-7,
+    );
+}
+
+#[test]
+fn grain_needs_the_whole_window_and_a_masked_majority_of_it() {
+    // 5×5: only the centre (index 12) has its window inside the image.
+    let test: Vec<f32> = (0..25).map(|i| i as f32 / 100.0).collect();
+    let truth = [0.5f32; 25];
+    // 13 masked (indices 12..=24): the mean is 0.18, the centre 0.12.
+    let mask: Vec<bool> = (0..25).map(|i| i >= 12).collect();
+    close(grain_of(&test, &truth, &mask, 5, 5).unwrap(), 0.06, 1e-7);
+    // 12 masked: too few.
+    let mask: Vec<bool> = (0..25).map(|i| i >= 12 && i != 13).collect();
+    assert_eq!(grain_of(&test, &truth, &mask, 5, 5), None);
+    // The centre itself must be masked.
+    let mask: Vec<bool> = (0..25).map(|i| i != 12).collect();
+    assert_eq!(grain_of(&test, &truth, &mask, 5, 5), None);
+    // No pixel of a 4-wide image has a whole window in it.
+    assert_eq!(grain_of(&[0.5; 40], &[0.5; 40], &[true; 40], 4, 10), None);
+}
+
+#[test]
+fn grain_skips_where_the_truth_is_not_flat() {
+    let (w, h) = (16usize, 9usize);
+    let mask = vec![true; w * h];
+    // A step at column 8: the windows of columns 6..=9 straddle it, and their truth is 0.4/5
+    // or more from its mean. The test follows the truth exactly, so those are its only
+    // pixels off their mean: excluded, the grain is 0.
+    let step: Vec<f32> = (0..w * h).map(|i| if i % w < 8 { 0.5 } else { 0.9 }).collect();
+    assert_eq!(grain_of(&step, &step, &mask, w, h), Some(0.0));
+    // With a checkerboard on top, the flat columns (2..=5, 10..=13) give 24a/25 each.
+    let a = 0.05f32;
+    let noisy: Vec<f32> = step
+        .iter()
+        .zip(checkerboard(w, h, 0.0, a))
+        .map(|(s, c)| s + c)
+        .collect();
+    close(
+        grain_of(&noisy, &step, &mask, w, h).unwrap(),
+        24.0 * a as f64 / 25.0,
+        1e-7,
+    );
+    // A truth flat nowhere (a checkerboard of ±0.1 deviates by 0.096): no grain at all.
+    let rough = checkerboard(w, h, 0.5, 0.1);
+    assert_eq!(grain_of(&noisy, &rough, &mask, w, h), None);
+    // Curvature: k·x² is 2k below its 5-wide mean (x² against x² + 2), so k = 0.004 is
+    // flat (0.008) and k = 0.006 is not (0.012).
+    let parabola = |k: f32| -> Vec<f32> { (0..w * h).map(|i| k * ((i % w) as f32).powi(2)).collect() };
+    let board = checkerboard(w, h, 0.5, a);
+    close(
+        grain_of(&board, &parabola(0.004), &mask, w, h).unwrap(),
+        24.0 * a as f64 / 25.0,
+        1e-7,
+    );
+    assert_eq!(grain_of(&board, &parabola(0.006), &mask, w, h), None);
+}
+
+#[test]
+fn a_linear_ramp_is_flat_and_has_no_grain() {
+    // 0.05 a pixel, 5 times the tolerance, yet a ramp equals its window mean at the centre:
+    // it counts as flat, and a test that follows it has nothing a box filter would remove.
+    let (w, h) = (20usize, 8usize);
+    let ramp: Vec<f32> = (0..w * h).map(|i| 0.02 + 0.05 * (i % w) as f32).collect();
+    let mask = vec![true; w * h];
+    close(grain_of(&ramp, &ramp, &mask, w, h).unwrap(), 0.0, 1e-7);
+    let a = 0.03f32;
+    let noisy: Vec<f32> = ramp
+        .iter()
+        .zip(checkerboard(w, h, 0.0, a))
+        .map(|(r, c)| r + c)
+        .collect();
+    close(
+        grain_of(&noisy, &ramp, &mask, w, h).unwrap(),
+        24.0 * a as f64 / 25.0,
+        1e-6,
+    );
+}
+
+#[test]
+fn grain_errors_like_the_other_metrics() {
+    let msg = |r: Result<Option<f64>, SceneError>| match r {
+        Err(SceneError::Invalid(m)) => m,
+        other => panic!("want SceneError::Invalid, got {other:?}"),
+    };
+    let a = [0.5f32; 30];
+    assert_eq!(
+        msg(grain(&a, &a[..29], &[true; 30], 6, 5)),
+        "image sizes differ: test 30, reference 29, mask 30"
+    );
+    assert_eq!(
+        msg(grain(&a, &a, &[true; 29], 6, 5)),
+        "image sizes differ: test 30, reference 30, mask 29"
+    );
+    assert_eq!(
+        msg(grain(&a, &a, &[true; 30], 5, 5)),
+        "30 values do not make a 5x5 image"
+    );
+    assert_eq!(
+        msg(grain(&a, &a, &[false; 30], 6, 5)),
+        "the mask selects no pixel"
+    );
 }
