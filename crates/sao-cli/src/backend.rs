@@ -105,7 +105,7 @@ impl Factory {
                     gpu: Box::new(g.share()),
                     settings,
                     visibility: Vec::new(),
-                    timings: sao::PassTimings::default(),
+                    timings: Box::default(),
                     wall: std::time::Duration::ZERO,
                 },
             });
@@ -125,7 +125,8 @@ enum Inner {
         gpu: Box<sao_wgpu::GpuSao>,
         settings: sao::Settings,
         visibility: Vec<f32>,
-        timings: sao::PassTimings,
+        // Boxed: with the half-resolution and temporal passes it outgrew the CPU variant.
+        timings: Box<sao::PassTimings>,
         wall: std::time::Duration,
     },
 }
@@ -173,7 +174,7 @@ impl Engine {
                     sao_wgpu::Error::Sao(e) => anyhow::Error::new(e),
                     other => anyhow::anyhow!("GPU backend: {other}"),
                 })?;
-                *timings = frame.timings.unwrap_or_default();
+                **timings = frame.timings.unwrap_or_default();
                 *wall = frame.submit_to_done;
                 *visibility = frame.visibility_f32();
                 Ok(visibility)
@@ -187,7 +188,7 @@ impl Engine {
         match &self.inner {
             Inner::Cpu(sao) => sao.timings(),
             #[cfg(feature = "gpu")]
-            Inner::Gpu { timings, .. } => *timings,
+            Inner::Gpu { timings, .. } => **timings,
         }
     }
 }
