@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::args::{FalloffArg, List, PresetArg, Size};
 use crate::backend::{Backend, Factory};
 use crate::bench::measure;
-use crate::output::Table;
+use crate::output::{median, Table};
 use crate::scenes::progress_bar;
 use crate::usage;
 
@@ -37,8 +37,16 @@ truth's pixels (so the window spans 10x10 frame pixels): noise that the truth do
 A pixel counts only with its whole window inside the image and at least 13 of its 25
 pixels compared; n/a (empty, null) when none does.
 
-Exit codes: 0 done and every variant within --max-mae, 1 a variant's MAE is over
---max-mae (each named on stderr), 2 an error (usage, or a scene or file at fault).")]
+--temporal N and --half-res each add a row after every variant's: \"<variant> + temporal N\"
+runs N frames of a still camera on one context with temporal accumulation (each frame turns
+the spiral and blends into the history) and compares the Nth frame's visibility; its ms is
+the median time of one frame over frames 2 to N (the first allocates and has no history).
+\"<variant> + half-res\" runs obscurance and blur at half size with the depth-aware
+upsample, timed as the single frame is. Given both, a variant has both rows, in that
+order, and no row combines them. The GPU backend runs both as the CPU does.
+
+Exit codes: 0 done and every row within --max-mae, 1 a row's MAE is over --max-mae (each
+named on stderr), 2 an error (usage, or a scene or file at fault).")]
 pub struct CompareArgs {
     /// Scenes: "builtin", a shared scene name, or a .gltf/.glb/.obj file.
     #[arg(required = true, value_name = "SCENE")]
@@ -72,7 +80,15 @@ pub struct CompareArgs {
     /// Write the results as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Exit with 1 if any variant's MAE is above X (>= 0).
+    /// Also a "<variant> + temporal N" row per variant: N (>= 2) frames of temporal
+    /// accumulation with a still camera, the last one compared.
+    #[arg(long, value_name = "N")]
+    pub temporal: Option<u32>,
+    /// Also a "<variant> + half-res" row per variant: obscurance and blur at half width and
+    /// height, then the depth-aware upsample.
+    #[arg(long)]
+    pub half_res: bool,
+    /// Exit with 1 if any row's MAE is above X (>= 0).
     #[arg(long, value_name = "X")]
     pub max_mae: Option<f64>,
     /// No progress bar.
@@ -85,13 +101,13 @@ pub struct CompareArgs {
 pub struct CompareRow {
     /// Scene name.
     pub scene: String,
-    /// Variant name, e.g. "pc/b" or "16/c".
+    /// Variant name, e.g. "pc/b", "16/c", "pc/b + temporal 8" or "pc/b + half-res".
     pub variant: String,
     /// Taps per pixel.
     pub samples: u32,
     /// Falloff kernel.
     pub falloff: String,
-    /// Median SAO frame time, ms.
+    /// Median SAO frame time, ms (temporal rows: of frames 2..=N).
     pub ms: f64,
     /// Mean absolute error of visibility.
     pub mae: f64,
@@ -132,6 +148,95 @@ impl Variant {
     fn falloff_name(&self) -> String {
         self.falloff
             .map_or("horizon".into(), |f| format!("{f:?}").to_ascii_lowercase())
+    }
+}
+
+/// How a row runs its variant: one frame, or one of the rows `--temporal` and `--half-res`
+/// add beside it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// The variant's settings, one frame.
+    Single,
+    /// N frames of temporal accumulation with a still camera; the last is compared.
+    Temporal(u32),
+    /// Half resolution, one frame.
+    HalfRes,
+}
+
+impl Mode {
+    /// The modes `a` asks for, in row order (a usage error for `--temporal` under 2).
+    fn all(a: &CompareArgs) -> anyhow::Result<Vec<Mode>> {
+        let mut modes = vec![Mode::Single];
+        if let Some(n) = a.temporal {
+            if n < 2 {
+                return Err(usage(format!(
+                    "--temporal must be >= 2 (frames to accumulate), got {n}"
+                )));
+            }
+            modes.push(Mode::Temporal(n));
+        }
+        if a.half_res {
+            modes.push(Mode::HalfRes);
+        }
+        Ok(modes)
+    }
+
+    /// The row name for `variant`.
+    fn name(self, variant: &str) -> String {
+        match self {
+            Mode::Single => variant.to_string(),
+            Mode::Temporal(n) => format!("{variant} + temporal {n}"),
+            Mode::HalfRes => format!("{variant} + half-res"),
+        }
+    }
+
+    /// `settings` with this mode's option on.
+    fn settings(self, settings: sao::Settings) -> sao::Settings {
+        match self {
+            Mode::Single => settings,
+            Mode::Temporal(_) => sao::Settings {
+                temporal: true,
+                ..settings
+            },
+            Mode::HalfRes => sao::Settings {
+                half_resolution: true,
+                ..settings
+            },
+        }
+    }
+
+    /// Runs `settings` (already [`Mode::settings`]) on a fresh engine: the visibility
+    /// compared and the frame time reported, ms.
+    fn run(
+        self,
+        factory: &Factory,
+        settings: sao::Settings,
+        depth: &sao::DepthImage<'_>,
+        projection: &sao::Projection,
+    ) -> anyhow::Result<(Vec<f32>, f64)> {
+        let mut engine = factory.engine(settings)?;
+        match self {
+            Mode::Single | Mode::HalfRes => {
+                let m = measure(&mut engine, depth, projection, 3)?;
+                Ok((engine.compute(depth, projection)?.to_vec(), m[5]))
+            }
+            Mode::Temporal(n) => {
+                // Every call on the one engine is the next frame of a still camera; no
+                // warm-up, which would be a frame of the history too.
+                let mut times = Vec::with_capacity(n as usize);
+                let mut visibility = Vec::new();
+                for frame in 1..=n {
+                    let v = engine.compute(depth, projection)?;
+                    if frame == n {
+                        visibility = v.to_vec();
+                    }
+                    if frame > 1 {
+                        times.push(engine.frame_time().as_secs_f64() * 1e3);
+                    }
+                }
+                Ok((visibility, median(&times)))
+            }
+        }
     }
 }
 
@@ -235,6 +340,7 @@ pub(crate) fn load(spec: &str) -> anyhow::Result<(String, Scene, Camera, f32)> {
 /// Runs `sao compare`.
 pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
     let variants = variants(&a)?;
+    let modes = Mode::all(&a)?;
     if a.rays == 0 {
         return Err(usage("--rays must be >= 1"));
     }
@@ -264,14 +370,12 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
         let report = |p: ground_truth::Progress| bar.set_position(p.done as u64);
         let truth = ground_truth::obscurance(&tracer, &view, &truth_settings, Some(&report))?;
         bar.finish_and_clear();
-        for v in &variants {
-            let settings = v.settings(radius);
-            let mut engine = factory.engine(settings)?;
-            let depth = frame.depth_image();
-            let m = measure(&mut engine, &depth, &view.projection, 3)?;
-            let visibility = engine.compute(&depth, &view.projection)?;
-            let cmp = quality::compare(visibility, &truth)?;
-            let near_edge = quality::edge_metrics(visibility, &truth, &edges)?;
+        let depth = frame.depth_image();
+        for (v, mode) in variants.iter().flat_map(|v| modes.iter().map(move |&m| (v, m))) {
+            let settings = mode.settings(v.settings(radius));
+            let (visibility, ms) = mode.run(&factory, settings, &depth, &view.projection)?;
+            let cmp = quality::compare(&visibility, &truth)?;
+            let near_edge = quality::edge_metrics(&visibility, &truth, &edges)?;
             let grain = sao_scene::metrics::grain(
                 &cmp.sao_sampled,
                 &truth.visibility,
@@ -281,10 +385,10 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             )?;
             rows.push(CompareRow {
                 scene: name.clone(),
-                variant: v.name.clone(),
+                variant: mode.name(&v.name),
                 samples: v.samples,
                 falloff: v.falloff_name(),
-                ms: m[5],
+                ms,
                 mae: cmp.metrics.mae,
                 rmse: cmp.metrics.rmse,
                 ssim: cmp.metrics.ssim,
@@ -458,5 +562,34 @@ mod tests {
         assert!(variants(&parse(&["builtin", "--samples", "0"]).unwrap()).is_err());
         assert!(parse(&[]).is_err());
         assert_eq!(csv_field("a,b"), "\"a,b\"");
+    }
+
+    #[test]
+    fn temporal_and_half_res_add_rows() {
+        let a = parse(&["builtin"]).unwrap();
+        assert_eq!((a.temporal, a.half_res), (None, false));
+        assert_eq!(Mode::all(&a).unwrap(), [Mode::Single]);
+        let a = parse(&["builtin", "--temporal", "8", "--half-res"]).unwrap();
+        let modes = Mode::all(&a).unwrap();
+        assert_eq!(modes, [Mode::Single, Mode::Temporal(8), Mode::HalfRes]);
+        let names: Vec<String> = modes.iter().map(|m| m.name("pc/b")).collect();
+        assert_eq!(names, ["pc/b", "pc/b + temporal 8", "pc/b + half-res"]);
+        let base = sao::Settings::pc();
+        assert_eq!(Mode::Single.settings(base), base);
+        let t = Mode::Temporal(8).settings(base);
+        assert!(t.temporal && !t.half_resolution);
+        let h = Mode::HalfRes.settings(base);
+        assert!(h.half_resolution && !h.temporal);
+        for n in ["0", "1"] {
+            let a = parse(&["builtin", "--temporal", n]).unwrap();
+            let e = Mode::all(&a).unwrap_err();
+            assert!(e.downcast_ref::<crate::UsageError>().is_some(), "{e}");
+            assert_eq!(
+                e.to_string(),
+                format!("--temporal must be >= 2 (frames to accumulate), got {n}")
+            );
+        }
+        assert!(parse(&["builtin", "--temporal"]).is_err());
+        assert!(parse(&["builtin", "--temporal", "-2"]).is_err());
     }
 }

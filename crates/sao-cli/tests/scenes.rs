@@ -440,3 +440,126 @@ fn compare_max_mae_exit_codes() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("bad.obj"), "{}", stderr(&out));
 }
+
+#[test]
+fn compare_temporal_and_half_res_add_a_row_beside_each_variant() {
+    let s = setup("compare-temporal");
+    let args = |backend: &'static str, name: &'static str| {
+        vec![
+            "compare",
+            "builtin",
+            "--presets",
+            "accurate",
+            "--samples",
+            "4",
+            "--size",
+            "96x64",
+            "--rays",
+            "8",
+            "--temporal",
+            "3",
+            "--half-res",
+            "--backend",
+            backend,
+            "--json",
+            name,
+            "-q",
+        ]
+    };
+    let mut cpu_args = args("cpu", "cpu.json");
+    cpu_args.extend(["--csv", "cpu.csv"]);
+    let out = s.sao(&cpu_args).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let names = [
+        "accurate",
+        "accurate + temporal 3",
+        "accurate + half-res",
+        "4/b",
+        "4/b + temporal 3",
+        "4/b + half-res",
+    ];
+    let text = String::from_utf8_lossy(&out.stdout);
+    let shown: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| builtin"))
+        .map(|l| l.split('|').nth(2).unwrap().trim())
+        .collect();
+    assert_eq!(shown, names, "{text}");
+    let csv = std::fs::read_to_string(s.join("cpu.csv")).unwrap();
+    let csv_names: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(csv_names, names, "{csv}");
+    let read = |name: &str| -> Vec<serde_json::Value> {
+        let text = std::fs::read_to_string(s.join(name)).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text)
+            .unwrap()
+            .as_array()
+            .unwrap()
+            .clone()
+    };
+    let rows = read("cpu.json");
+    let json_names: Vec<&str> = rows.iter().map(|r| r["variant"].as_str().unwrap()).collect();
+    assert_eq!(json_names, names);
+    for group in rows.chunks(3) {
+        let single = &group[0];
+        for r in &group[1..] {
+            // The same variant (samples, falloff) and pixels, run another way.
+            for key in ["samples", "falloff", "edge_pixels"] {
+                assert_eq!(r[key], single[key], "{key}: {r} against {single}");
+            }
+            assert_ne!(r["mae"], single["mae"], "{r} ran as {single}");
+            assert!(r["ms"].as_f64().unwrap() > 0.0, "{r}");
+        }
+    }
+    // The GPU runs the added rows too: each row's MAE within 1/255 of the CPU's (its
+    // visibility is 8-bit, rounded: about 0.25/255 apart on average).
+    let out = s
+        .sao(&args("gpu", "gpu.json"))
+        .env("XDG_RUNTIME_DIR", s.path())
+        .output()
+        .unwrap();
+    if !out.status.success() {
+        // Only a missing adapter is a skip, as in `ao::gpu_backend_matches_the_cpu`.
+        let err = stderr(&out);
+        assert!(
+            err.starts_with("sao: no GPU adapter"),
+            "the GPU backend failed: {err}"
+        );
+        assert!(
+            std::env::var("SAO_REQUIRE_GPU").as_deref() != Ok("1"),
+            "SAO_REQUIRE_GPU=1 but there is no GPU adapter: {err}"
+        );
+        eprintln!(
+            "skipped the GPU rows: {} (set SAO_REQUIRE_GPU=1 to fail instead)",
+            err.trim()
+        );
+    } else {
+        for (g, c) in read("gpu.json").iter().zip(&rows) {
+            assert_eq!(g["variant"], c["variant"]);
+            let (gm, cm) = (g["mae"].as_f64().unwrap(), c["mae"].as_f64().unwrap());
+            assert!(
+                (gm - cm).abs() <= 1.0 / 255.0,
+                "{}: GPU MAE {gm}, CPU {cm}",
+                c["variant"]
+            );
+        }
+    }
+    // Accumulating needs two frames at least: a usage error (2) before any work.
+    for n in ["0", "1"] {
+        let out = s
+            .sao(&["compare", "builtin", "--temporal", n, "--csv", "bad.csv"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert_eq!(
+            stderr(&out),
+            format!("sao: --temporal must be >= 2 (frames to accumulate), got {n}\n")
+        );
+        assert!(!s.join("bad.csv").exists());
+    }
+    let out = s.sao(&["compare", "builtin", "--temporal"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}
