@@ -41,7 +41,10 @@ fn fs(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
             return vec4<f32>(v, v, v, 1.0);
         }
         case 2u: {
-            let v = textureLoad(raw, q, 0).r;
+            // With half resolution the raw visibility is half size: scale the pixel down.
+            let raw_size = vec2<i32>(textureDimensions(raw));
+            let r = min(q * raw_size / vec2<i32>(textureDimensions(depth)), raw_size - 1);
+            let v = textureLoad(raw, r, 0).r;
             return vec4<f32>(v, v, v, 1.0);
         }
         // Depth: linear −z as z_scale / (z_scale + (−z)), white at the eye; background black.

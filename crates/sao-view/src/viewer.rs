@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use sao::Settings;
 use sao_scene::View;
-use sao_wgpu::{read_texture, GpuSao, SaoPass, SaoPassDescriptor};
+use sao_wgpu::{read_texture, GpuSao, SaoFrame, SaoPass, SaoPassDescriptor};
 
 use crate::error::{Error, Result};
 use crate::mesh::GpuMesh;
@@ -32,8 +32,10 @@ struct Targets {
     normals: wgpu::TextureView,
     view: wgpu::Texture,
     view_view: wgpu::TextureView,
-    /// Built at the first frame after a resize (SaoPass's visibility view is needed).
-    shade_group: Option<wgpu::BindGroup>,
+    /// Built at the first frame after a resize, and again whenever SaoPass's views change
+    /// (new settings that switch half resolution or temporal accumulation rebuild its
+    /// targets): the group and the visibility and raw views it binds.
+    shade_group: Option<(wgpu::BindGroup, [wgpu::TextureView; 2])>,
 }
 
 impl Targets {
@@ -94,6 +96,8 @@ pub struct Viewer {
     targets: Targets,
     mode: ViewMode,
     depth_scale: f32,
+    /// Frames rendered: the frame index temporal accumulation turns the spiral by.
+    frames: u32,
 }
 
 impl Viewer {
@@ -129,6 +133,7 @@ impl Viewer {
             targets,
             mode: ViewMode::default(),
             depth_scale,
+            frames: 0,
         })
     }
 
@@ -148,6 +153,8 @@ impl Viewer {
     }
 
     /// Replaces the SAO settings (validated; on error nothing changes), from the next frame on.
+    /// With [`Settings::temporal`] the frames accumulate (each frame's view reprojects the
+    /// history); a change of settings starts the history afresh.
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
         Ok(self.sao.set_settings(settings)?)
     }
@@ -173,7 +180,9 @@ impl Viewer {
         Ok(())
     }
 
-    /// Draws one frame seen through `view` (of the viewer's size) and waits for it.
+    /// Draws one frame seen through `view` (of the viewer's size) and waits for it. SaoPass
+    /// gets the frame's view matrix and number ([`SaoPass::encode_frame`]), so that with
+    /// temporal accumulation a moving camera reprojects the earlier frames.
     pub fn render(&mut self, view: &View) -> Result<FrameTimes> {
         let (w, h) = self.targets.size;
         if (view.width, view.height) != (w, h) {
@@ -197,18 +206,22 @@ impl Viewer {
             (&view.view, &view.projection),
             (&self.targets.depth, &self.targets.normals),
         );
+        let frame = SaoFrame::new(view.view.as_mat4(), self.frames);
         let visibility = self
             .sao
-            .encode(&mut encoder, &self.targets.depth, &view.projection)?
+            .encode_frame(&mut encoder, &self.targets.depth, &view.projection, &frame)?
             .clone();
-        if self.targets.shade_group.is_none() {
-            let raw = self.sao.targets().raw_ao_key_view();
-            self.targets.shade_group = Some(self.shade.bind_group(
+        self.frames = self.frames.wrapping_add(1);
+        let raw = self.sao.targets().raw_ao_key_view().clone();
+        let views = [visibility, raw];
+        if !matches!(&self.targets.shade_group, Some((_, bound)) if *bound == views) {
+            let group = self.shade.bind_group(
                 &device,
-                [&self.targets.depth, &self.targets.normals, &visibility, raw],
-            ));
+                [&self.targets.depth, &self.targets.normals, &views[0], &views[1]],
+            );
+            self.targets.shade_group = Some((group, views));
         }
-        let group = self.targets.shade_group.as_ref().expect("built above");
+        let group = &self.targets.shade_group.as_ref().expect("built above").0;
         self.shade.record(
             &queue,
             &mut encoder,

@@ -545,6 +545,8 @@ impl Panel {
                     radius: settings.radius,
                     key_far_z: settings.key_far_z,
                     guard_band: settings.guard_band,
+                    temporal: settings.temporal,
+                    half_resolution: settings.half_resolution,
                     ..Settings::from_preset(self.preset)
                 };
             }
@@ -586,6 +588,15 @@ impl Panel {
             ui.add(egui::Slider::new(&mut settings.guard_band, 0..=64).text("guard band px"));
             ui.checkbox(&mut settings.use_mip, "z pyramid (mips)");
             ui.checkbox(&mut settings.quad_filter, "quad filter");
+            ui.checkbox(&mut settings.temporal, "temporal accumulation")
+                .on_hover_text("each frame turns the spiral and blends into the reprojected history");
+            if settings.temporal {
+                ui.add(
+                    egui::Slider::new(&mut settings.temporal_floor, 0.02..=1.0).text("new frame's weight ≥"),
+                );
+            }
+            ui.checkbox(&mut settings.half_resolution, "half resolution")
+                .on_hover_text("obscurance and blur at half size, then a depth-aware upsample");
             if let Some(e) = &self.error {
                 ui.colored_label(egui::Color32::LIGHT_RED, e);
             }
@@ -609,6 +620,13 @@ impl Panel {
                     ms(t.blur_h),
                     ms(t.blur_v)
                 ));
+                if settings.half_resolution || settings.temporal {
+                    ui.label(format!(
+                        "upsample {:.2} · temporal {:.2} ms",
+                        ms(t.upsample),
+                        ms(t.temporal)
+                    ));
+                }
             } else {
                 ui.label("no timestamp queries on this adapter");
             }

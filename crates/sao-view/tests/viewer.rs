@@ -167,3 +167,84 @@ fn an_empty_scene_is_an_error() {
     let err = Viewer::new(gpu, &Scene::new(), (W, H), Settings::pc(), 10.0).unwrap_err();
     assert_eq!(err.to_string(), "the scene has no triangles");
 }
+
+/// The viewer's visibility view against the CPU on ray-cast depth: MAE ≤ 0.01 and 99 % of the
+/// pixels within 8/255 (the rasterised and ray-cast depths differ along silhouettes).
+fn assert_close_to(rgba: &[u8], want: &[u8], what: &str) {
+    let (mut sum, mut close) = (0u64, 0usize);
+    for (i, &b) in want.iter().enumerate() {
+        let d = (rgba[4 * i] as i32 - b as i32).unsigned_abs();
+        sum += d as u64;
+        close += (d <= 8) as usize;
+    }
+    let n = want.len();
+    let mae = sum as f64 / n as f64 / 255.0;
+    let share = close as f64 / n as f64;
+    eprintln!("{what}: MAE {mae:.4}, {:.2} % within 8/255", 100.0 * share);
+    assert!(mae <= 0.01, "{what}: MAE {mae}");
+    assert!(share >= 0.99, "{what}: {share} within 8/255");
+}
+
+#[test]
+fn temporal_accumulation_and_half_resolution_render_frames() {
+    let Some(gpu) = gpu() else { return };
+    let (scene, view, frame) = builtin(DepthConvention::Standard);
+    let temporal = Settings {
+        temporal: true,
+        ..Settings::pc()
+    };
+    let mut viewer = Viewer::new(gpu, &scene, (W, H), temporal, 10.0).unwrap();
+    viewer.set_mode(ViewMode::Visibility);
+    // A still camera: each frame blends into the history, as the CPU's repeated compute.
+    let image = DepthImage::new(&frame.depth, W as usize, H as usize, DepthFormat::Window).unwrap();
+    let mut cpu = Sao::new(temporal).unwrap();
+    let mut images = Vec::new();
+    for i in 0..4 {
+        viewer.render(&view).unwrap();
+        cpu.compute(&image, &view.projection).unwrap();
+        let rgba = viewer.read_view().unwrap();
+        assert_close_to(&rgba, cpu.visibility_u8(), &format!("temporal frame {i}"));
+        images.push(rgba);
+    }
+    assert_ne!(images[0], images[3], "the frames do not accumulate");
+    // Half resolution switched on between frames, as the panel does: SaoPass's targets are
+    // rebuilt and the shading pass reads the new ones.
+    let half = Settings {
+        half_resolution: true,
+        ..temporal
+    };
+    viewer.set_settings(half).unwrap();
+    cpu.set_settings(half).unwrap();
+    for i in 0..3 {
+        viewer.render(&view).unwrap();
+        cpu.compute(&image, &view.projection).unwrap();
+        assert_close_to(
+            &viewer.read_view().unwrap(),
+            cpu.visibility_u8(),
+            &format!("half res frame {i}"),
+        );
+    }
+    // A moving camera: the view matrix of each frame goes to encode_frame.
+    for i in 1..=3 {
+        let step = glam::DMat4::from_translation(glam::DVec3::new(0.02 * i as f64, 0.0, 0.03 * i as f64));
+        let moved = View::new(step * view.view, view.projection, W, H).unwrap();
+        viewer.render(&moved).unwrap();
+    }
+    // The raw view at half resolution fills the frame (scaled up), not its top-left quarter.
+    viewer.set_mode(ViewMode::Raw);
+    viewer.render(&view).unwrap();
+    let raw = viewer.read_view().unwrap();
+    let quarter = |x0: u32, y0: u32| {
+        let mut seen = [false; 256];
+        for y in y0..y0 + H / 2 {
+            for x in x0..x0 + W / 2 {
+                seen[raw[4 * (y * W + x) as usize] as usize] = true;
+            }
+        }
+        seen.iter().filter(|&&s| s).count()
+    };
+    assert!(
+        quarter(W / 2, H / 2) >= 16,
+        "the raw view's bottom-right quarter is flat"
+    );
+}
