@@ -25,6 +25,8 @@ on that depth, and the shading pass composes the view.
 In the window: left drag orbits (fly mode: looks), right drag pans, the wheel zooms, Tab
 switches orbit and fly, W/A/S/D/Q/E fly, F12 or P writes sao-view-N.png (the 3D view only),
 Esc quits; the panel holds every SAO setting, the view mode, the frame times and the adapter.
+The window starts with temporal accumulation on (each frame's view reprojects the earlier
+frames); the panel's checkboxes switch it and half resolution.
 
 With --frames N --screenshot FILE.png the window renders N frames from the start camera,
 writes the view (exactly WxH) and closes; without a display (no DISPLAY or WAYLAND_DISPLAY)
@@ -153,6 +155,9 @@ pub fn run(a: ViewArgs) -> anyhow::Result<ExitCode> {
     if a.settings.radius.is_none() {
         settings.radius = default_radius;
     }
+    // The interactive window accumulates over frames (the panel switches it off); a
+    // --frames run keeps single-frame SAO, so that its screenshot is `sao ao`'s result.
+    settings.temporal |= a.frames.is_none();
     let (w, h) = (a.size.width, a.size.height);
     let view = camera
         .view(w, h)
