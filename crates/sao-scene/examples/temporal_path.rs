@@ -105,7 +105,7 @@ fn flicker(
 ) -> f64 {
     let (w, h) = (view.width as usize, view.height as usize);
     let (mut sum, mut n) = (0.0f64, 0usize);
-    for i in 0..w * h {
+    for (i, &vi) in v.iter().enumerate() {
         let Some(world) = world_point(view, frame, i) else {
             continue;
         };
@@ -120,7 +120,7 @@ fn flicker(
         if !prev_frame.is_surface(j) || (z_prev - p.z).abs() > 0.01 * p.z.abs() {
             continue;
         }
-        sum += (v[i] - prev_v[j]).abs() as f64;
+        sum += (vi - prev_v[j]).abs() as f64;
         n += 1;
     }
     sum / n.max(1) as f64
