@@ -369,7 +369,11 @@ impl Sao {
             obscurance: t3 - t2,
             blur_h: t4 - t3,
             blur_v: t5 - t4,
-            upsample: if half { (t_half - t1) + (t6 - t5) } else { Duration::ZERO },
+            upsample: if half {
+                (t_half - t1) + (t6 - t5)
+            } else {
+                Duration::ZERO
+            },
             temporal: if temporal { t7 - t6 } else { Duration::ZERO },
         };
         Ok(&self.visibility)
