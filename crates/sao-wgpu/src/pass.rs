@@ -7,7 +7,7 @@ use std::sync::Arc;
 use glam::{DMat4, Mat4};
 use sao::constants::{MAX_MIP_LEVEL, WORKGROUP_SIZE};
 use sao::obscurance::{spiral_taps, SpiralTap};
-use sao::temporal::{frame_turns, TemporalUniforms};
+use sao::temporal::{frame_view, TemporalUniforms};
 use sao::upsample::{half_size, half_uniforms};
 use sao::{DepthFormat, Projection, SaoUniforms, Settings};
 
@@ -949,11 +949,14 @@ impl SaoPass {
             if frame.is_some_and(|f| f.reset) {
                 self.history.previous = None;
             }
-            let view = match frame {
-                Some(f) => f.view.as_dmat4(),
-                None => self.history.previous.map_or(DMat4::IDENTITY, |(v, _)| v),
-            };
-            uniforms.frame_turns = frame_turns(frame.map_or(self.history.frames, |f| f.index));
+            let previous = self.history.previous.map(|(v, _)| v);
+            // The CPU's rule for the view and the turn (its motion vectors do not enter it).
+            let cpu = frame.map(|f| sao::Frame {
+                reset: f.reset,
+                ..sao::Frame::new(f.view, f.index)
+            });
+            let (view, turns) = frame_view(cpu.as_ref(), previous, self.history.frames);
+            uniforms.frame_turns = turns;
             Some(view)
         } else {
             None

@@ -333,6 +333,7 @@ pub fn wgsl_prelude() -> String {
 /// `wgsl_prelude()` followed by a pass's own source.
 pub(crate) fn with_prelude(source: &str) -> String {
     let mut s = wgsl_prelude();
+    s.push_str(include_str!("passes/pack.wgsl"));
     s.push_str(source);
     s
 }

@@ -14,7 +14,7 @@ use crate::isa::Isa;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
 use crate::settings::Settings;
-use crate::temporal::{accumulate, frame_turns, Frame, HistoryTexel, TemporalUniforms};
+use crate::temporal::{accumulate, frame_view, Frame, HistoryTexel, TemporalUniforms};
 use crate::uniforms::SaoUniforms;
 use crate::upsample::{half_depth, half_size, half_uniforms, upsample};
 
@@ -255,11 +255,9 @@ impl Sao {
             if frame.is_some_and(|f| f.reset) {
                 self.history.previous = None;
             }
-            let view = match frame {
-                Some(f) => f.view.as_dmat4(),
-                None => self.history.previous.map_or(DMat4::IDENTITY, |(v, _)| v),
-            };
-            u.frame_turns = frame_turns(frame.map_or(self.history.frames, |f| f.index));
+            let previous = self.history.previous.map(|(v, _)| v);
+            let (view, turns) = frame_view(frame, previous, self.history.frames);
+            u.frame_turns = turns;
             Some(view)
         } else {
             None

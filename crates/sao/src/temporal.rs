@@ -44,6 +44,23 @@ pub fn frame_turns(index: u32) -> u32 {
     index.wrapping_mul(FRAME_ROTATION_TURNS)
 }
 
+/// This frame's view matrix and spiral turn ([`SaoUniforms::frame_turns`]): the frame's own,
+/// or for a still camera (no frame) the previous frame's view (the identity before the first)
+/// and the turn of `frames_so_far`. The CPU context and `sao-wgpu`'s pass both use it.
+pub fn frame_view(
+    frame: Option<&Frame<'_>>,
+    previous_view: Option<DMat4>,
+    frames_so_far: u32,
+) -> (DMat4, u32) {
+    match frame {
+        Some(f) => (f.view.as_dmat4(), frame_turns(f.index)),
+        None => (
+            previous_view.unwrap_or(DMat4::IDENTITY),
+            frame_turns(frames_so_far),
+        ),
+    }
+}
+
 /// One frame of a sequence, for temporal accumulation ([`crate::Sao::compute_frame`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Frame<'a> {

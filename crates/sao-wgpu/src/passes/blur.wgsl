@@ -23,10 +23,6 @@ struct Texel {
     key: u32,
 }
 
-fn byte_of(x: f32) -> u32 {
-    return u32(round(x * 255.0));
-}
-
 fn load_texel(p: vec2<i32>) -> Texel {
     let t = textureLoad(src, p, 0);
     return Texel(byte_of(t.x), byte_of(t.y) * 256u + byte_of(t.z));
@@ -65,13 +61,6 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
         total += weight;
     }
     return sum / ((total + BLUR_WEIGHT_EPSILON) * 255.0);
-}
-
-// round(255·a) with ties away from zero, as sao::key::pack_visibility.
-fn pack_visibility(a: f32) -> u32 {
-    let x = clamp(a, 0.0, 1.0) * 255.0;
-    let f = floor(x);
-    return u32(select(f, f + 1.0, x - f >= 0.5));
 }
 
 @group(0) @binding(2) var dst: texture_storage_2d<rgba8unorm, write>;

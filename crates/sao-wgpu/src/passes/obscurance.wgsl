@@ -335,22 +335,6 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
     return max(1.0 - sum * u.obscurance_scale, 0.0);
 }
 
-// round(x) with ties away from zero, as Rust's f32::round, for x ≥ 0 (WGSL's round() ties
-// to even, and floor(x + 0.5) is wrong just below ½).
-fn round_half_up(x: f32) -> f32 {
-    let f = floor(x);
-    return select(f, f + 1.0, x - f >= 0.5);
-}
-
-fn pack_visibility(a: f32) -> u32 {
-    return u32(round_half_up(clamp(a, 0.0, 1.0) * 255.0));
-}
-
-fn pack_key(z: f32) -> u32 {
-    let key = clamp(z / u.key_far_z, 0.0, 1.0);
-    return u32(round_half_up(key * 65535.0));
-}
-
 fn store(p: vec2<i32>, visibility: u32, key: u32) {
     // Each channel holds an exact k/255, so the unorm store keeps the byte exactly.
     let texel = vec4<f32>(f32(visibility), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
@@ -445,7 +429,7 @@ fn obscurance(@builtin(global_invocation_id) gid: vec3<u32>) {
         if !in_interior(pix[i]) || p[i].z <= BACKGROUND_Z {
             store(pix[i], 255u, KEY_MAX);
         } else {
-            store(pix[i], pack_visibility(a[i]), pack_key(p[i].z));
+            store(pix[i], pack_visibility(a[i]), pack_key(p[i].z, u.key_far_z));
         }
     }
 }

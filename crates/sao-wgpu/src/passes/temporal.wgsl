@@ -24,20 +24,6 @@
 @group(0) @binding(4) var history: texture_2d<u32>;
 @group(1) @binding(0) var motion: texture_2d<f32>;
 
-fn byte_of(x: f32) -> u32 {
-    return u32(round(x * 255.0));
-}
-
-// round(x) with ties away from zero, for x ≥ 0 (sao::key::round_unit_range).
-fn round_half_up(x: f32) -> f32 {
-    let f = floor(x);
-    return select(f, f + 1.0, x - f >= 0.5);
-}
-
-// sao::key::pack_visibility.
-fn pack_visibility(a: f32) -> u32 {
-    return u32(round_half_up(clamp(a, 0.0, 1.0) * 255.0));
-}
 
 // SaoUniforms::position: the view-space point of screen point (sx, sy) at camera-space z.
 fn position(sx: f32, sy: f32, z: f32) -> vec3<f32> {

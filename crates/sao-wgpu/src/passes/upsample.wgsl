@@ -19,27 +19,6 @@
 @group(0) @binding(2) var half_ao_key: texture_2d<f32>;
 @group(0) @binding(3) var full_z: texture_2d<f32>;
 
-fn byte_of(x: f32) -> u32 {
-    return u32(round(x * 255.0));
-}
-
-// round(x) with ties away from zero, for x ≥ 0 (sao::key::round_unit_range).
-fn round_half_up(x: f32) -> f32 {
-    let f = floor(x);
-    return select(f, f + 1.0, x - f >= 0.5);
-}
-
-// sao::key::pack_visibility.
-fn pack_visibility(a: f32) -> u32 {
-    return u32(round_half_up(clamp(a, 0.0, 1.0) * 255.0));
-}
-
-// sao::key::pack_key.
-fn pack_key(z: f32) -> u32 {
-    let key = clamp(z / u.key_far_z, 0.0, 1.0);
-    return u32(round_half_up(key * 65535.0));
-}
-
 fn upsample_pixel(x: u32, y: u32) -> f32 {
     let w = u.size.x;
     let h = u.size.y;
@@ -49,7 +28,7 @@ fn upsample_pixel(x: u32, y: u32) -> f32 {
         return 1.0;
     }
     let half_size = (u.size + 1u) / 2u;
-    let key = f32(pack_key(z));
+    let key = f32(pack_key(z, u.key_far_z));
     let i0 = x / 2u;
     let j0 = y / 2u;
     let i1 = min(i0 + 1u, half_size.x - 1u);
