@@ -14,9 +14,9 @@ use crate::isa::Isa;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
 use crate::settings::Settings;
-use crate::temporal::{accumulate, frame_view, Frame, HistoryTexel, TemporalUniforms};
+use crate::temporal::{accumulate_with, frame_view, Frame, HistoryTexel, TemporalUniforms};
 use crate::uniforms::SaoUniforms;
-use crate::upsample::{half_depth, half_size, half_uniforms, upsample};
+use crate::upsample::{half_depth, half_size, half_uniforms, upsample_with};
 
 /// Wall-clock time of each pass of the last [`Sao::compute`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -316,7 +316,8 @@ impl Sao {
         );
         let t5 = Instant::now();
         if half {
-            upsample(
+            upsample_with(
+                self.isa,
                 &u,
                 &self.half_visibility_u8,
                 &self.keys,
@@ -345,7 +346,8 @@ impl Sao {
             } else {
                 self.pyramid.level(0)
             };
-            accumulate(
+            accumulate_with(
+                self.isa,
                 &u,
                 &t,
                 z,

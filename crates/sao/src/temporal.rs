@@ -25,6 +25,8 @@ use rayon::prelude::*;
 use crate::camera::Projection;
 use crate::constants::{BACKGROUND_Z, FRAME_ROTATION_TURNS, TEMPORAL_MAX_FRAMES};
 use crate::error::FrameError;
+use crate::isa::Isa;
+use crate::kernels::accumulate_row_fast;
 use crate::key::{pack_visibility, round_unit_range, unpack_visibility};
 use crate::settings::Settings;
 use crate::uniforms::SaoUniforms;
@@ -237,7 +239,7 @@ fn dot(r: &[f32; 4], c: [f32; 3]) -> f32 {
 /// The accumulated visibility of pixel (x, y) and its new history texel, from its 8-bit
 /// visibility `current` this frame, its camera-space z, its motion (if the caller gave it)
 /// and the previous history.
-#[inline]
+#[inline(always)]
 pub(crate) fn accumulate_pixel(
     u: &SaoUniforms,
     t: &TemporalUniforms,
@@ -303,12 +305,28 @@ pub(crate) fn accumulate_pixel(
     (v, HistoryTexel::new(v, frames, z))
 }
 
-/// The accumulation pass over the whole image. `visibility_u8` holds this frame's 8-bit
-/// visibility on entry and the accumulated one on return, `out` gets it as f32 and `next` the
-/// new history, from the camera-space z `z`, optional motion vectors and the previous
-/// `history` (all `width·height`, row-major; `u` is the full-size uniforms).
+/// The accumulation pass over the whole image on the scalar reference path. `visibility_u8`
+/// holds this frame's 8-bit visibility on entry and the accumulated one on return, `out` gets
+/// it as f32 and `next` the new history, from the camera-space z `z`, optional motion vectors
+/// and the previous `history` (all `width·height`, row-major; `u` is the full-size uniforms).
 #[allow(clippy::too_many_arguments)]
 pub fn accumulate(
+    u: &SaoUniforms,
+    t: &TemporalUniforms,
+    z: &[f32],
+    motion: Option<&[[f32; 2]]>,
+    history: &[HistoryTexel],
+    out: &mut [f32],
+    visibility_u8: &mut [u8],
+    next: &mut [HistoryTexel],
+) {
+    accumulate_with(Isa::REFERENCE, u, t, z, motion, history, out, visibility_u8, next);
+}
+
+/// [`accumulate`] with the kernels of `isa` (every choice gives the same bits).
+#[allow(clippy::too_many_arguments)]
+pub fn accumulate_with(
+    isa: Isa,
     u: &SaoUniforms,
     t: &TemporalUniforms,
     z: &[f32],
@@ -334,13 +352,18 @@ pub fn accumulate(
         .zip(next.par_chunks_mut(w))
         .enumerate()
         .for_each(|(y, ((row, row_u8), row_next))| {
-            for x in 0..w {
-                let i = y * w + x;
-                let m = motion.map_or([0.0; 2], |m| m[i]);
-                let (v, texel) = accumulate_pixel(u, t, history, (x, y), z[i], row_u8[x], m);
-                row[x] = v;
-                row_u8[x] = pack_visibility(v);
-                row_next[x] = texel;
+            let zr = &z[y * w..(y + 1) * w];
+            let mr = motion.map(|m| &m[y * w..(y + 1) * w]);
+            if isa == Isa::REFERENCE {
+                for x in 0..w {
+                    let m = mr.map_or([0.0; 2], |m| m[x]);
+                    let (v, texel) = accumulate_pixel(u, t, history, (x, y), zr[x], row_u8[x], m);
+                    row[x] = v;
+                    row_u8[x] = pack_visibility(v);
+                    row_next[x] = texel;
+                }
+            } else {
+                accumulate_row_fast(isa, u, t, history, mr, zr, y, row, row_u8, row_next);
             }
         });
 }

@@ -19,6 +19,8 @@
 use rayon::prelude::*;
 
 use crate::constants::BACKGROUND_Z;
+use crate::isa::Isa;
+use crate::kernels::upsample_row_fast;
 use crate::key::{is_background_key, pack_key, pack_visibility, unpack_visibility};
 use crate::uniforms::SaoUniforms;
 
@@ -66,7 +68,7 @@ pub fn half_depth(full: &[f32], width: usize, half: &mut [f32]) {
 /// The upsampled visibility of full pixel (x, y) with camera-space z `z`, from the half-size
 /// 8-bit visibility `half` and keys `half_keys` (`u` is the full-size uniforms). Background
 /// and the full-size guard band read 1, as at full resolution.
-#[inline]
+#[inline(always)]
 pub(crate) fn upsample_pixel(
     u: &SaoUniforms,
     half: &[u8],
@@ -119,8 +121,21 @@ pub(crate) fn upsample_pixel(
 
 /// The last pass of half resolution: full-size visibility (f32 and 8-bit) from the half-size
 /// 8-bit visibility and keys, the full-size camera-space z `full_z` and the full-size
-/// uniforms `u`. One implementation serves every instruction set.
+/// uniforms `u`, on the scalar reference path.
 pub fn upsample(
+    u: &SaoUniforms,
+    half: &[u8],
+    half_keys: &[u16],
+    full_z: &[f32],
+    out: &mut [f32],
+    out_u8: &mut [u8],
+) {
+    upsample_with(Isa::REFERENCE, u, half, half_keys, full_z, out, out_u8);
+}
+
+/// [`upsample`] with the kernels of `isa` (every choice gives the same bits).
+pub fn upsample_with(
+    isa: Isa,
     u: &SaoUniforms,
     half: &[u8],
     half_keys: &[u16],
@@ -137,12 +152,17 @@ pub fn upsample(
     assert_eq!(out_u8.len(), w * h, "8-bit output must match the uniforms");
     out.par_chunks_mut(w)
         .zip(out_u8.par_chunks_mut(w))
+        .zip(full_z.par_chunks(w))
         .enumerate()
-        .for_each(|(y, (row, row_u8))| {
-            for x in 0..w {
-                let v = upsample_pixel(u, half, half_keys, x, y, full_z[y * w + x]);
-                row[x] = v;
-                row_u8[x] = pack_visibility(v);
+        .for_each(|(y, ((row, row_u8), z))| {
+            if isa == Isa::REFERENCE {
+                for x in 0..w {
+                    let v = upsample_pixel(u, half, half_keys, x, y, z[x]);
+                    row[x] = v;
+                    row_u8[x] = pack_visibility(v);
+                }
+            } else {
+                upsample_row_fast(isa, u, half, half_keys, z, y, row, row_u8);
             }
         });
 }

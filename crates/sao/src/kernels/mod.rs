@@ -239,6 +239,7 @@ mod blur;
 mod csz;
 mod obscurance;
 mod pyramid;
+mod resolve;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
@@ -249,3 +250,4 @@ pub(crate) use blur::{blur_row_fast, blur_rows_v_fast, pack_row_fast};
 pub(crate) use csz::csz_row_fast;
 pub(crate) use obscurance::obscurance_quad_row_fast;
 pub(crate) use pyramid::downsample_row_fast;
+pub(crate) use resolve::{accumulate_row_fast, upsample_row_fast};
