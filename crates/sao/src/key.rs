@@ -11,9 +11,11 @@ use crate::constants::KEY_MAX;
 /// Both parts are exact, so this equals `v.round()` bit for bit.
 #[inline(always)]
 pub(crate) fn round_unit_range(v: f32) -> u32 {
-    let whole = v as u32;
+    // Through i32, which is exact on this range: x86 has vector conversions between f32 and
+    // i32 but (before AVX-512) none for u32, which would make every lane scalar.
+    let whole = v as i32;
     let fraction = v - whole as f32;
-    whole + (fraction >= 0.5) as u32
+    (whole + (fraction >= 0.5) as i32) as u32
 }
 
 /// The 16-bit key of camera-space z: `round(clamp(z / key_far_z, 0, 1)·65535)`.

@@ -226,3 +226,53 @@ fn the_guard_band_reads_one_at_half_resolution() {
     let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
     assert!(sao.compute(&image, &p).is_err());
 }
+
+#[test]
+fn the_upsample_kernels_equal_the_reference_on_random_input() {
+    use sao::upsample::upsample_with;
+    let mut rng = crate::common::Rng(0x005e_ed0f_4a1f_u64);
+    for (w, h, guard_band) in [(67usize, 35usize, 0u32), (130, 41, 3)] {
+        let p = perspective(w, h);
+        let s = Settings {
+            guard_band,
+            sharpness: 0.3,
+            ..Settings::pc()
+        };
+        let u = SaoUniforms::new(&s, &p, w as u32, h as u32, DepthFormat::Window);
+        let (hw, hh) = half_size(w, h);
+        // Keys near the pixels' own (so some taps pass the edge test and some fail), some
+        // background; z with background pixels.
+        let z: Vec<f32> = (0..w * h)
+            .map(|_| {
+                if rng.next_f32() < 0.05 {
+                    -2e6
+                } else {
+                    -1.0 - 4.0 * rng.next_f32()
+                }
+            })
+            .collect();
+        let half: Vec<u8> = (0..hw * hh).map(|_| (rng.next_f32() * 255.0) as u8).collect();
+        let keys: Vec<u16> = (0..hw * hh)
+            .map(|i| {
+                if rng.next_f32() < 0.1 {
+                    u16::MAX
+                } else {
+                    let zi = z[(i / hw * 2).min(h - 1) * w + (i % hw * 2).min(w - 1)].max(-5.0);
+                    let k = sao::key::pack_key(zi, u.key_far_z) as f32 + 300.0 * (rng.next_f32() - 0.5);
+                    k.clamp(0.0, 65534.0) as u16
+                }
+            })
+            .collect();
+        let run = |isa: Isa| {
+            let (mut out, mut out_u8) = (vec![0.0f32; w * h], vec![0u8; w * h]);
+            upsample_with(isa, &u, &half, &keys, &z, &mut out, &mut out_u8);
+            (out.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), out_u8)
+        };
+        let want = run(Isa::REFERENCE);
+        let fallback = want.0.iter().filter(|&&b| f32::from_bits(b) != 1.0).count();
+        assert!(fallback > 0);
+        for isa in isas_under_test() {
+            assert!(run(isa) == want, "{isa} {w}x{h}");
+        }
+    }
+}
