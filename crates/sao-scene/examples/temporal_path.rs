@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release -p sao-scene --example temporal_path -- \
 //!     [--size 640x360] [--frames 60] [--degrees 10] [--rays 128] [--truth-frames 0,20,40,59] \
-//!     [--preset pc|accurate] [--half-res]
+//!     [--preset pc|accurate] [--half-res] [--floor F]
 //! ```
 //!
 //! The camera orbits the built-in scene's target about the vertical axis by `--degrees` over
@@ -39,6 +39,7 @@ fn parse() -> Res<Args> {
         settings: Settings::pc(),
     };
     let mut truth: Option<Vec<u32>> = None;
+    let mut floor: Option<f32> = None;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
@@ -60,9 +61,14 @@ fn parse() -> Res<Args> {
                 }
             }
             "--half-res" => a.settings.half_resolution = true,
+            "--floor" => floor = Some(value()?.parse()?),
             other => return Err(format!("unknown flag {other:?}").into()),
         }
     }
+    if let Some(f) = floor {
+        a.settings.temporal_floor = f;
+    }
+    a.settings.validate()?;
     if a.frames < 2 {
         return Err("--frames must be >= 2".into());
     }
@@ -172,8 +178,8 @@ fn main() -> Res<()> {
     let n = (a.frames - 1) as f64;
     let (fs, ft) = (flicker_single / n, flicker_temporal / n);
     println!(
-        "built-in scene, {w}x{h}, {} frames orbiting {}°, {} samples ({:?}), half resolution {}",
-        a.frames, a.degrees, a.settings.samples, a.settings.estimator, a.settings.half_resolution
+        "built-in scene, {w}x{h}, {} frames orbiting {}°, {} samples ({:?}), half resolution {}, temporal floor {}",
+        a.frames, a.degrees, a.settings.samples, a.settings.estimator, a.settings.half_resolution, a.settings.temporal_floor
     );
     println!(
         "flicker: single frame {fs:.5}, temporal {ft:.5} ({:.2}x, {:.1}x less)",
