@@ -37,6 +37,17 @@ fn upsample_row<const L: usize, const K: u8>(
         &half_keys[j0 * hw..(j0 + 1) * hw],
         &half_keys[j1 * hw..(j1 + 1) * hw],
     );
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX2 && rows_ok {
+        // SAFETY: K = AVX2 only inside `dispatch!`'s AVX2 wrapper (AVX2 and FMA detected).
+        let done = unsafe { upsample_row_avx2(u, (v0, v1), (k0, k1), z, fy, row, row_u8) };
+        for x in done..w {
+            let v = upsample_pixel(u, half, half_keys, x, y, z[x]);
+            row[x] = v;
+            row_u8[x] = pack_visibility(v);
+        }
+        return;
+    }
     for b in 0..blocks {
         let xb = b * L;
         // The taps' bytes and keys, gathered (two pixels share each sample), then everything
@@ -182,6 +193,119 @@ unsafe fn upsample_lanes_avx2<const L: usize>(p: &UpsampleLanes<L>, edge: f32) -
         unsafe { _mm256_storeu_ps(out[h..].as_mut_ptr(), v) };
     }
     out
+}
+
+/// A row of the upsample in AVX2, 8 pixels at a time, for the pixels whose taps' right
+/// neighbour needs no clamping; returns where it stopped (the caller finishes the row with
+/// `upsample_pixel`). The same operations as [`upsample_lanes`] and its inputs: the taps'
+/// bytes and keys are runs of the half rows, each value duplicated (two pixels share a
+/// sample); the bilinear weights alternate with the column's parity; the key is
+/// `pack_key`'s clamp, scale and `round_unit_range` (through i32).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn upsample_row_avx2(
+    u: &SaoUniforms,
+    (v0, v1): (&[u8], &[u8]),
+    (k0, k1): (&[u16], &[u16]),
+    z: &[f32],
+    fy: f32,
+    row: &mut [f32],
+    row_u8: &mut [u8],
+) -> usize {
+    use std::arch::x86_64::*;
+    let (w, hw) = (row.len(), v0.len());
+    let g = u.guard_band as usize;
+    // Lanes alternate even and odd columns (blocks start at multiples of 8).
+    let odd = [0.0f32, 0.5, 0.0, 0.5, 0.0, 0.5, 0.0, 0.5];
+    let mut bilinear = [[0.0f32; 8]; 4];
+    for l in 0..8 {
+        let fx = odd[l];
+        bilinear[0][l] = (1.0 - fx) * (1.0 - fy);
+        bilinear[1][l] = fx * (1.0 - fy);
+        bilinear[2][l] = (1.0 - fx) * fy;
+        bilinear[3][l] = fx * fy;
+    }
+    // SAFETY (all loads and stores below): each covers 8 lanes of a slice checked to hold them.
+    let bil = bilinear.map(|b| unsafe { _mm256_loadu_ps(b.as_ptr()) });
+    let (zero, one, half) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0), _mm256_set1_ps(0.5));
+    let sign = _mm256_set1_ps(-0.0);
+    let neg_edge = _mm256_set1_ps(-u.blur_edge_per_key);
+    let background = _mm256_set1_ps(KEY_MAX as f32);
+    let (key_far, key_scale) = (_mm256_set1_ps(u.key_far_z), _mm256_set1_ps(65535.0));
+    let (scale, bg_z) = (_mm256_set1_ps(255.0), _mm256_set1_ps(BACKGROUND_Z));
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let (g_lo, g_hi) = (_mm256_set1_epi32(g as i32), _mm256_set1_epi32((w - g) as i32));
+    // round_unit_range of lanes in [0, 2²³], through i32.
+    let round = |v: __m256| {
+        let whole = _mm256_cvttps_epi32(v);
+        let fraction = _mm256_sub_ps(v, _mm256_cvtepi32_ps(whole));
+        let up = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(fraction, half));
+        _mm256_sub_epi32(whole, up)
+    };
+    let bytes = |r: &[u8], i: usize| {
+        let four = i32::from_le_bytes([r[i], r[i + 1], r[i + 2], r[i + 3]]);
+        let x = _mm_cvtsi32_si128(four);
+        _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_unpacklo_epi8(x, x)))
+    };
+    let keys = |r: &[u16], i: usize| {
+        let four = [r[i], r[i + 1], r[i + 2], r[i + 3]];
+        // SAFETY: four u16 are 8 bytes.
+        let x = unsafe { _mm_loadl_epi64(four.as_ptr().cast()) };
+        _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(_mm_unpacklo_epi16(x, x)))
+    };
+    let mut xb = 0;
+    // Taps i0 = x/2 ≤ xb/2 + 3 and i1 = i0 + 1 ≤ xb/2 + 4 must stay in the half row unclamped.
+    while xb + 8 <= w && xb / 2 + 4 < hw {
+        let i = xb / 2;
+        let zs = unsafe { _mm256_loadu_ps(z[xb..xb + 8].as_ptr()) };
+        let key = _mm256_cvtepi32_ps(round(_mm256_mul_ps(
+            _mm256_min_ps(_mm256_max_ps(_mm256_div_ps(zs, key_far), zero), one),
+            key_scale,
+        )));
+        let taps = [
+            (bytes(v0, i), keys(k0, i)),
+            (bytes(v0, i + 1), keys(k0, i + 1)),
+            (bytes(v1, i), keys(k1, i)),
+            (bytes(v1, i + 1), keys(k1, i + 1)),
+        ];
+        let mut sum = zero;
+        let mut total = zero;
+        let mut nearest = taps[0].0;
+        let mut nearest_dk = _mm256_set1_ps(f32::INFINITY);
+        for (t, &(v, k)) in taps.iter().enumerate() {
+            let usable = _mm256_cmp_ps::<_CMP_NEQ_OQ>(k, background);
+            let dk = _mm256_andnot_ps(sign, _mm256_sub_ps(k, key));
+            let nearer = _mm256_and_ps(usable, _mm256_cmp_ps::<_CMP_LT_OQ>(dk, nearest_dk));
+            nearest = _mm256_blendv_ps(nearest, v, nearer);
+            nearest_dk = _mm256_blendv_ps(nearest_dk, dk, nearer);
+            let keep = _mm256_max_ps(_mm256_fmadd_ps(neg_edge, dk, one), zero);
+            let weight = _mm256_and_ps(usable, _mm256_mul_ps(bil[t], keep));
+            sum = _mm256_fmadd_ps(weight, v, sum);
+            total = _mm256_add_ps(total, weight);
+        }
+        let blended = _mm256_div_ps(sum, _mm256_mul_ps(total, scale));
+        let fallback = _mm256_div_ps(nearest, scale);
+        let v = _mm256_blendv_ps(fallback, blended, _mm256_cmp_ps::<_CMP_GT_OQ>(total, zero));
+        // Background and the guard band's columns read 1.
+        let xs = _mm256_add_epi32(_mm256_set1_epi32(xb as i32), lane);
+        let left = _mm256_cmpgt_epi32(g_lo, xs);
+        let right = _mm256_andnot_si256(_mm256_cmpgt_epi32(g_hi, xs), _mm256_set1_epi32(-1));
+        let columns = _mm256_castsi256_ps(_mm256_or_si256(left, right));
+        let skip = _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(zs, bg_z), columns);
+        let v = _mm256_blendv_ps(v, one, skip);
+        unsafe { _mm256_storeu_ps(row[xb..xb + 8].as_mut_ptr(), v) };
+        let bytes_out = round(_mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(v, zero), one), scale));
+        let mut packed = [0i32; 8];
+        unsafe { _mm256_storeu_si256(packed.as_mut_ptr().cast(), bytes_out) };
+        for l in 0..8 {
+            row_u8[xb + l] = packed[l] as u8;
+        }
+        xb += 8;
+    }
+    xb
 }
 
 dispatch! {
