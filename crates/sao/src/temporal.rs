@@ -305,6 +305,31 @@ pub(crate) fn accumulate_pixel(
     (v, HistoryTexel::new(v, frames, z))
 }
 
+/// Row `y` of the accumulation, pixel by pixel: `z` and `motion` are the row's, `row_u8` holds
+/// the frame's 8-bit visibility on entry. The reference path runs it as it is, the kernels
+/// compiled for their instruction set.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn accumulate_row(
+    u: &SaoUniforms,
+    t: &TemporalUniforms,
+    history: &[HistoryTexel],
+    motion: Option<&[[f32; 2]]>,
+    z: &[f32],
+    y: usize,
+    row: &mut [f32],
+    row_u8: &mut [u8],
+    row_next: &mut [HistoryTexel],
+) {
+    for x in 0..row.len() {
+        let m = motion.map_or([0.0; 2], |m| m[x]);
+        let (v, texel) = accumulate_pixel(u, t, history, (x, y), z[x], row_u8[x], m);
+        row[x] = v;
+        row_u8[x] = pack_visibility(v);
+        row_next[x] = texel;
+    }
+}
+
 /// The accumulation pass over the whole image on the scalar reference path. `visibility_u8`
 /// holds this frame's 8-bit visibility on entry and the accumulated one on return, `out` gets
 /// it as f32 and `next` the new history, from the camera-space z `z`, optional motion vectors
@@ -355,13 +380,7 @@ pub fn accumulate_with(
             let zr = &z[y * w..(y + 1) * w];
             let mr = motion.map(|m| &m[y * w..(y + 1) * w]);
             if isa == Isa::REFERENCE {
-                for x in 0..w {
-                    let m = mr.map_or([0.0; 2], |m| m[x]);
-                    let (v, texel) = accumulate_pixel(u, t, history, (x, y), zr[x], row_u8[x], m);
-                    row[x] = v;
-                    row_u8[x] = pack_visibility(v);
-                    row_next[x] = texel;
-                }
+                accumulate_row(u, t, history, mr, zr, y, row, row_u8, row_next);
             } else {
                 accumulate_row_fast(isa, u, t, history, mr, zr, y, row, row_u8, row_next);
             }

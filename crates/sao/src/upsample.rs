@@ -119,6 +119,27 @@ pub(crate) fn upsample_pixel(
     }
 }
 
+/// Pixels `x0..` of full-size row `y` of the upsample, one [`upsample_pixel`] at a time (`z`,
+/// `row` and `row_u8` are the whole row's): the reference path's row, the kernels' tails.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn upsample_span(
+    u: &SaoUniforms,
+    half: &[u8],
+    half_keys: &[u16],
+    z: &[f32],
+    y: usize,
+    x0: usize,
+    row: &mut [f32],
+    row_u8: &mut [u8],
+) {
+    for x in x0..row.len() {
+        let v = upsample_pixel(u, half, half_keys, x, y, z[x]);
+        row[x] = v;
+        row_u8[x] = pack_visibility(v);
+    }
+}
+
 /// The last pass of half resolution: full-size visibility (f32 and 8-bit) from the half-size
 /// 8-bit visibility and keys, the full-size camera-space z `full_z` and the full-size
 /// uniforms `u`, on the scalar reference path.
@@ -156,11 +177,7 @@ pub fn upsample_with(
         .enumerate()
         .for_each(|(y, ((row, row_u8), z))| {
             if isa == Isa::REFERENCE {
-                for x in 0..w {
-                    let v = upsample_pixel(u, half, half_keys, x, y, z[x]);
-                    row[x] = v;
-                    row_u8[x] = pack_visibility(v);
-                }
+                upsample_span(u, half, half_keys, z, y, 0, row, row_u8);
             } else {
                 upsample_row_fast(isa, u, half, half_keys, z, y, row, row_u8);
             }

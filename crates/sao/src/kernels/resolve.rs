@@ -6,12 +6,12 @@
 //! same, in the same order, so the bits are.
 
 #[cfg(target_arch = "x86_64")]
-use super::{AVX2, AVX512};
+use super::AVX2;
 use crate::constants::{BACKGROUND_Z, KEY_MAX};
 use crate::key::{pack_key, pack_visibility};
-use crate::temporal::{accumulate_pixel, HistoryTexel, TemporalUniforms};
+use crate::temporal::{accumulate_row, HistoryTexel, TemporalUniforms};
 use crate::uniforms::SaoUniforms;
-use crate::upsample::{half_size, upsample_pixel};
+use crate::upsample::{half_size, upsample_span};
 
 fn upsample_row<const L: usize, const K: u8>(
     u: &SaoUniforms,
@@ -41,11 +41,7 @@ fn upsample_row<const L: usize, const K: u8>(
     if K == AVX2 && rows_ok {
         // SAFETY: K = AVX2 only inside `dispatch!`'s AVX2 wrapper (AVX2 and FMA detected).
         let done = unsafe { upsample_row_avx2(u, (v0, v1), (k0, k1), z, fy, row, row_u8) };
-        for x in done..w {
-            let v = upsample_pixel(u, half, half_keys, x, y, z[x]);
-            row[x] = v;
-            row_u8[x] = pack_visibility(v);
-        }
+        upsample_span(u, half, half_keys, z, y, done, row, row_u8);
         return;
     }
     for b in 0..blocks {
@@ -86,14 +82,7 @@ fn upsample_row<const L: usize, const K: u8>(
             bilinear,
             key,
         };
-        let visibility = match K {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: K = AVX2 or AVX512 is only instantiated inside `dispatch!`'s wrappers,
-            // which run only where AVX2 and FMA (or AVX-512, which implies them) were
-            // detected. L = 8 for AVX2; AVX-512 blocks of 16 run as two halves.
-            AVX2 | AVX512 => unsafe { upsample_lanes_avx2(&taps, u.blur_edge_per_key) },
-            _ => upsample_lanes(&taps, u.blur_edge_per_key),
-        };
+        let visibility = upsample_lanes(&taps, u.blur_edge_per_key);
         for l in 0..L {
             let v = visibility[l];
             let v = if skip[l] { 1.0 } else { v };
@@ -101,11 +90,7 @@ fn upsample_row<const L: usize, const K: u8>(
             row_u8[xb + l] = pack_visibility(v);
         }
     }
-    for x in blocks * L..w {
-        let v = upsample_pixel(u, half, half_keys, x, y, z[x]);
-        row[x] = v;
-        row_u8[x] = pack_visibility(v);
-    }
+    upsample_span(u, half, half_keys, z, y, blocks * L, row, row_u8);
 }
 
 /// The upsample's four taps for L pixels: each tap's 8-bit visibility and 16-bit key as f32,
@@ -148,51 +133,6 @@ fn upsample_lanes<const L: usize>(p: &UpsampleLanes<L>, edge: f32) -> [f32; L] {
         };
     }
     v
-}
-
-/// [`upsample_lanes`] in AVX2 intrinsics, 8 lanes at a time, the same operations (a fused
-/// multiply-add where it has `mul_add`; `max(x, 0)` as `vmaxps(x, 0)`).
-///
-/// # Safety
-/// The CPU must have AVX2 and FMA; `L` must be a multiple of 8.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn upsample_lanes_avx2<const L: usize>(p: &UpsampleLanes<L>, edge: f32) -> [f32; L] {
-    use std::arch::x86_64::*;
-    assert!(L.is_multiple_of(8));
-    let mut out = [0.0f32; L];
-    for h in (0..L).step_by(8) {
-        // SAFETY: each load and store covers lanes h..h + 8 of an array of L ≥ h + 8.
-        let ld = |a: &[f32; L]| unsafe { _mm256_loadu_ps(a[h..].as_ptr()) };
-        let (zero, one) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0));
-        let sign = _mm256_set1_ps(-0.0);
-        let neg_edge = _mm256_set1_ps(-edge);
-        let background = _mm256_set1_ps(KEY_MAX as f32);
-        let key = ld(&p.key);
-        let mut sum = zero;
-        let mut total = zero;
-        let mut nearest = ld(&p.vals[0]);
-        let mut nearest_dk = _mm256_set1_ps(f32::INFINITY);
-        for t in 0..4 {
-            let (k, v, b) = (ld(&p.keys[t]), ld(&p.vals[t]), ld(&p.bilinear[t]));
-            let usable = _mm256_cmp_ps::<_CMP_NEQ_OQ>(k, background);
-            let dk = _mm256_andnot_ps(sign, _mm256_sub_ps(k, key));
-            let nearer = _mm256_and_ps(usable, _mm256_cmp_ps::<_CMP_LT_OQ>(dk, nearest_dk));
-            nearest = _mm256_blendv_ps(nearest, v, nearer);
-            nearest_dk = _mm256_blendv_ps(nearest_dk, dk, nearer);
-            let keep = _mm256_max_ps(_mm256_fmadd_ps(neg_edge, dk, one), zero);
-            let weight = _mm256_and_ps(usable, _mm256_mul_ps(b, keep));
-            sum = _mm256_fmadd_ps(weight, v, sum);
-            total = _mm256_add_ps(total, weight);
-        }
-        let scale = _mm256_set1_ps(255.0);
-        let blended = _mm256_div_ps(sum, _mm256_mul_ps(total, scale));
-        let fallback = _mm256_div_ps(nearest, scale);
-        let v = _mm256_blendv_ps(fallback, blended, _mm256_cmp_ps::<_CMP_GT_OQ>(total, zero));
-        // SAFETY: as the loads.
-        unsafe { _mm256_storeu_ps(out[h..].as_mut_ptr(), v) };
-    }
-    out
 }
 
 /// A row of the upsample in AVX2, 8 pixels at a time, for the pixels whose taps' right
@@ -315,7 +255,7 @@ dispatch! {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn accumulate_row<const L: usize, const K: u8>(
+fn accumulate_row_isa<const L: usize, const K: u8>(
     u: &SaoUniforms,
     t: &TemporalUniforms,
     history: &[HistoryTexel],
@@ -326,17 +266,11 @@ fn accumulate_row<const L: usize, const K: u8>(
     row_u8: &mut [u8],
     row_next: &mut [HistoryTexel],
 ) {
-    for x in 0..row.len() {
-        let m = motion.map_or([0.0; 2], |m| m[x]);
-        let (v, texel) = accumulate_pixel(u, t, history, (x, y), z[x], row_u8[x], m);
-        row[x] = v;
-        row_u8[x] = pack_visibility(v);
-        row_next[x] = texel;
-    }
+    accumulate_row(u, t, history, motion, z, y, row, row_u8, row_next);
 }
 
 dispatch! {
     /// One row of temporal accumulation with the kernels of `isa`: `z` and `motion` are the
     /// row's, `row_u8` holds the frame's 8-bit visibility on entry.
-    accumulate_row_fast => accumulate_row(u: &SaoUniforms, t: &TemporalUniforms, history: &[HistoryTexel], motion: Option<&[[f32; 2]]>, z: &[f32], y: usize, row: &mut [f32], row_u8: &mut [u8], row_next: &mut [HistoryTexel])
+    accumulate_row_fast => accumulate_row_isa(u: &SaoUniforms, t: &TemporalUniforms, history: &[HistoryTexel], motion: Option<&[[f32; 2]]>, z: &[f32], y: usize, row: &mut [f32], row_u8: &mut [u8], row_next: &mut [HistoryTexel])
 }
