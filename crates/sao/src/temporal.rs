@@ -305,9 +305,9 @@ pub(crate) fn accumulate_pixel(
     (v, HistoryTexel::new(v, frames, z))
 }
 
-/// Row `y` of the accumulation, pixel by pixel: `z` and `motion` are the row's, `row_u8` holds
-/// the frame's 8-bit visibility on entry. The reference path runs it as it is, the kernels
-/// compiled for their instruction set.
+/// Row `y` of the accumulation from column `from` on, pixel by pixel: `z` and `motion` are the
+/// row's, `row_u8` holds the frame's 8-bit visibility on entry. The reference path runs it as
+/// it is, the kernels for the columns their vectors leave.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn accumulate_row(
@@ -316,12 +316,12 @@ pub(crate) fn accumulate_row(
     history: &[HistoryTexel],
     motion: Option<&[[f32; 2]]>,
     z: &[f32],
-    y: usize,
+    (from, y): (usize, usize),
     row: &mut [f32],
     row_u8: &mut [u8],
     row_next: &mut [HistoryTexel],
 ) {
-    for x in 0..row.len() {
+    for x in from..row.len() {
         let m = motion.map_or([0.0; 2], |m| m[x]);
         let (v, texel) = accumulate_pixel(u, t, history, (x, y), z[x], row_u8[x], m);
         row[x] = v;
@@ -380,7 +380,7 @@ pub fn accumulate_with(
             let zr = &z[y * w..(y + 1) * w];
             let mr = motion.map(|m| &m[y * w..(y + 1) * w]);
             if isa == Isa::REFERENCE {
-                accumulate_row(u, t, history, mr, zr, y, row, row_u8, row_next);
+                accumulate_row(u, t, history, mr, zr, (0, y), row, row_u8, row_next);
             } else {
                 accumulate_row_fast(isa, u, t, history, mr, zr, y, row, row_u8, row_next);
             }

@@ -428,3 +428,76 @@ fn every_path_gives_the_same_bits_over_a_moving_sequence() {
         }
     }
 }
+
+#[test]
+fn the_accumulation_kernels_equal_the_reference_on_random_input() {
+    use sao::temporal::accumulate_with;
+    let mut rng = crate::common::Rng(0x7e3b_0a1c_55d2_u64);
+    let orthographic = Projection::orthographic(2.4, 4.0 / 2.4, 0.1, 50.0, false).unwrap();
+    // Widths that leave a tail past the vectors; a perspective and an orthographic camera;
+    // reprojected or by motion vectors; with and without a history.
+    for (w, h, ortho, motion, with_history) in [
+        (67usize, 35usize, false, false, true),
+        (130, 41, false, true, true),
+        (45, 23, true, false, true),
+        (40, 16, false, false, false),
+    ] {
+        let p = if ortho { orthographic } else { perspective(w, h) };
+        let s = temporal();
+        let u = SaoUniforms::new(&s, &p, w as u32, h as u32, DepthFormat::Window);
+        let eye = DVec3::new(1.0, 2.0, 3.0);
+        let view = Camera::look_at(eye, DVec3::ZERO, p).view;
+        // The previous camera a little aside, so that the taps fall between texels, some off
+        // the image.
+        let previous = Camera::look_at(eye + DVec3::new(0.15, -0.05, 0.1), DVec3::ZERO, p).view;
+        let t = TemporalUniforms::new(&s, view, previous, &p, w as u32, h as u32, with_history, motion);
+        let z: Vec<f32> = (0..w * h)
+            .map(|_| {
+                if rng.next_f32() < 0.05 {
+                    -2e6
+                } else {
+                    -2.0 - 3.0 * rng.next_f32()
+                }
+            })
+            .collect();
+        let vectors: Vec<[f32; 2]> = (0..w * h)
+            .map(|_| [8.0 * (rng.next_f32() - 0.5), 8.0 * (rng.next_f32() - 0.5)])
+            .collect();
+        // History depths near the current ones (so that the depth test keeps some taps and
+        // rejects others), some texels without history.
+        let history: Vec<HistoryTexel> = (0..w * h)
+            .map(|i| {
+                let frames = if rng.next_f32() < 0.1 {
+                    0
+                } else {
+                    1 + (rng.next_f32() * 300.0) as u32
+                };
+                let zi = z[i].max(-5.0) * (1.0 + 0.12 * (rng.next_f32() - 0.5));
+                HistoryTexel::new(rng.next_f32(), frames, zi)
+            })
+            .collect();
+        let current: Vec<u8> = (0..w * h).map(|_| (rng.next_f32() * 255.0) as u8).collect();
+        let run = |isa: Isa| {
+            let (mut out, mut out_u8, mut next) = (
+                vec![0.0f32; w * h],
+                current.clone(),
+                vec![HistoryTexel::default(); w * h],
+            );
+            let m = motion.then_some(&vectors[..]);
+            accumulate_with(isa, &u, &t, &z, m, &history, &mut out, &mut out_u8, &mut next);
+            (out.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), out_u8, next)
+        };
+        let want = run(Isa::REFERENCE);
+        let blended = want.2.iter().filter(|t| t.frames() > 1).count();
+        assert!(
+            !with_history || blended > w * h / 10,
+            "{blended} pixels kept history"
+        );
+        for isa in isas_under_test() {
+            assert!(
+                run(isa) == want,
+                "{isa} {w}x{h}, orthographic {ortho}, motion {motion}"
+            );
+        }
+    }
+}

@@ -266,7 +266,234 @@ fn accumulate_row_isa<const L: usize, const K: u8>(
     row_u8: &mut [u8],
     row_next: &mut [HistoryTexel],
 ) {
-    accumulate_row(u, t, history, motion, z, y, row, row_u8, row_next);
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX2 {
+        // SAFETY: K = AVX2 only inside `dispatch!`'s AVX2 wrapper (AVX2 and FMA detected).
+        done = unsafe { accumulate_row_avx2(u, t, history, motion, z, y, row, row_u8, row_next) };
+    }
+    accumulate_row(u, t, history, motion, z, (done, y), row, row_u8, row_next);
+}
+
+/// A row of the accumulation in AVX2, 8 pixels at a time; returns where it stopped (the
+/// caller finishes the row with `accumulate_pixel`). The same operations as
+/// [`crate::temporal::accumulate_pixel`], in its order and without fused multiply-adds: a
+/// tap the reference skips (zero weight, off the image, no history, a depth that disagrees)
+/// gets weight 0 here, which adds +0 to sums that are never −0 and leaves their bits alone;
+/// the history texels come in by masked gathers, so a skipped tap reads nothing.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn accumulate_row_avx2(
+    u: &SaoUniforms,
+    t: &TemporalUniforms,
+    history: &[HistoryTexel],
+    motion: Option<&[[f32; 2]]>,
+    z: &[f32],
+    y: usize,
+    row: &mut [f32],
+    row_u8: &mut [u8],
+    row_next: &mut [HistoryTexel],
+) -> usize {
+    use crate::constants::TEMPORAL_MAX_FRAMES;
+    use crate::temporal::{MIN_HISTORY_WEIGHT, TEMPORAL_FLAG_HISTORY, TEMPORAL_FLAG_MOTION};
+    use std::arch::x86_64::*;
+    let w = row.len();
+    let (iw, ih) = (t.size[0] as i32, t.size[1] as i32);
+    let splat = |v: f32| _mm256_set1_ps(v);
+    let (zero, one, half) = (splat(0.0), splat(1.0), splat(0.5));
+    let sign = splat(-0.0);
+    let dot = |r: &[f32; 4], c: [__m256; 3]| {
+        let xy = _mm256_add_ps(_mm256_mul_ps(splat(r[0]), c[0]), _mm256_mul_ps(splat(r[1]), c[1]));
+        _mm256_add_ps(_mm256_add_ps(xy, _mm256_mul_ps(splat(r[2]), c[2])), splat(r[3]))
+    };
+    // round_unit_range of lanes in [0, 2²³], through i32.
+    let round = |v: __m256| {
+        let whole = _mm256_cvttps_epi32(v);
+        let fraction = _mm256_sub_ps(v, _mm256_cvtepi32_ps(whole));
+        let up = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(fraction, half));
+        _mm256_sub_epi32(whole, up)
+    };
+    let unit = |v: __m256, scale: f32| {
+        round(_mm256_mul_ps(
+            _mm256_min_ps(_mm256_max_ps(v, zero), one),
+            splat(scale),
+        ))
+    };
+    let has_history = t.flags & TEMPORAL_FLAG_HISTORY != 0;
+    let use_motion = t.flags & TEMPORAL_FLAG_MOTION != 0;
+    let orthographic = u.is_orthographic();
+    let pi = u.proj_info;
+    let r = &t.reprojection;
+    let sy = y as f32 + 0.5;
+    let cy = sy * pi[1] + pi[3];
+    let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+    let (max_frames, low16) = (
+        _mm256_set1_epi32(TEMPORAL_MAX_FRAMES as i32),
+        _mm256_set1_epi32(0xFFFF),
+    );
+    let base = history.as_ptr().cast::<i64>();
+    let split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+    let mut xb = 0;
+    while xb + 8 <= w {
+        // SAFETY (loads and stores): each covers 8 lanes of a slice checked to hold them.
+        let zs = unsafe { _mm256_loadu_ps(z[xb..xb + 8].as_ptr()) };
+        let bytes = i64::from_le_bytes(row_u8[xb..xb + 8].try_into().unwrap());
+        let current = _mm256_div_ps(
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_cvtsi64_si128(bytes))),
+            splat(255.0),
+        );
+        let background = _mm256_cmp_ps::<_CMP_LE_OQ>(zs, splat(crate::constants::BACKGROUND_Z));
+        let sx = _mm256_add_ps(_mm256_add_ps(splat(xb as f32), lane), half);
+        let cx = _mm256_add_ps(_mm256_mul_ps(sx, splat(pi[0])), splat(pi[2]));
+        let c = if orthographic {
+            [cx, splat(cy), zs]
+        } else {
+            [_mm256_mul_ps(zs, cx), _mm256_mul_ps(zs, splat(cy)), zs]
+        };
+        let expected_z = dot(&r[3], c);
+        let mut sum = zero;
+        let mut total = zero;
+        let mut frames = max_frames;
+        if has_history {
+            let clip_w = dot(&r[2], c);
+            let (px, py) = if use_motion {
+                // As the reference: no vectors move nothing.
+                let m = |l: usize, i: usize| motion.map_or(0.0, |m| m[xb + l][i]);
+                let (mx, my): ([f32; 8], [f32; 8]) =
+                    (std::array::from_fn(|l| m(l, 0)), std::array::from_fn(|l| m(l, 1)));
+                unsafe {
+                    (
+                        _mm256_sub_ps(sx, _mm256_loadu_ps(mx.as_ptr())),
+                        _mm256_sub_ps(splat(sy), _mm256_loadu_ps(my.as_ptr())),
+                    )
+                }
+            } else {
+                (
+                    _mm256_div_ps(dot(&r[0], c), clip_w),
+                    _mm256_div_ps(dot(&r[1], c), clip_w),
+                )
+            };
+            let on_screen = _mm256_and_ps(
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(clip_w, zero),
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(px, zero),
+                        _mm256_cmp_ps::<_CMP_LE_OQ>(px, splat(w as f32)),
+                    ),
+                ),
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(py, zero),
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(py, splat(t.size[1] as f32)),
+                ),
+            );
+            // The floor of fx, fy ≥ −½: −1 or the truncation.
+            let floor = |f: __m256| {
+                let below = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LT_OQ>(f, zero));
+                _mm256_blendv_epi8(_mm256_cvttps_epi32(f), _mm256_set1_epi32(-1), below)
+            };
+            let (fx, fy) = (_mm256_sub_ps(px, half), _mm256_sub_ps(py, half));
+            let (x0, y0) = (floor(fx), floor(fy));
+            let ax = _mm256_sub_ps(fx, _mm256_cvtepi32_ps(x0));
+            let ay = _mm256_sub_ps(fy, _mm256_cvtepi32_ps(y0));
+            let limit = _mm256_mul_ps(splat(t.depth_tolerance), _mm256_andnot_ps(sign, expected_z));
+            let (bx, by) = (_mm256_sub_ps(one, ax), _mm256_sub_ps(one, ay));
+            let taps = [
+                (0, 0, _mm256_mul_ps(bx, by)),
+                (1, 0, _mm256_mul_ps(ax, by)),
+                (0, 1, _mm256_mul_ps(bx, ay)),
+                (1, 1, _mm256_mul_ps(ax, ay)),
+            ];
+            for (dx, dy, weight) in taps {
+                let tx = _mm256_add_epi32(x0, _mm256_set1_epi32(dx));
+                let ty = _mm256_add_epi32(y0, _mm256_set1_epi32(dy));
+                // 0 ≤ tx < w and 0 ≤ ty < h, as (unsigned) tx < w: one compare each way.
+                let inside = |v: __m256i, n: i32| {
+                    _mm256_andnot_si256(
+                        _mm256_cmpgt_epi32(_mm256_setzero_si256(), v),
+                        _mm256_cmpgt_epi32(_mm256_set1_epi32(n), v),
+                    )
+                };
+                let wanted = _mm256_and_ps(on_screen, _mm256_cmp_ps::<_CMP_GT_OQ>(weight, zero));
+                let mask = _mm256_and_si256(
+                    _mm256_castps_si256(wanted),
+                    _mm256_and_si256(inside(tx, iw), inside(ty, ih)),
+                );
+                // Four 8-byte texels per gather (half the elements of gathering their two
+                // halves apart), then split into the packed words and the z bits.
+                let index = _mm256_add_epi32(_mm256_mullo_epi32(ty, _mm256_set1_epi32(iw)), tx);
+                let (index_lo, index_hi) = (
+                    _mm256_castsi256_si128(index),
+                    _mm256_extracti128_si256::<1>(index),
+                );
+                let (mask_lo, mask_hi) = (
+                    _mm256_cvtepi32_epi64(_mm256_castsi256_si128(mask)),
+                    _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(mask)),
+                );
+                let zeros = _mm256_setzero_si256();
+                // SAFETY: lanes outside `mask` load nothing; the others index a texel of
+                // `history` (0 ≤ tx < w, 0 ≤ ty < h, and history holds w·h texels).
+                let (lo, hi) = unsafe {
+                    (
+                        _mm256_mask_i32gather_epi64::<8>(zeros, base, index_lo, mask_lo),
+                        _mm256_mask_i32gather_epi64::<8>(zeros, base, index_hi, mask_hi),
+                    )
+                };
+                let lo = _mm256_permutevar8x32_epi32(lo, split);
+                let hi = _mm256_permutevar8x32_epi32(hi, split);
+                let packed = _mm256_permute2x128_si256::<0x20>(lo, hi);
+                let z_bits = _mm256_permute2x128_si256::<0x31>(lo, hi);
+                let texel_frames = _mm256_srli_epi32::<16>(packed);
+                let no_history = _mm256_cmpeq_epi32(texel_frames, zeros);
+                let dz = _mm256_andnot_ps(sign, _mm256_sub_ps(_mm256_castsi256_ps(z_bits), expected_z));
+                let far = _mm256_cmp_ps::<_CMP_GT_OQ>(dz, limit);
+                let keep = _mm256_andnot_ps(
+                    _mm256_or_ps(_mm256_castsi256_ps(no_history), far),
+                    _mm256_castsi256_ps(mask),
+                );
+                let visibility = _mm256_div_ps(
+                    _mm256_cvtepi32_ps(_mm256_and_si256(packed, low16)),
+                    splat(65535.0),
+                );
+                let weight = _mm256_and_ps(keep, weight);
+                sum = _mm256_add_ps(sum, _mm256_mul_ps(weight, visibility));
+                total = _mm256_add_ps(total, weight);
+                let texel_frames = _mm256_blendv_epi8(max_frames, texel_frames, _mm256_castps_si256(keep));
+                frames = _mm256_min_epi32(frames, texel_frames);
+            }
+        }
+        let enough = _mm256_cmp_ps::<_CMP_GE_OQ>(total, splat(MIN_HISTORY_WEIGHT));
+        let enough = _mm256_andnot_ps(background, enough);
+        let previous = _mm256_blendv_ps(current, _mm256_div_ps(sum, total), enough);
+        let frames = _mm256_and_si256(frames, _mm256_castps_si256(enough));
+        let frames = _mm256_min_epi32(_mm256_add_epi32(frames, _mm256_set1_epi32(1)), max_frames);
+        let alpha = _mm256_max_ps(_mm256_div_ps(one, _mm256_cvtepi32_ps(frames)), splat(t.floor));
+        let v = _mm256_add_ps(previous, _mm256_mul_ps(_mm256_sub_ps(current, previous), alpha));
+        // A background pixel keeps this frame's visibility and no history.
+        let v = _mm256_blendv_ps(v, current, background);
+        let frames = _mm256_andnot_si256(_mm256_castps_si256(background), frames);
+        let packed = _mm256_or_si256(unit(v, 65535.0), _mm256_slli_epi32::<16>(frames));
+        let z_bits = _mm256_castps_si256(zs);
+        let lo = _mm256_unpacklo_epi32(packed, z_bits);
+        let hi = _mm256_unpackhi_epi32(packed, z_bits);
+        let bytes_out = unit(v, 255.0);
+        let mut out = [0i32; 8];
+        unsafe {
+            _mm256_storeu_ps(row[xb..xb + 8].as_mut_ptr(), v);
+            let next = row_next[xb..xb + 8].as_mut_ptr().cast::<__m256i>();
+            _mm256_storeu_si256(next, _mm256_permute2x128_si256::<0x20>(lo, hi));
+            _mm256_storeu_si256(next.add(1), _mm256_permute2x128_si256::<0x31>(lo, hi));
+            _mm256_storeu_si256(out.as_mut_ptr().cast(), bytes_out);
+        }
+        for l in 0..8 {
+            row_u8[xb + l] = out[l] as u8;
+        }
+        xb += 8;
+    }
+    xb
 }
 
 dispatch! {
