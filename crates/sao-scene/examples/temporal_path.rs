@@ -9,8 +9,8 @@
 //!
 //! The camera orbits the built-in scene's target about the vertical axis by `--degrees` over
 //! `--frames` frames. Flicker of frame t is the mean |v_t − v_{t−1}| over the pixels whose
-//! surface point frame t−1 also saw (its z there within 1 %), v_{t−1} read at the nearest
-//! pixel of the point's reprojection; the row gives the mean over the path. The error against
+//! surface point frame t−1 also saw (its z within 1 % at the four pixels around the point's
+//! reprojection), v_{t−1} read bilinearly there; the row gives the mean over the path. The error against
 //! ray-traced truth (MAE over the surface) is traced on the `--truth-frames`.
 
 use glam::DVec3;
@@ -100,7 +100,9 @@ fn world_point(view: &View, frame: &Frame, i: usize) -> Option<DVec3> {
     Some(view.view.inverse().transform_point3(p))
 }
 
-/// Mean |v − v_prev| over the pixels of `frame` that `prev_frame` also saw.
+/// Mean |v − v_prev| over the pixels of `frame` that `prev_frame` also saw, v_prev read
+/// bilinearly at the point's reprojection (all four of its pixels must show the point's
+/// surface: its z within 1 %).
 fn flicker(
     view: &View,
     frame: &Frame,
@@ -117,16 +119,27 @@ fn flicker(
         };
         let p = prev_view.view.transform_point3(world);
         let (s, _) = prev_view.projection.project(p, w as u32, h as u32);
-        let (x, y) = (s[0].floor(), s[1].floor());
-        if !(x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64) {
+        let (fx, fy) = (s[0] - 0.5, s[1] - 0.5);
+        let (x0, y0) = (fx.floor(), fy.floor());
+        if !(x0 >= 0.0 && y0 >= 0.0 && x0 + 1.0 < w as f64 && y0 + 1.0 < h as f64) {
             continue;
         }
-        let j = y as usize * w + x as usize;
-        let z_prev = -(prev_frame.linear_depth[j] as f64);
-        if !prev_frame.is_surface(j) || (z_prev - p.z).abs() > 0.01 * p.z.abs() {
+        let (ax, ay) = (fx - x0, fy - y0);
+        let j = y0 as usize * w + x0 as usize;
+        let taps = [
+            (j, (1.0 - ax) * (1.0 - ay)),
+            (j + 1, ax * (1.0 - ay)),
+            (j + w, (1.0 - ax) * ay),
+            (j + w + 1, ax * ay),
+        ];
+        let seen = taps.iter().all(|&(k, _)| {
+            prev_frame.is_surface(k) && (-(prev_frame.linear_depth[k] as f64) - p.z).abs() <= 0.01 * p.z.abs()
+        });
+        if !seen {
             continue;
         }
-        sum += (vi - prev_v[j]).abs() as f64;
+        let previous: f64 = taps.iter().map(|&(k, a)| a * prev_v[k] as f64).sum();
+        sum += (vi as f64 - previous).abs();
         n += 1;
     }
     sum / n.max(1) as f64

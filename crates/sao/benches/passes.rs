@@ -1,7 +1,9 @@
 //! Criterion benchmarks of each pass and the whole frame (DESIGN.md §3) at 1280×720 and
 //! 1920×1080 with r = 0.15, 1 and 4 m, on a seeded analytic scene (floor, boxes, spheres).
 //! Passes run with the fastest kernels of this CPU (`Isa::best()`); `obscurance_reference`
-//! is the scalar oracle, for the ratio.
+//! is the scalar oracle, for the ratio. `upsample` (half resolution's) and `temporal` (the
+//! accumulation of a still camera's frame into a full history) are the full-size resolve
+//! passes on their own.
 //! These are benchmarks, not timed tests; `sao bench` times whole frames on the built-in
 //! scene and is what docs/PERFORMANCE.md quotes.
 
@@ -10,6 +12,8 @@ use glam::DVec3;
 use sao::blur::{blur_f32_with, blur_u8_with, Axis};
 use sao::obscurance::{raw_obscurance, raw_obscurance_with, spiral_taps};
 use sao::pyramid::ZPyramid;
+use sao::temporal::accumulate_with;
+use sao::upsample::upsample_with;
 use sao::{csz, DepthFormat, DepthImage, Isa, Sao, SaoUniforms, Settings};
 
 #[path = "../tests/common/mod.rs"]
@@ -78,6 +82,54 @@ fn passes(c: &mut Criterion) {
                 });
                 group.bench_function("obscurance_reference", |b| {
                     b.iter(|| raw_obscurance(&u, &taps, &zs, &mut vis, &mut keys))
+                });
+                // The resolve passes on what a context left after a few frames.
+                let mut half = Sao::new(Settings {
+                    half_resolution: true,
+                    ..settings
+                })
+                .unwrap();
+                half.compute(&image, &projection).unwrap();
+                let (mut out, mut out_u8) = (vec![0f32; w * h], vec![0u8; w * h]);
+                group.bench_function("upsample", |b| {
+                    b.iter(|| {
+                        upsample_with(
+                            isa,
+                            &u,
+                            half.half_visibility_u8(),
+                            half.keys(),
+                            half.z(),
+                            &mut out,
+                            &mut out_u8,
+                        )
+                    })
+                });
+                let mut still = Sao::new(Settings {
+                    temporal: true,
+                    ..settings
+                })
+                .unwrap();
+                for _ in 0..4 {
+                    still.compute(&image, &projection).unwrap();
+                }
+                let mut next = still.history().to_vec();
+                // (the pass overwrites its 8-bit input; what it reads back costs the same)
+                out_u8.copy_from_slice(still.visibility_u8());
+                group.bench_function("temporal", |b| {
+                    b.iter(|| {
+                        let t = still.temporal_uniforms();
+                        accumulate_with(
+                            isa,
+                            still.uniforms(),
+                            t,
+                            still.z(),
+                            None,
+                            still.history(),
+                            &mut out,
+                            &mut out_u8,
+                            &mut next,
+                        )
+                    })
                 });
             }
             group.bench_function(BenchmarkId::new("obscurance", &r), |b| {

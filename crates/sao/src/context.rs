@@ -305,15 +305,20 @@ impl Sao {
         } else {
             (&mut self.visibility, &mut self.visibility_u8)
         };
-        blur_f32_with(
-            self.isa,
-            &uw,
-            &self.blurred_h,
-            &self.keys,
-            Axis::Vertical,
-            out,
-            Some(out_u8),
-        );
+        if temporal && !half {
+            // The accumulation reads the 8-bit result and writes the f32 one itself.
+            blur_u8_with(self.isa, &uw, &self.blurred_h, &self.keys, Axis::Vertical, out_u8);
+        } else {
+            blur_f32_with(
+                self.isa,
+                &uw,
+                &self.blurred_h,
+                &self.keys,
+                Axis::Vertical,
+                out,
+                Some(out_u8),
+            );
+        }
         let t5 = Instant::now();
         if half {
             upsample_with(

@@ -288,14 +288,15 @@ pub(crate) fn accumulate_pixel(
                 if texel.frames() == 0 || (texel.z() - expected_z).abs() > limit {
                     continue;
                 }
-                sum += weight * texel.visibility();
+                // In 16-bit steps: one division by 65535 at the end rather than one per tap.
+                sum += weight * (texel.packed & 0xFFFF) as f32;
                 total += weight;
                 frames = frames.min(texel.frames());
             }
         }
     }
     let (previous, frames) = if total >= MIN_HISTORY_WEIGHT {
-        (sum / total, frames)
+        (sum / (total * 65535.0), frames)
     } else {
         (current, 0)
     };

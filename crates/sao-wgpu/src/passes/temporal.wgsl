@@ -107,7 +107,7 @@ fn temporal(@builtin(position) frag: vec4<f32>) -> Accumulated {
                 if texel_frames == 0u || abs(bitcast<f32>(texel.y) - expected_z) > limit {
                     continue;
                 }
-                sum += weight * (f32(texel.x & 0xffffu) / 65535.0);
+                sum += weight * f32(texel.x & 0xffffu); // in 16-bit steps, as sao::temporal
                 total += weight;
                 frames = min(frames, texel_frames);
             }
@@ -116,7 +116,7 @@ fn temporal(@builtin(position) frag: vec4<f32>) -> Accumulated {
     var previous = current;
     var kept = 0u;
     if total >= MIN_HISTORY_WEIGHT {
-        previous = sum / total;
+        previous = sum / (total * 65535.0);
         kept = frames;
     }
     let n = min(kept + 1u, TEMPORAL_MAX_FRAMES);

@@ -170,7 +170,7 @@ unsafe fn upsample_row_avx2(
     }
     // SAFETY (all loads and stores below): each covers 8 lanes of a slice checked to hold them.
     let bil = bilinear.map(|b| unsafe { _mm256_loadu_ps(b.as_ptr()) });
-    let (zero, one, half) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0), _mm256_set1_ps(0.5));
+    let (zero, one) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0));
     let sign = _mm256_set1_ps(-0.0);
     let neg_edge = _mm256_set1_ps(-u.blur_edge_per_key);
     let background = _mm256_set1_ps(KEY_MAX as f32);
@@ -179,37 +179,20 @@ unsafe fn upsample_row_avx2(
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let (g_lo, g_hi) = (_mm256_set1_epi32(g as i32), _mm256_set1_epi32((w - g) as i32));
     // round_unit_range of lanes in [0, 2²³], through i32.
-    let round = |v: __m256| {
-        let whole = _mm256_cvttps_epi32(v);
-        let fraction = _mm256_sub_ps(v, _mm256_cvtepi32_ps(whole));
-        let up = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(fraction, half));
-        _mm256_sub_epi32(whole, up)
-    };
-    let bytes = |r: &[u8], i: usize| {
-        let four = i32::from_le_bytes([r[i], r[i + 1], r[i + 2], r[i + 3]]);
-        let x = _mm_cvtsi32_si128(four);
-        _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_unpacklo_epi8(x, x)))
-    };
-    let keys = |r: &[u16], i: usize| {
-        let four = [r[i], r[i + 1], r[i + 2], r[i + 3]];
-        // SAFETY: four u16 are 8 bytes.
-        let x = unsafe { _mm_loadl_epi64(four.as_ptr().cast()) };
-        _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(_mm_unpacklo_epi16(x, x)))
-    };
     let mut xb = 0;
     // Taps i0 = x/2 ≤ xb/2 + 3 and i1 = i0 + 1 ≤ xb/2 + 4 must stay in the half row unclamped.
     while xb + 8 <= w && xb / 2 + 4 < hw {
         let i = xb / 2;
         let zs = unsafe { _mm256_loadu_ps(z[xb..xb + 8].as_ptr()) };
-        let key = _mm256_cvtepi32_ps(round(_mm256_mul_ps(
+        let key = _mm256_cvtepi32_ps(round_lanes(_mm256_mul_ps(
             _mm256_min_ps(_mm256_max_ps(_mm256_div_ps(zs, key_far), zero), one),
             key_scale,
         )));
         let taps = [
-            (bytes(v0, i), keys(k0, i)),
-            (bytes(v0, i + 1), keys(k0, i + 1)),
-            (bytes(v1, i), keys(k1, i)),
-            (bytes(v1, i + 1), keys(k1, i + 1)),
+            (duplicated_bytes(v0, i), duplicated_keys(k0, i)),
+            (duplicated_bytes(v0, i + 1), duplicated_keys(k0, i + 1)),
+            (duplicated_bytes(v1, i), duplicated_keys(k1, i)),
+            (duplicated_bytes(v1, i + 1), duplicated_keys(k1, i + 1)),
         ];
         let mut sum = zero;
         let mut total = zero;
@@ -237,15 +220,109 @@ unsafe fn upsample_row_avx2(
         let skip = _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(zs, bg_z), columns);
         let v = _mm256_blendv_ps(v, one, skip);
         unsafe { _mm256_storeu_ps(row[xb..xb + 8].as_mut_ptr(), v) };
-        let bytes_out = round(_mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(v, zero), one), scale));
-        let mut packed = [0i32; 8];
-        unsafe { _mm256_storeu_si256(packed.as_mut_ptr().cast(), bytes_out) };
-        for l in 0..8 {
-            row_u8[xb + l] = packed[l] as u8;
-        }
+        let bytes_out = round_lanes(_mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(v, zero), one), scale));
+        store_bytes(&mut row_u8[xb..xb + 8], bytes_out);
         xb += 8;
     }
     xb
+}
+
+/// `round_unit_range` of 8 lanes in [0, 2²³], through i32.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn round_lanes(v: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256i {
+    use std::arch::x86_64::*;
+    let whole = _mm256_cvttps_epi32(v);
+    let fraction = _mm256_sub_ps(v, _mm256_cvtepi32_ps(whole));
+    let up = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(fraction, _mm256_set1_ps(0.5)));
+    _mm256_sub_epi32(whole, up)
+}
+
+/// The accumulation's running sums over a block's history taps.
+#[cfg(target_arch = "x86_64")]
+struct TapSums {
+    sum: std::arch::x86_64::__m256,
+    total: std::arch::x86_64::__m256,
+    frames: std::arch::x86_64::__m256i,
+}
+
+/// The reprojected z a history tap must match, within `limit`.
+#[cfg(target_arch = "x86_64")]
+struct DepthTest {
+    expected_z: std::arch::x86_64::__m256,
+    limit: std::arch::x86_64::__m256,
+}
+
+/// One bilinear history tap into the sums, as `accumulate_pixel`'s loop body: `texels` are
+/// the taps' packed words and z bits, `mask` the lanes that read it; a lane outside it, with
+/// no history or whose z disagrees adds weight 0 and leaves `frames` alone.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn blend_tap(
+    taps: &mut TapSums,
+    test: &DepthTest,
+    (packed, z_bits): (std::arch::x86_64::__m256i, std::arch::x86_64::__m256i),
+    mask: std::arch::x86_64::__m256,
+    weight: std::arch::x86_64::__m256,
+) {
+    use crate::constants::TEMPORAL_MAX_FRAMES;
+    use std::arch::x86_64::*;
+    let texel_frames = _mm256_srli_epi32::<16>(packed);
+    let no_history = _mm256_cmpeq_epi32(texel_frames, _mm256_setzero_si256());
+    let dz = _mm256_andnot_ps(
+        _mm256_set1_ps(-0.0),
+        _mm256_sub_ps(_mm256_castsi256_ps(z_bits), test.expected_z),
+    );
+    let far = _mm256_cmp_ps::<_CMP_GT_OQ>(dz, test.limit);
+    let keep = _mm256_andnot_ps(_mm256_or_ps(_mm256_castsi256_ps(no_history), far), mask);
+    // In 16-bit steps, as the reference.
+    let visibility = _mm256_cvtepi32_ps(_mm256_and_si256(packed, _mm256_set1_epi32(0xFFFF)));
+    let weight = _mm256_and_ps(keep, weight);
+    taps.sum = _mm256_add_ps(taps.sum, _mm256_mul_ps(weight, visibility));
+    taps.total = _mm256_add_ps(taps.total, weight);
+    let texel_frames = _mm256_blendv_epi8(
+        _mm256_set1_epi32(TEMPORAL_MAX_FRAMES as i32),
+        texel_frames,
+        _mm256_castps_si256(keep),
+    );
+    taps.frames = _mm256_min_epi32(taps.frames, texel_frames);
+}
+
+/// Stores 8 lanes of values in [0, 255] as bytes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn store_bytes(out: &mut [u8], v: std::arch::x86_64::__m256i) {
+    use std::arch::x86_64::*;
+    let words = _mm_packus_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
+    let bytes = _mm_packus_epi16(words, words);
+    out[..8].copy_from_slice(&_mm_cvtsi128_si64(bytes).to_le_bytes());
+}
+
+/// Bytes `r[i..i + 4]` as f32 lanes, each twice (two full-size pixels share a half sample).
+/// A function with the kernel's features rather than a closure, so that it inlines.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn duplicated_bytes(r: &[u8], i: usize) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    let four = i32::from_le_bytes(r[i..i + 4].try_into().unwrap());
+    let x = _mm_cvtsi32_si128(four);
+    _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_unpacklo_epi8(x, x)))
+}
+
+/// Keys `r[i..i + 4]` as f32 lanes, each twice.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn duplicated_keys(r: &[u16], i: usize) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    let four = &r[i..i + 4];
+    // SAFETY: four u16 are the 8 bytes loaded.
+    let x = unsafe { _mm_loadl_epi64(four.as_ptr().cast()) };
+    _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(_mm_unpacklo_epi16(x, x)))
 }
 
 dispatch! {
@@ -280,7 +357,8 @@ fn accumulate_row_isa<const L: usize, const K: u8>(
 /// [`crate::temporal::accumulate_pixel`], in its order and without fused multiply-adds: a
 /// tap the reference skips (zero weight, off the image, no history, a depth that disagrees)
 /// gets weight 0 here, which adds +0 to sums that are never −0 and leaves their bits alone;
-/// the history texels come in by masked gathers, so a skipped tap reads nothing.
+/// the history texels come in by plain loads where a block's taps all lie on the image and by
+/// masked gathers elsewhere, so that nothing outside `history` is read.
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA.
@@ -310,15 +388,8 @@ unsafe fn accumulate_row_avx2(
         let xy = _mm256_add_ps(_mm256_mul_ps(splat(r[0]), c[0]), _mm256_mul_ps(splat(r[1]), c[1]));
         _mm256_add_ps(_mm256_add_ps(xy, _mm256_mul_ps(splat(r[2]), c[2])), splat(r[3]))
     };
-    // round_unit_range of lanes in [0, 2²³], through i32.
-    let round = |v: __m256| {
-        let whole = _mm256_cvttps_epi32(v);
-        let fraction = _mm256_sub_ps(v, _mm256_cvtepi32_ps(whole));
-        let up = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(fraction, half));
-        _mm256_sub_epi32(whole, up)
-    };
     let unit = |v: __m256, scale: f32| {
-        round(_mm256_mul_ps(
+        round_lanes(_mm256_mul_ps(
             _mm256_min_ps(_mm256_max_ps(v, zero), one),
             splat(scale),
         ))
@@ -331,10 +402,7 @@ unsafe fn accumulate_row_avx2(
     let sy = y as f32 + 0.5;
     let cy = sy * pi[1] + pi[3];
     let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
-    let (max_frames, low16) = (
-        _mm256_set1_epi32(TEMPORAL_MAX_FRAMES as i32),
-        _mm256_set1_epi32(0xFFFF),
-    );
+    let max_frames = _mm256_set1_epi32(TEMPORAL_MAX_FRAMES as i32);
     let base = history.as_ptr().cast::<i64>();
     let split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
     let mut xb = 0;
@@ -401,73 +469,129 @@ unsafe fn accumulate_row_avx2(
             let ay = _mm256_sub_ps(fy, _mm256_cvtepi32_ps(y0));
             let limit = _mm256_mul_ps(splat(t.depth_tolerance), _mm256_andnot_ps(sign, expected_z));
             let (bx, by) = (_mm256_sub_ps(one, ax), _mm256_sub_ps(one, ay));
-            let taps = [
-                (0, 0, _mm256_mul_ps(bx, by)),
-                (1, 0, _mm256_mul_ps(ax, by)),
-                (0, 1, _mm256_mul_ps(bx, ay)),
-                (1, 1, _mm256_mul_ps(ax, ay)),
+            let weights = [
+                _mm256_mul_ps(bx, by),
+                _mm256_mul_ps(ax, by),
+                _mm256_mul_ps(bx, ay),
+                _mm256_mul_ps(ax, ay),
             ];
-            for (dx, dy, weight) in taps {
-                let tx = _mm256_add_epi32(x0, _mm256_set1_epi32(dx));
-                let ty = _mm256_add_epi32(y0, _mm256_set1_epi32(dy));
-                // 0 ≤ tx < w and 0 ≤ ty < h, as (unsigned) tx < w: one compare each way.
+            // The taps the reference reads: positive weight, on the image (the second is
+            // checked only where some tap may be off it, below).
+            let wanted = |k: usize| _mm256_and_ps(on_screen, _mm256_cmp_ps::<_CMP_GT_OQ>(weights[k], zero));
+            let mut taps = TapSums { sum, total, frames };
+            let test = DepthTest { expected_z, limit };
+            // Where every lane that reads history has its 2×2 taps on the image (nearly every
+            // block), the taps are two 16-byte loads per lane (texels x0 and x0 + 1 of rows
+            // y0 and y0 + 1), transposed; elsewhere masked gathers fetch exactly the taps
+            // read. Either way a tap outside its mask adds nothing. Taps are blended as they
+            // arrive, in the reference's order.
+            let clamped_x = _mm256_min_epi32(
+                _mm256_max_epi32(x0, _mm256_setzero_si256()),
+                _mm256_set1_epi32(iw - 2),
+            );
+            let clamped_y = _mm256_min_epi32(
+                _mm256_max_epi32(y0, _mm256_setzero_si256()),
+                _mm256_set1_epi32(ih - 2),
+            );
+            let fits = _mm256_and_si256(
+                _mm256_cmpeq_epi32(clamped_x, x0),
+                _mm256_cmpeq_epi32(clamped_y, y0),
+            );
+            let idle = _mm256_or_ps(
+                background,
+                _mm256_andnot_ps(on_screen, _mm256_castsi256_ps(_mm256_set1_epi32(-1))),
+            );
+            let loads_fit = iw >= 2
+                && ih >= 2
+                && _mm256_movemask_ps(_mm256_or_ps(_mm256_castsi256_ps(fits), idle)) == 0xFF;
+            if loads_fit {
+                let index = _mm256_add_epi32(_mm256_mullo_epi32(clamped_y, _mm256_set1_epi32(iw)), clamped_x);
+                let mut at = [0i32; 8];
+                // SAFETY: 8 i32 into an array of 8.
+                unsafe { _mm256_storeu_si256(at.as_mut_ptr().cast(), index) };
+                for row in 0..2 {
+                    // SAFETY: texels at[l] and at[l] + 1 of rows y0 and y0 + 1 lie in
+                    // `history` (clamped to 0 ≤ x0 ≤ w − 2, 0 ≤ y0 ≤ h − 2; it holds w·h).
+                    let pair = |l: usize| unsafe {
+                        history.as_ptr().add(at[l] as usize + row * w).cast::<__m128i>()
+                    };
+                    let a: [__m256i; 4] =
+                        std::array::from_fn(|l| unsafe { _mm256_loadu2_m128i(pair(l + 4), pair(l)) });
+                    let t0 = _mm256_unpacklo_epi32(a[0], a[1]);
+                    let t1 = _mm256_unpacklo_epi32(a[2], a[3]);
+                    let t2 = _mm256_unpackhi_epi32(a[0], a[1]);
+                    let t3 = _mm256_unpackhi_epi32(a[2], a[3]);
+                    // Every lane that reads a tap has all four on the image.
+                    let k = 2 * row;
+                    blend_tap(
+                        &mut taps,
+                        &test,
+                        (_mm256_unpacklo_epi64(t0, t1), _mm256_unpackhi_epi64(t0, t1)),
+                        wanted(k),
+                        weights[k],
+                    );
+                    blend_tap(
+                        &mut taps,
+                        &test,
+                        (_mm256_unpacklo_epi64(t2, t3), _mm256_unpackhi_epi64(t2, t3)),
+                        wanted(k + 1),
+                        weights[k + 1],
+                    );
+                }
+            } else {
+                // 0 ≤ v < n, per lane.
                 let inside = |v: __m256i, n: i32| {
                     _mm256_andnot_si256(
                         _mm256_cmpgt_epi32(_mm256_setzero_si256(), v),
                         _mm256_cmpgt_epi32(_mm256_set1_epi32(n), v),
                     )
                 };
-                let wanted = _mm256_and_ps(on_screen, _mm256_cmp_ps::<_CMP_GT_OQ>(weight, zero));
-                let mask = _mm256_and_si256(
-                    _mm256_castps_si256(wanted),
-                    _mm256_and_si256(inside(tx, iw), inside(ty, ih)),
-                );
-                // Four 8-byte texels per gather (half the elements of gathering their two
-                // halves apart), then split into the packed words and the z bits.
-                let index = _mm256_add_epi32(_mm256_mullo_epi32(ty, _mm256_set1_epi32(iw)), tx);
-                let (index_lo, index_hi) = (
-                    _mm256_castsi256_si128(index),
-                    _mm256_extracti128_si256::<1>(index),
-                );
-                let (mask_lo, mask_hi) = (
-                    _mm256_cvtepi32_epi64(_mm256_castsi256_si128(mask)),
-                    _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(mask)),
-                );
-                let zeros = _mm256_setzero_si256();
-                // SAFETY: lanes outside `mask` load nothing; the others index a texel of
-                // `history` (0 ≤ tx < w, 0 ≤ ty < h, and history holds w·h texels).
-                let (lo, hi) = unsafe {
-                    (
-                        _mm256_mask_i32gather_epi64::<8>(zeros, base, index_lo, mask_lo),
-                        _mm256_mask_i32gather_epi64::<8>(zeros, base, index_hi, mask_hi),
-                    )
-                };
-                let lo = _mm256_permutevar8x32_epi32(lo, split);
-                let hi = _mm256_permutevar8x32_epi32(hi, split);
-                let packed = _mm256_permute2x128_si256::<0x20>(lo, hi);
-                let z_bits = _mm256_permute2x128_si256::<0x31>(lo, hi);
-                let texel_frames = _mm256_srli_epi32::<16>(packed);
-                let no_history = _mm256_cmpeq_epi32(texel_frames, zeros);
-                let dz = _mm256_andnot_ps(sign, _mm256_sub_ps(_mm256_castsi256_ps(z_bits), expected_z));
-                let far = _mm256_cmp_ps::<_CMP_GT_OQ>(dz, limit);
-                let keep = _mm256_andnot_ps(
-                    _mm256_or_ps(_mm256_castsi256_ps(no_history), far),
-                    _mm256_castsi256_ps(mask),
-                );
-                let visibility = _mm256_div_ps(
-                    _mm256_cvtepi32_ps(_mm256_and_si256(packed, low16)),
-                    splat(65535.0),
-                );
-                let weight = _mm256_and_ps(keep, weight);
-                sum = _mm256_add_ps(sum, _mm256_mul_ps(weight, visibility));
-                total = _mm256_add_ps(total, weight);
-                let texel_frames = _mm256_blendv_epi8(max_frames, texel_frames, _mm256_castps_si256(keep));
-                frames = _mm256_min_epi32(frames, texel_frames);
+                for (k, (dx, dy)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
+                    let tx = _mm256_add_epi32(x0, _mm256_set1_epi32(dx));
+                    let ty = _mm256_add_epi32(y0, _mm256_set1_epi32(dy));
+                    let mask = _mm256_and_si256(
+                        _mm256_castps_si256(wanted(k)),
+                        _mm256_and_si256(inside(tx, iw), inside(ty, ih)),
+                    );
+                    let index = _mm256_add_epi32(_mm256_mullo_epi32(ty, _mm256_set1_epi32(iw)), tx);
+                    let zeros = _mm256_setzero_si256();
+                    // SAFETY: lanes outside `mask` load nothing; the others index a texel of
+                    // `history` (0 ≤ tx < w, 0 ≤ ty < h, and history holds w·h texels).
+                    let (lo, hi) = unsafe {
+                        (
+                            _mm256_mask_i32gather_epi64::<8>(
+                                zeros,
+                                base,
+                                _mm256_castsi256_si128(index),
+                                _mm256_cvtepi32_epi64(_mm256_castsi256_si128(mask)),
+                            ),
+                            _mm256_mask_i32gather_epi64::<8>(
+                                zeros,
+                                base,
+                                _mm256_extracti128_si256::<1>(index),
+                                _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(mask)),
+                            ),
+                        )
+                    };
+                    // Four 8-byte texels per gather, split into packed words and z bits.
+                    let lo = _mm256_permutevar8x32_epi32(lo, split);
+                    let hi = _mm256_permutevar8x32_epi32(hi, split);
+                    let texels = (
+                        _mm256_permute2x128_si256::<0x20>(lo, hi),
+                        _mm256_permute2x128_si256::<0x31>(lo, hi),
+                    );
+                    blend_tap(&mut taps, &test, texels, _mm256_castsi256_ps(mask), weights[k]);
+                }
             }
+            (sum, total, frames) = (taps.sum, taps.total, taps.frames);
         }
         let enough = _mm256_cmp_ps::<_CMP_GE_OQ>(total, splat(MIN_HISTORY_WEIGHT));
         let enough = _mm256_andnot_ps(background, enough);
-        let previous = _mm256_blendv_ps(current, _mm256_div_ps(sum, total), enough);
+        let previous = _mm256_blendv_ps(
+            current,
+            _mm256_div_ps(sum, _mm256_mul_ps(total, splat(65535.0))),
+            enough,
+        );
         let frames = _mm256_and_si256(frames, _mm256_castps_si256(enough));
         let frames = _mm256_min_epi32(_mm256_add_epi32(frames, _mm256_set1_epi32(1)), max_frames);
         let alpha = _mm256_max_ps(_mm256_div_ps(one, _mm256_cvtepi32_ps(frames)), splat(t.floor));
@@ -480,17 +604,13 @@ unsafe fn accumulate_row_avx2(
         let lo = _mm256_unpacklo_epi32(packed, z_bits);
         let hi = _mm256_unpackhi_epi32(packed, z_bits);
         let bytes_out = unit(v, 255.0);
-        let mut out = [0i32; 8];
         unsafe {
             _mm256_storeu_ps(row[xb..xb + 8].as_mut_ptr(), v);
             let next = row_next[xb..xb + 8].as_mut_ptr().cast::<__m256i>();
             _mm256_storeu_si256(next, _mm256_permute2x128_si256::<0x20>(lo, hi));
             _mm256_storeu_si256(next.add(1), _mm256_permute2x128_si256::<0x31>(lo, hi));
-            _mm256_storeu_si256(out.as_mut_ptr().cast(), bytes_out);
         }
-        for l in 0..8 {
-            row_u8[xb + l] = out[l] as u8;
-        }
+        store_bytes(&mut row_u8[xb..xb + 8], bytes_out);
         xb += 8;
     }
     xb
