@@ -3,7 +3,8 @@
 //! Passes run with the fastest kernels of this CPU (`Isa::best()`); `obscurance_reference`
 //! is the scalar oracle, for the ratio. `upsample` (half resolution's) and `temporal` (the
 //! accumulation of a still camera's frame into a full history) are the full-size resolve
-//! passes on their own.
+//! passes on their own; `condition` is quantised depth's pre-pass
+//! (`sao::quantisation`).
 //! These are benchmarks, not timed tests; `sao bench` times whole frames on the built-in
 //! scene and is what docs/PERFORMANCE.md quotes.
 
@@ -12,6 +13,7 @@ use glam::DVec3;
 use sao::blur::{blur_f32_with, blur_u8_with, Axis};
 use sao::obscurance::{raw_obscurance, raw_obscurance_with, spiral_taps};
 use sao::pyramid::ZPyramid;
+use sao::quantisation::{condition_depth_with, DepthStep};
 use sao::temporal::accumulate_with;
 use sao::upsample::upsample_with;
 use sao::{csz, DepthFormat, DepthImage, Isa, Sao, SaoUniforms, Settings};
@@ -82,6 +84,13 @@ fn passes(c: &mut Criterion) {
                 });
                 group.bench_function("obscurance_reference", |b| {
                     b.iter(|| raw_obscurance(&u, &taps, &zs, &mut vis, &mut keys))
+                });
+                // Quantised depth's conditioning, on the scene's linear depth in 1 cm steps.
+                let z: Vec<f32> = zs.level(0).iter().map(|z| (-z / 0.01).round() * 0.01).collect();
+                let mut conditioned = vec![0f32; w * h];
+                let step = DepthStep::Linear { metres: 0.01 };
+                group.bench_function("condition", |b| {
+                    b.iter(|| condition_depth_with(isa, &z, w, h, &step, &mut conditioned).unwrap())
                 });
                 // The resolve passes on what a context left after a few frames.
                 let mut half = Sao::new(Settings {

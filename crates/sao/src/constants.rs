@@ -59,6 +59,14 @@ pub const TEMPORAL_DEPTH_TOLERANCE: f32 = 0.05;
 /// long before (`1/(n + 1)` ≤ 0.1 from n = 9).
 pub const TEMPORAL_MAX_FRAMES: u32 = 255;
 
+/// Half-width in pixels of the line fits that smooth quantised depth
+/// ([`crate::quantisation::condition_depth`]).
+pub const CONDITION_RADIUS: usize = 4;
+
+/// Neighbours whose depth differs from a pixel's by more than this many quantisation steps
+/// are left out of its fit (a real depth edge, not a step).
+pub const CONDITION_RANGE: f32 = 1.5;
+
 /// Taylor coefficients of sin on [−π/4, π/4] used for the per-pixel rotation
 /// (`sao::pixel::obscurance::cos_sin_turns`): a³, a⁵, a⁷, a⁹ terms.
 pub const ROTATION_SIN_COEFFICIENTS: [f32; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0];

@@ -122,6 +122,14 @@ pub enum DepthError {
         /// Height in pixels.
         height: usize,
     },
+    /// A quantisation step ([`crate::quantisation::DepthStep`]) that is not positive and finite.
+    #[error("{name} must be > 0 and finite, got {value}")]
+    InvalidStep {
+        /// Which quantity.
+        name: &'static str,
+        /// The value given.
+        value: f32,
+    },
 }
 
 /// Any error of this crate.

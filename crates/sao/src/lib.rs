@@ -14,7 +14,8 @@
 //! z levels), [`obscurance`] (raw AO and key), [`blur`] (bilateral, horizontal then
 //! vertical). Two options add passes: [`upsample`] (half resolution: the passes at half size,
 //! then a depth-aware upsample) and [`temporal`] (accumulation over frames with
-//! reprojection, [`Sao::compute_frame`]). [`Sao`] runs them with reusable storage. Each pass has a `*_with(isa, …)`
+//! reprojection, [`Sao::compute_frame`]). [`Sao`] runs them with reusable storage.
+//! [`quantisation`] conditions quantised sensor and stereo depth before them. Each pass has a `*_with(isa, …)`
 //! form that picks the SIMD kernels: an [`Isa`] can only come from run-time detection, so
 //! safe code never runs instructions the CPU lacks.
 //!
@@ -44,6 +45,7 @@ pub mod key;
 pub mod obscurance;
 mod pixel;
 pub mod pyramid;
+pub mod quantisation;
 mod settings;
 pub mod temporal;
 pub mod uniforms;

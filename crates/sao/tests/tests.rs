@@ -11,5 +11,6 @@ mod formulas;
 mod half_res;
 mod passes;
 mod properties;
+mod quantisation;
 mod temporal;
 mod threads;

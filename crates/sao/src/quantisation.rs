@@ -1,0 +1,342 @@
+//! Quantised depth (issue 19): the step of a sensor's or a stereo matcher's values, and a
+//! pre-pass that smooths the staircase they make of every slanted surface, within the step.
+//!
+//! A depth map whose values come in steps (16-bit depth, disparity rounded to ¼ or 1 pixel)
+//! turns a slanted plane into flat treads and risers: SAO takes the treads' normals for the
+//! surface's and the risers for occluders, and draws a dark grid over every wall.
+//! [`condition_depth`] replaces each linear depth by the value at the pixel of a line fitted,
+//! along the row and then along the column, to the neighbours within [`CONDITION_RADIUS`]
+//! pixels whose depth is within [`CONDITION_RANGE`] steps of its own (so that no fit crosses
+//! a real depth edge), and keeps the result within half a step of the measurement (the true
+//! surface lies there). A line rather than a mean, so that a pixel whose window is cut by an
+//! edge is not pulled toward its neighbours' depth.
+//!
+//! The radius and the range were chosen on the shared Middlebury 2014 scenes (Adirondack and
+//! Motorcycle at quarter size, disparity rounded to ¼ and 1 pixel; docs/QUALITY.md).
+
+use rayon::prelude::*;
+
+use crate::constants::{CONDITION_RADIUS, CONDITION_RANGE};
+use crate::error::DepthError;
+use crate::isa::Isa;
+use crate::kernels::fit_row_fast;
+
+/// How a depth map's values are quantised, which gives each pixel's depth uncertainty.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum DepthStep {
+    /// Continuous values (float renders, ground truth): nothing to condition.
+    #[default]
+    None,
+    /// Linear depth (or distance) in steps of `metres` (16-bit depth: its scale).
+    Linear {
+        /// The step, metres.
+        metres: f32,
+    },
+    /// Depth from stereo disparity d in steps of `pixels`: z = f·B / (d + doffs), so a step
+    /// Δd is Δz = z²·Δd / (f·B) at depth z.
+    Disparity {
+        /// The disparity step, pixels.
+        pixels: f32,
+        /// Focal length (pixels) times baseline (metres).
+        focal_baseline: f32,
+    },
+}
+
+impl DepthStep {
+    /// The size of one step in depth at linear depth `z` (metres; 0 for continuous input).
+    pub fn uncertainty(&self, z: f32) -> f32 {
+        match *self {
+            DepthStep::None => 0.0,
+            DepthStep::Linear { metres } => metres,
+            DepthStep::Disparity {
+                pixels,
+                focal_baseline,
+            } => z * z * pixels / focal_baseline,
+        }
+    }
+
+    fn validate(&self) -> Result<(), DepthError> {
+        let positive = |name: &'static str, v: f32| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(DepthError::InvalidStep { name, value: v })
+            }
+        };
+        match *self {
+            DepthStep::None => Ok(()),
+            DepthStep::Linear { metres } => positive("depth step", metres),
+            DepthStep::Disparity {
+                pixels,
+                focal_baseline,
+            } => positive("disparity step", pixels).and(positive("focal length × baseline", focal_baseline)),
+        }
+    }
+}
+
+/// The step of quantised `values` (in their own units: raw 16-bit depth, disparity in
+/// pixels), or `None` for continuous data. Non-finite and non-positive values (holes) are
+/// ignored. The step is the smallest gap between distinct values, accepted only if every
+/// gap is a whole multiple of it (within 1 % of it), there are at least
+/// [`MIN_DISTINCT_VALUES`] distinct values and it is at least [`MIN_RELATIVE_STEP`] of the
+/// largest.
+pub fn detect_step(values: &[f32]) -> Option<f32> {
+    let mut distinct: Vec<f32> = values
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .collect();
+    distinct.sort_unstable_by(f32::total_cmp);
+    distinct.dedup();
+    if distinct.len() < MIN_DISTINCT_VALUES {
+        return None;
+    }
+    let gaps: Vec<f64> = distinct.windows(2).map(|p| p[1] as f64 - p[0] as f64).collect();
+    let step = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+    // Gaps rounded from values far above the step (16-bit depth scaled to metres) carry
+    // their values' rounding: allow for it beside the 1 %.
+    let slack = 0.01 * step + 4.0 * f32::EPSILON as f64 * *distinct.last().unwrap() as f64;
+    let whole = gaps.iter().all(|&g| {
+        let k = (g / step).round();
+        (g - k * step).abs() <= slack
+    });
+    // A step near the values' own f32 precision is the float format, not a quantiser
+    // (16-bit data has steps ≥ 2⁻¹⁶ of its largest value).
+    let coarse = step >= MIN_RELATIVE_STEP * *distinct.last().unwrap() as f64;
+    (whole && coarse).then_some(step as f32)
+}
+
+/// The smallest step, relative to the largest value, taken for quantisation (2⁻²⁰: 8 times
+/// finer than 16-bit data, 8 times coarser than f32's precision).
+pub const MIN_RELATIVE_STEP: f64 = 1.0 / (1u32 << 20) as f64;
+
+/// Fewer distinct values than this are not evidence of a step (a few flat planes are not a
+/// quantised map).
+pub const MIN_DISTINCT_VALUES: usize = 16;
+
+/// Smooths the staircase of quantised linear depth (metres along the view axis; 0 or NaN
+/// = no measurement, left alone) within its `step` (see the module docs): `depth` is
+/// `width × height`, row-major, and `out` gets the result. With [`DepthStep::None`] `out` is
+/// `depth`.
+pub fn condition_depth(
+    depth: &[f32],
+    width: usize,
+    height: usize,
+    step: &DepthStep,
+    out: &mut [f32],
+) -> Result<(), DepthError> {
+    condition_depth_with(Isa::best(), depth, width, height, step, out)
+}
+
+/// [`condition_depth`] with the kernels of `isa` (every choice gives the same bits;
+/// [`Isa::REFERENCE`] is the scalar oracle).
+pub fn condition_depth_with(
+    isa: Isa,
+    depth: &[f32],
+    width: usize,
+    height: usize,
+    step: &DepthStep,
+    out: &mut [f32],
+) -> Result<(), DepthError> {
+    let n = width * height;
+    if width == 0 || height == 0 {
+        return Err(DepthError::ZeroSize { width, height });
+    }
+    for len in [depth.len(), out.len()] {
+        if len != n {
+            return Err(DepthError::LengthMismatch {
+                width,
+                height,
+                expected: n,
+                actual: len,
+            });
+        }
+    }
+    step.validate()?;
+    if *step == DepthStep::None {
+        out.copy_from_slice(depth);
+        return Ok(());
+    }
+    let mut along_rows = vec![0.0f32; n];
+    fit_rows(isa, depth, width, step, &mut along_rows, false);
+    fit_rows(isa, &along_rows, width, step, out, true);
+    // The surface lies within half a step of each measurement.
+    out.par_iter_mut().zip(depth).for_each(|(o, &z)| {
+        if measured(z) {
+            let half = 0.5 * step.uncertainty(z);
+            *o = o.clamp(z - half, z + half);
+        }
+    });
+    Ok(())
+}
+
+/// One separable pass of the fit, rows in parallel (`column`: along the columns).
+fn fit_rows(isa: Isa, src: &[f32], width: usize, step: &DepthStep, out: &mut [f32], column: bool) {
+    out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        if isa == Isa::REFERENCE {
+            for (x, o) in row.iter_mut().enumerate() {
+                *o = fit_pixel(src, width, (x, y), column, step);
+            }
+        } else {
+            fit_row_fast(isa, src, width, y, column, step, row);
+        }
+    });
+}
+
+pub(crate) fn measured(z: f32) -> bool {
+    z.is_finite() && z > 0.0
+}
+
+/// How far from a pixel's depth `z` a neighbour may lie and still join its fit.
+#[inline(always)]
+pub(crate) fn fit_limit(step: &DepthStep, z: f32) -> f32 {
+    CONDITION_RANGE * step.uncertainty(z)
+}
+
+/// One neighbour at offset `d` into a fit's sums Σ1, Σd, Σd², Σ(v − c), Σ(v − c)·d: kept if
+/// measured and within `limit` of the centre `c` (a kept one adds 1, d, d², …; a dropped
+/// one 0 — NaN and ∞ fail one of the tests).
+#[inline(always)]
+pub(crate) fn fit_add(sums: &mut [f32; 5], v: f32, c: f32, limit: f32, d: f32) {
+    let dv = v - c;
+    let keep = (v > 0.0) & (dv.abs() <= limit);
+    let k = if keep { 1.0 } else { 0.0 };
+    let dv = if keep { dv } else { 0.0 };
+    sums[0] += k;
+    sums[1] += k * d;
+    sums[2] += k * (d * d);
+    sums[3] += dv;
+    sums[4] += dv * d;
+}
+
+/// The fitted line's value at the centre `c` from its sums; a mean where the kept neighbours
+/// do not span a line; `c` itself where it is no measurement.
+#[inline(always)]
+pub(crate) fn fit_value(sums: &[f32; 5], c: f32) -> f32 {
+    let [n, sd, sdd, sv, svd] = *sums;
+    let det = n * sdd - sd * sd;
+    let at_centre = if det > 0.5 {
+        (sv * sdd - sd * svd) / det
+    } else {
+        sv / n
+    };
+    if measured(c) {
+        c + at_centre
+    } else {
+        c
+    }
+}
+
+/// The scalar reference of one pixel of a pass: the line fitted to the neighbours of `src`
+/// along the row (or the column) within [`CONDITION_RADIUS`], at the pixel.
+pub(crate) fn fit_pixel(
+    src: &[f32],
+    width: usize,
+    (x, y): (usize, usize),
+    column: bool,
+    step: &DepthStep,
+) -> f32 {
+    let height = src.len() / width;
+    let c = src[y * width + x];
+    let limit = fit_limit(step, c);
+    let r = CONDITION_RADIUS as isize;
+    let mut sums = [0.0f32; 5];
+    for d in -r..=r {
+        let (xx, yy) = if column {
+            (x as isize, y as isize + d)
+        } else {
+            (x as isize + d, y as isize)
+        };
+        if xx < 0 || yy < 0 || xx >= width as isize || yy >= height as isize {
+            continue;
+        }
+        fit_add(
+            &mut sums,
+            src[yy as usize * width + xx as usize],
+            c,
+            limit,
+            d as f32,
+        );
+    }
+    fit_value(&sums, c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_are_found_and_continuous_data_has_none() {
+        let quarter: Vec<f32> = (0..1000).map(|i| 10.0 + 0.25 * ((i * 7) % 97) as f32).collect();
+        assert_eq!(detect_step(&quarter), Some(0.25));
+        // 16-bit depth scaled to metres (TUM: value / 5000).
+        let scaled: Vec<f32> = (0..1000)
+            .map(|i| (4000 + (i * 13) % 900) as f32 / 5000.0)
+            .collect();
+        let s = detect_step(&scaled).unwrap();
+        assert!((s - 1.0 / 5000.0).abs() < 1e-7, "{s}");
+        let float: Vec<f32> = (0..1000).map(|i| 10.0 + (i as f32 * 0.618).sin() * 3.0).collect();
+        assert_eq!(detect_step(&float), None);
+        // Holes are ignored; too few distinct values are no evidence.
+        assert_eq!(detect_step(&[0.0, f32::NAN, 1.0, 2.0, 3.0]), None);
+    }
+
+    #[test]
+    fn a_quantised_ramp_comes_back_to_the_ramp_and_an_edge_stays() {
+        let (w, h) = (64usize, 8usize);
+        let step = DepthStep::Linear { metres: 0.01 };
+        // A ramp of 0.003 m per pixel on the left half, quantised to 1 cm; a wall 1 m nearer
+        // on the right.
+        let truth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let x = i % w;
+                if x < w / 2 {
+                    2.0 + 0.003 * x as f32
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let quantised: Vec<f32> = truth.iter().map(|z| (z / 0.01).round() * 0.01).collect();
+        let mut out = vec![0.0; w * h];
+        condition_depth(&quantised, w, h, &step, &mut out).unwrap();
+        let err = |v: &[f32]| {
+            let xs = CONDITION_RADIUS..w / 2 - CONDITION_RADIUS;
+            xs.map(|x| (v[x] - truth[x]).abs()).fold(0.0f32, f32::max)
+        };
+        assert!(err(&quantised) > 0.004);
+        assert!(err(&out) < 0.0015, "{} after", err(&out));
+        // Within half a step of the measurement everywhere; the wall is untouched.
+        assert!(out
+            .iter()
+            .zip(&quantised)
+            .all(|(o, q)| (o - q).abs() <= 0.005 + 1e-6));
+        assert!((w / 2..w).all(|x| out[x] == 1.0));
+    }
+
+    #[test]
+    fn continuous_input_and_holes_pass_through_and_bad_steps_are_errors() {
+        let depth = vec![1.0, 0.0, f32::NAN, 2.0];
+        let mut out = vec![9.0; 4];
+        condition_depth(&depth, 2, 2, &DepthStep::None, &mut out).unwrap();
+        assert!(out[0] == 1.0 && out[1] == 0.0 && out[2].is_nan() && out[3] == 2.0);
+        condition_depth(&depth, 2, 2, &DepthStep::Linear { metres: 0.5 }, &mut out).unwrap();
+        assert!(out[1] == 0.0 && out[2].is_nan());
+        for bad in [
+            DepthStep::Linear { metres: 0.0 },
+            DepthStep::Disparity {
+                pixels: f32::NAN,
+                focal_baseline: 1.0,
+            },
+        ] {
+            assert!(matches!(
+                condition_depth(&depth, 2, 2, &bad, &mut out),
+                Err(DepthError::InvalidStep { .. })
+            ));
+        }
+        assert!(matches!(
+            condition_depth(&depth, 3, 2, &DepthStep::None, &mut out),
+            Err(DepthError::LengthMismatch { .. })
+        ));
+    }
+}

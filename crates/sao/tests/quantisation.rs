@@ -1,0 +1,111 @@
+//! Quantised depth: the step's detection and the conditioning pre-pass, against the plane
+//! they come from and across the instruction sets.
+
+use glam::DVec3;
+use sao::quantisation::{condition_depth, condition_depth_with, detect_step, DepthStep};
+use sao::{DepthFormat, DepthImage, Isa, Sao, Settings};
+
+use crate::common::{isas_under_test, perspective, Rng};
+
+/// Linear depth of a plane tilted 50° about the vertical axis through (0, 0, −3), seen by
+/// `perspective(w, h)`, as disparity f·B / z, rounded to `step` pixels and back.
+fn tilted_plane(w: usize, h: usize, step: f32, focal_baseline: f32) -> (Vec<f32>, Vec<f32>) {
+    let p = perspective(w, h);
+    let normal = DVec3::new(50f64.to_radians().sin(), 0.0, 50f64.to_radians().cos());
+    let point = DVec3::new(0.0, 0.0, -3.0);
+    let mut clean = vec![0.0f32; w * h];
+    for (i, z) in clean.iter_mut().enumerate() {
+        let s = [(i % w) as f64 + 0.5, (i / w) as f64 + 0.5];
+        let (origin, dir) = p.view_ray(s, w as u32, h as u32);
+        let t = (point - origin).dot(normal) / dir.dot(normal);
+        *z = -(origin + dir * t).z as f32;
+    }
+    let rounded = clean
+        .iter()
+        .map(|&z| {
+            let d = focal_baseline / z;
+            focal_baseline / ((d / step).round() * step)
+        })
+        .collect();
+    (clean, rounded)
+}
+
+#[test]
+fn a_rounded_disparity_plane_is_a_plane_again_and_unoccluded() {
+    let (w, h) = (160usize, 120usize);
+    let fb = 60.0;
+    let (clean, rounded) = tilted_plane(w, h, 0.25, fb);
+    let step = DepthStep::Disparity {
+        pixels: 0.25,
+        focal_baseline: fb,
+    };
+    let disparities: Vec<f32> = rounded.iter().map(|z| fb / z).collect();
+    let found = detect_step(&disparities).expect("a step");
+    assert!((found - 0.25).abs() < 1e-4, "{found}");
+    let mut conditioned = vec![0.0f32; w * h];
+    condition_depth(&rounded, w, h, &step, &mut conditioned).unwrap();
+    let mean_err = |v: &[f32]| {
+        v.iter()
+            .zip(&clean)
+            .map(|(a, b)| ((a - b) / b).abs() as f64)
+            .sum::<f64>()
+            / v.len() as f64
+    };
+    let (before, after) = (mean_err(&rounded), mean_err(&conditioned));
+    eprintln!("rounded plane: mean relative depth error {before:.5}, conditioned {after:.5}");
+    assert!(after < 0.8 * before, "{after} vs {before}");
+    // SAO sees a plane: (nearly) unoccluded, where the staircase was dark.
+    let p = perspective(w, h);
+    let settings = Settings {
+        radius: 0.5,
+        ..Settings::pc()
+    };
+    let mean = |z: &[f32]| {
+        let mut sao = Sao::new(settings).unwrap();
+        let v = sao
+            .compute(&DepthImage::new(z, w, h, DepthFormat::Linear).unwrap(), &p)
+            .unwrap()
+            .to_vec();
+        v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
+    };
+    let (today, now, truth) = (mean(&rounded), mean(&conditioned), mean(&clean));
+    eprintln!("rounded plane: mean visibility {today:.3}, conditioned {now:.3}, clean {truth:.3}");
+    // (2.5× closer here; the fit cannot follow a slope steeper than its range within its
+    // radius, where the staircase is finer than a pixel.)
+    assert!(
+        (now - truth).abs() < 0.5 * (today - truth).abs(),
+        "{now} vs {today}, clean {truth}"
+    );
+}
+
+#[test]
+fn the_conditioning_kernels_equal_the_reference_on_random_input() {
+    let mut rng = Rng(0x9e37_79b9_7f4a_u64);
+    for (w, h) in [(67usize, 35usize), (9, 20), (3, 3), (130, 11)] {
+        // Depth in 1 cm steps with holes, NaN and real edges.
+        let depth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let r = rng.next_f32();
+                if r < 0.04 {
+                    0.0
+                } else if r < 0.05 {
+                    f32::NAN
+                } else {
+                    let base = if (i % w) < w / 3 { 1.0 } else { 2.5 };
+                    ((base + 0.004 * (i % w) as f32 + 0.02 * rng.next_f32()) / 0.01).round() * 0.01
+                }
+            })
+            .collect();
+        let step = DepthStep::Linear { metres: 0.01 };
+        let run = |isa: Isa| {
+            let mut out = vec![0.0f32; w * h];
+            condition_depth_with(isa, &depth, w, h, &step, &mut out).unwrap();
+            out.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        let want = run(Isa::REFERENCE);
+        assert!(want.iter().zip(&depth).any(|(&a, &b)| f32::from_bits(a) != b));
+        for isa in isas_under_test() {
+            assert!(run(isa) == want, "{isa} {w}x{h}");
+        }
+    }
+}
