@@ -117,12 +117,10 @@ impl Viewer {
         let mesh = GpuMesh::new(device, scene)?;
         let raster = RasterPass::new(device);
         let shade = ShadePass::new(device, VIEW_FORMAT);
-        let sao = SaoPass::with_pipelines(
-            device,
-            gpu.queue(),
-            gpu.pipelines().clone(),
-            SaoPassDescriptor::new(width, height, settings),
-        )?;
+        let mut desc = SaoPassDescriptor::new(width, height, settings);
+        // The overlay shows SAO's per-pass GPU times where the adapter can measure them.
+        desc.timestamps = gpu.has_timestamps();
+        let sao = SaoPass::with_pipelines(device, gpu.queue(), gpu.pipelines().clone(), desc)?;
         let targets = Targets::new(device, (width, height));
         Ok(Viewer {
             gpu,
@@ -207,10 +205,12 @@ impl Viewer {
             (&self.targets.depth, &self.targets.normals),
         );
         let frame = SaoFrame::new(view.view.as_mat4(), self.frames);
-        let visibility = self
-            .sao
-            .encode_frame(&mut encoder, &self.targets.depth, &view.projection, &frame)?
-            .clone();
+        let visibility = self.sao.encode_frame(
+            &mut encoder,
+            self.targets.depth.texture(),
+            &view.projection,
+            &frame,
+        )?;
         self.frames = self.frames.wrapping_add(1);
         let raw = self.sao.targets().raw_ao_key_view().clone();
         let views = [visibility, raw];

@@ -59,7 +59,7 @@ fn scene(p: &Projection, w: usize, h: usize) -> Vec<f32> {
 }
 
 /// The depth as an R32Float texture (window depth), for timing SaoPass directly.
-fn upload(gpu: &GpuSao, depth: &[f32], w: u32, h: u32) -> wgpu::TextureView {
+fn upload(gpu: &GpuSao, depth: &[f32], w: u32, h: u32) -> wgpu::Texture {
     let texture = gpu.device().create_texture(&wgpu::TextureDescriptor {
         label: Some("bench depth"),
         size: wgpu::Extent3d {
@@ -84,7 +84,7 @@ fn upload(gpu: &GpuSao, depth: &[f32], w: u32, h: u32) -> wgpu::TextureView {
         },
         texture.size(),
     );
-    texture.create_view(&Default::default())
+    texture
 }
 
 fn median(mut v: Vec<Duration>) -> Duration {
@@ -143,7 +143,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let p = Projection::perspective(60f64.to_radians(), w as f64 / h as f64, 0.1, 100.0)?;
         let depth = scene(&p, w, h);
         let image = DepthImage::new(&depth, w, h, DepthFormat::Window)?;
-        let depth_view = upload(&gpu, &depth, w as u32, h as u32);
+        let depth_texture = upload(&gpu, &depth, w as u32, h as u32);
         for &radius in &radii {
             let settings = Settings {
                 radius,
@@ -165,12 +165,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             // encode → submit → wait, so the wall time is the device's, not the readback's.
             let mut desc = SaoPassDescriptor::new(w as u32, h as u32, settings);
             desc.depth_format = DepthFormat::Window;
+            desc.timestamps = true;
             let mut pass = SaoPass::with_pipelines(gpu.device(), gpu.queue(), gpu.pipelines().clone(), desc)?;
             let (device, queue) = (gpu.device(), gpu.queue());
             let mut run = || -> Result<(Duration, PassTimings), sao_wgpu::Error> {
                 let start = Instant::now();
                 let mut encoder = device.create_command_encoder(&Default::default());
-                pass.encode(&mut encoder, &depth_view, &p)?;
+                pass.encode(&mut encoder, &depth_texture, &p)?;
                 queue.submit([encoder.finish()]);
                 device.poll(wgpu::PollType::wait_indefinitely())?;
                 let wall = start.elapsed();

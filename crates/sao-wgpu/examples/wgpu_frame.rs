@@ -4,6 +4,10 @@
 //! `wgpu_frame_ao.png`) to the directory given as the first argument, or the current one.
 //!
 //! `WGPU_BACKEND=vulkan cargo run -p sao-wgpu --example wgpu_frame -- out/`
+//!
+//! This is one headless frame. For the frame loop — a window, resizes
+//! (`SaoPass::resize`), settings changed live and temporal accumulation across frames — see
+//! the viewer, `crates/sao-view` (`Viewer::render` and `Viewer::resize`), run as `sao view`.
 
 use glam::Vec3;
 use sao_wgpu::{read_texture, SaoPass, SaoPassDescriptor};
@@ -248,7 +252,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         pass.set_vertex_buffer(0, vertex_buffer.slice(..));
         pass.draw(0..vertices.len() as u32, 0..1);
     }
-    let visibility = sao.encode(&mut encoder, &depth_view, &sao_projection)?.clone();
+    let visibility = sao.encode(&mut encoder, &depth, &sao_projection)?;
     let shade_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &shade_pipeline.get_bind_group_layout(0),

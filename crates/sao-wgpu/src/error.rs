@@ -26,6 +26,22 @@ pub enum Error {
     /// The depth texture given to [`crate::SaoPass::encode`] cannot be used.
     #[error("depth texture: {0}")]
     DepthTexture(String),
+    /// A field of [`crate::SaoPassDescriptor`] is out of range; `field` names it.
+    #[error("SaoPassDescriptor::{field} {message}")]
+    Descriptor {
+        /// The field, e.g. `"views"`.
+        field: &'static str,
+        /// What is wrong, with the value given.
+        message: String,
+    },
+    /// [`crate::SaoPass::encode_view`] was given a view the pass does not have.
+    #[error("view {view} does not exist: the pass has {views} (SaoPassDescriptor::views)")]
+    View {
+        /// The view asked for.
+        view: u32,
+        /// The pass's view count.
+        views: u32,
+    },
     /// The motion-vector texture given to [`crate::SaoPass::encode_frame`] cannot be used.
     #[error("motion texture: {0}")]
     MotionTexture(String),

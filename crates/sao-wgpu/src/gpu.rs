@@ -35,7 +35,6 @@ impl Health {
 struct Frame {
     pass: SaoPass,
     upload: wgpu::Texture,
-    upload_view: wgpu::TextureView,
     /// Motion vectors of [`GpuSao::compute_frame`] (Rg32Float), made at the first frame of a
     /// size that has them.
     motion: Option<(wgpu::Texture, wgpu::TextureView)>,
@@ -157,7 +156,10 @@ impl GpuSao {
                 available: format!("{:?} without compute shaders", info.backend),
             });
         }
-        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        // Timestamps for `sao bench`; Depth32FloatStencil8 so that SaoPass's depth-stencil
+        // input can be tested where the adapter has it.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::DEPTH32FLOAT_STENCIL8;
+        let features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sao"),
             required_features: features,
@@ -389,7 +391,6 @@ impl GpuSao {
                 if frame.pass.size() != size {
                     // Settings first: the guard band must suit the new size.
                     frame.upload = texture(&self.device, "sao.depth_upload", Z_FORMAT).0;
-                    frame.upload_view = frame.upload.create_view(&Default::default());
                     frame.motion = None;
                     let mut fits = *frame.pass.settings();
                     fits.guard_band = 0;
@@ -402,13 +403,13 @@ impl GpuSao {
             None => {
                 let mut desc = SaoPassDescriptor::new(size.0, size.1, *settings);
                 desc.depth_format = depth.format;
+                desc.timestamps = self.has_timestamps();
                 let pass =
                     SaoPass::with_pipelines(&self.device, &self.queue, Arc::clone(&self.pipelines), desc)?;
-                let (upload, upload_view) = texture(&self.device, "sao.depth_upload", Z_FORMAT);
+                let (upload, _) = texture(&self.device, "sao.depth_upload", Z_FORMAT);
                 self.frame = Some(Frame {
                     pass,
                     upload,
-                    upload_view,
                     motion: None,
                 });
             }
@@ -470,12 +471,12 @@ impl GpuSao {
                 };
                 gpu_frame
                     .pass
-                    .encode_frame(&mut encoder, &gpu_frame.upload_view, projection, &f)?;
+                    .encode_frame(&mut encoder, &gpu_frame.upload, projection, &f)?;
             }
             None => {
                 gpu_frame
                     .pass
-                    .encode(&mut encoder, &gpu_frame.upload_view, projection)?;
+                    .encode(&mut encoder, &gpu_frame.upload, projection)?;
             }
         }
         let mut readback = Readback::new();

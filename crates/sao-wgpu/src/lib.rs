@@ -8,19 +8,23 @@
 //! `sao-scene`, the command line to `sao-cli`.
 //!
 //! Two ways in:
-//! - **Engines:** [`SaoPass`]. Create it once for a device, a size and [`sao::Settings`];
-//!   each frame call [`SaoPass::encode`] with your command encoder, your depth view
-//!   (`Depth32Float`, or `R32Float` holding window depth, linear depth or ray distance) and
-//!   the [`sao::Projection`]; bind the returned R8Unorm view where you light, and multiply
-//!   ambient light by it. `examples/wgpu_frame.rs` is the integration guide.
+//! - **Engines:** [`SaoPass`]. Create it once for a device, a size and [`sao::Settings`]
+//!   ([`SaoPassDescriptor`]: how many views a submit holds, timestamps, a pipeline cache);
+//!   each frame call [`SaoPass::encode`] (or [`SaoPass::encode_view`] per view) with your
+//!   command encoder, your depth texture (any depth format's depth aspect, or `R32Float`
+//!   holding window depth, linear depth or ray distance; a layer or mip through
+//!   [`SaoDepth`]) and the [`sao::Projection`]; bind the returned R8Unorm view where you
+//!   light, and multiply ambient light by it. Nothing blocks: pipelines compile on first use,
+//!   errors are checked up front, [`SaoPass::read_timings`] polls. `examples/wgpu_frame.rs`
+//!   is one headless frame; the viewer (`sao-view`) is the frame loop with resizes.
 //! - **Tools** (`sao ao --backend gpu`, `sao bench`): [`GpuSao`]. `GpuSao::new()?` finds an
 //!   adapter (honouring `WGPU_BACKEND`), and [`GpuSao::compute`] takes a
 //!   [`sao::DepthImage`] and returns a [`GpuFrame`]: the 8-bit visibility, per-pass GPU
 //!   times ([`sao::PassTimings`], as the CPU path reports) and optionally every
 //!   intermediate.
 //!
-//! The passes (DESIGN.md §3), each a module with its `.wgsl` beside it: CSZ (camera-space
-//! z), minify (pyramid levels 1..=5), obscurance (one invocation per 2×2 quad, so normals and
+//! The four passes (DESIGN.md §3), each a module with its `.wgsl` beside it: CSZ
+//! (camera-space z), minify (pyramid levels 1..=5), obscurance (one invocation per 2×2 quad, so normals and
 //! the quad filter use the CPU's quad differences), blur H (compute) and blur V (a
 //! full-screen triangle into the R8Unorm target). The RGBA8 intermediates hold
 //! R = visibility, G/B = key hi/lo bytes. Two settings add passes, as on the CPU:
@@ -46,7 +50,7 @@ mod timestamps;
 pub use error::{Error, Result};
 pub use gpu::{describe_adapter, GpuFrame, GpuSao, Intermediates, ZLevel};
 pub use pass::{
-    check_device, SaoFrame, SaoPass, SaoPassDescriptor, SaoPipelines, SaoTargets, AO_KEY_FORMAT,
+    check_device, SaoDepth, SaoFrame, SaoPass, SaoPassDescriptor, SaoPipelines, SaoTargets, AO_KEY_FORMAT,
     HISTORY_TEXEL_FORMAT, OUTPUT_FORMAT, Z_FORMAT,
 };
 pub use readback::{read_texture, Readback};

@@ -11,14 +11,14 @@ use sao::temporal::{frame_view, TemporalUniforms};
 use sao::upsample::{half_size, half_uniforms};
 use sao::{DepthFormat, Projection, SaoUniforms, Settings};
 
-use crate::error::{Error, ErrorScopes, Result};
-use crate::passes::attachment;
+use crate::error::{Error, Result};
 use crate::passes::blur::{BlurPass, VISIBILITY_FORMAT};
 use crate::passes::csz::{CszPass, DepthBinding};
 use crate::passes::minify::MinifyPass;
 use crate::passes::obscurance::{ObscurancePass, TAPS_BYTES};
 use crate::passes::temporal::{TemporalPass, HISTORY_FORMAT};
 use crate::passes::upsample::UpsamplePass;
+use crate::passes::{attachment, Ctx};
 use crate::timestamps::{TimedPass, Timestamps};
 
 /// Format of the AO + key intermediates: R = visibility, G/B = key hi/lo bytes, A = 1.
@@ -81,6 +81,12 @@ pub fn check_device(device: &wgpu::Device, width: u32, height: u32) -> Result<()
         limits.max_uniform_buffers_per_shader_stage,
         2,
     )?;
+    // Each view's uniforms are a dynamic offset; the temporal pass binds two.
+    need(
+        "max_dynamic_uniform_buffers_per_pipeline_layout",
+        limits.max_dynamic_uniform_buffers_per_pipeline_layout,
+        2,
+    )?;
     // Temporal accumulation: bind group 1 holds the motion vectors, and the pass writes the
     // R8Unorm output and the rg32uint history at once.
     need("max_bind_groups", limits.max_bind_groups, 2)?;
@@ -101,12 +107,19 @@ pub fn check_device(device: &wgpu::Device, width: u32, height: u32) -> Result<()
     Ok(())
 }
 
-/// Everything SAO needs that lives as long as the device: shader modules, bind-group
-/// layouts and pipelines of all the passes (two CSZ variants, one obscurance pipeline per
-/// falloff kernel, half resolution's half depth and upsample, temporal accumulation). Built
-/// once, shared by every [`SaoPass`] on the device through an `Arc`.
+/// Everything SAO needs that lives as long as the device: bind-group layouts (made in
+/// [`SaoPipelines::new`]) and the shader modules and pipelines of all the passes (two CSZ
+/// variants, one obscurance pipeline per falloff kernel, half resolution's half depth and
+/// upsample, temporal accumulation), each compiled the first time a setting needs it (or by
+/// [`SaoPipelines::prepare`], to move that cost to a loading screen). Shared by every
+/// [`SaoPass`] on the device through an `Arc`.
+///
+/// Nothing here waits on the device: a pipeline is compiled inside the `encode` that first
+/// needs it, and a compile error (which would be a bug in this crate's WGSL) reaches the
+/// device's error scopes or uncaptured-error handler, as any wgpu call would.
 #[derive(Debug)]
 pub struct SaoPipelines {
+    pub(crate) ctx: Ctx,
     pub(crate) csz: CszPass,
     pub(crate) minify: MinifyPass,
     pub(crate) obscurance: ObscurancePass,
@@ -116,21 +129,91 @@ pub struct SaoPipelines {
 }
 
 impl SaoPipelines {
-    /// Compiles every pipeline. Shader or validation errors come back as [`Error`]s.
+    /// Makes the bind-group layouts; pipelines come on first use. Checks the device's limits
+    /// first ([`check_device`] for a 1×1 frame); never waits on the device.
     pub fn new(device: &wgpu::Device) -> Result<Arc<SaoPipelines>> {
+        SaoPipelines::with_cache(device, None)
+    }
+
+    /// [`SaoPipelines::new`] with a `wgpu::PipelineCache` that every pipeline is compiled
+    /// through (`Features::PIPELINE_CACHE`; the caller loads and saves its data).
+    pub fn with_cache(
+        device: &wgpu::Device,
+        cache: Option<wgpu::PipelineCache>,
+    ) -> Result<Arc<SaoPipelines>> {
         check_device(device, 1, 1)?;
-        let scopes = ErrorScopes::push(device);
-        let pipelines = SaoPipelines {
+        Ok(Arc::new(SaoPipelines {
+            ctx: Ctx {
+                device: device.clone(),
+                cache,
+            },
             csz: CszPass::new(device),
             minify: MinifyPass::new(device),
             obscurance: ObscurancePass::new(device),
             blur: BlurPass::new(device),
             upsample: UpsamplePass::new(device),
             temporal: TemporalPass::new(device),
-        };
-        scopes.pop()?;
-        Ok(Arc::new(pipelines))
+        }))
     }
+
+    /// The pipeline cache the pipelines are compiled through, if any.
+    pub fn cache(&self) -> Option<&wgpu::PipelineCache> {
+        self.ctx.cache.as_ref()
+    }
+
+    /// Compiles now the pipelines that `settings` with a depth texture of `depth_format`
+    /// need (those already compiled are kept), so that the first `encode` does not. An
+    /// unreadable `depth_format` is [`Error::DepthTexture`].
+    pub fn prepare(&self, settings: &Settings, depth_format: wgpu::TextureFormat) -> Result<()> {
+        let binding = depth_binding_for(depth_format).ok_or_else(|| unreadable_format(depth_format))?;
+        let ctx = &self.ctx;
+        self.csz.pipeline(ctx, binding);
+        self.minify.prepare(ctx, settings.half_resolution);
+        self.obscurance
+            .pipeline(ctx, settings.estimator, settings.falloff);
+        self.blur.prepare(ctx);
+        if settings.half_resolution {
+            self.upsample.prepare(ctx);
+        }
+        if settings.temporal {
+            self.temporal.prepare(ctx);
+        }
+        Ok(())
+    }
+
+    /// Labels (`sao.<pass>[.<variant>]`) of the pipelines compiled so far, in pass order.
+    pub fn compiled(&self) -> Vec<&'static str> {
+        let mut out = Vec::new();
+        self.csz.compiled(&mut out);
+        self.minify.compiled(&mut out);
+        self.obscurance.compiled(&mut out);
+        self.blur.compiled(&mut out);
+        self.upsample.compiled(&mut out);
+        self.temporal.compiled(&mut out);
+        out
+    }
+}
+
+/// How a depth texture of `format` is bound, or `None` when SAO cannot read it: every depth
+/// format's depth aspect loads as `texture_depth_2d`, and `R32Float` as `texture_2d<f32>`.
+pub(crate) fn depth_binding_for(format: wgpu::TextureFormat) -> Option<DepthBinding> {
+    use wgpu::TextureFormat as F;
+    match format {
+        F::Depth32Float
+        | F::Depth24Plus
+        | F::Depth24PlusStencil8
+        | F::Depth32FloatStencil8
+        | F::Depth16Unorm => Some(DepthBinding::Depth),
+        F::R32Float => Some(DepthBinding::Float),
+        _ => None,
+    }
+}
+
+fn unreadable_format(format: wgpu::TextureFormat) -> Error {
+    Error::DepthTexture(format!(
+        "format {format:?} is not supported (use Depth32Float, Depth24Plus, Depth24PlusStencil8, \
+         Depth32FloatStencil8, Depth16Unorm or R32Float)"
+    ))
 }
 
 /// A texture and its default view.
@@ -140,20 +223,44 @@ struct Image {
     view: wgpu::TextureView,
 }
 
-/// The uniform buffers of a [`SaoPass`], which every [`SaoTargets`] it builds binds.
+/// The uniform buffers of a [`SaoPass`], which every [`SaoTargets`] it builds binds. The
+/// per-encode uniforms hold one slot per view, `*_stride` bytes apart (the device's
+/// `min_uniform_buffer_offset_alignment`), bound with dynamic offsets.
 #[derive(Debug)]
 struct Buffers {
-    /// The full-size [`SaoUniforms`].
+    /// The full-size [`SaoUniforms`], one slot per view.
     uniforms: wgpu::Buffer,
     /// Half resolution's [`half_uniforms`] (written only with half resolution).
     half_uniforms: wgpu::Buffer,
     taps: wgpu::Buffer,
     /// Temporal accumulation's [`TemporalUniforms`] (written only with it).
     temporal: wgpu::Buffer,
+    uniform_stride: u64,
+    temporal_stride: u64,
+}
+
+/// `size` rounded up to a multiple of `align`.
+fn aligned(size: u64, align: u64) -> u64 {
+    size.div_ceil(align) * align
 }
 
 impl Buffers {
-    fn new(device: &wgpu::Device) -> Buffers {
+    /// Slot strides and buffer sizes for `views` views: (uniform stride, temporal stride,
+    /// uniform bytes, temporal bytes).
+    fn sizes(device: &wgpu::Device, views: u32) -> (u64, u64, u64, u64) {
+        let align = device.limits().min_uniform_buffer_offset_alignment.max(1) as u64;
+        let uniform_stride = aligned(size_of::<SaoUniforms>() as u64, align);
+        let temporal_stride = aligned(size_of::<TemporalUniforms>() as u64, align);
+        let views = views as u64;
+        (
+            uniform_stride,
+            temporal_stride,
+            uniform_stride * views,
+            temporal_stride * views,
+        )
+    }
+
+    fn new(device: &wgpu::Device, views: u32) -> Buffers {
         let buffer = |label, size| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -162,13 +269,24 @@ impl Buffers {
                 mapped_at_creation: false,
             })
         };
-        let uniforms = size_of::<SaoUniforms>() as u64;
+        let (uniform_stride, temporal_stride, uniforms, temporal) = Buffers::sizes(device, views);
         Buffers {
             uniforms: buffer("sao.uniforms", uniforms),
             half_uniforms: buffer("sao.uniforms.half", uniforms),
             taps: buffer("sao.spiral_taps", TAPS_BYTES),
-            temporal: buffer("sao.uniforms.temporal", size_of::<TemporalUniforms>() as u64),
+            temporal: buffer("sao.uniforms.temporal", temporal),
+            uniform_stride,
+            temporal_stride,
         }
+    }
+
+    /// Dynamic offsets of `view`'s slots: (uniforms, temporal).
+    fn offsets(&self, view: u32) -> (u32, u32) {
+        let view = view as u64;
+        (
+            (view * self.uniform_stride) as u32,
+            (view * self.temporal_stride) as u32,
+        )
     }
 }
 
@@ -200,13 +318,25 @@ impl Layout {
     }
 }
 
+/// What [`SaoTargets`] holds for each view of a pass: the R8Unorm output and, with temporal
+/// accumulation, the view's two history textures and the bind groups that read them.
+#[derive(Debug)]
+struct ViewTargets {
+    visibility: Image,
+    history: Option<[Image; 2]>,
+    /// Group i reads history i (and the pass writes history 1 − i).
+    temporal_groups: Option<[wgpu::BindGroup; 2]>,
+}
+
 /// The size-dependent resources of a [`SaoPass`]: the z pyramid (one R32Float texture, the
-/// levels as mips), the two RGBA8 AO + key intermediates, the R8Unorm visibility and the
-/// bind groups that tie them together; with half resolution also the full-size z and the
-/// half-size blurred visibility (the pyramid and the AO + key intermediates are then half
-/// size), and with temporal accumulation the frame's R8Unorm visibility and the two rg32uint
-/// history textures that alternate as read and written. Rebuilt only when the size changes,
-/// or when new settings switch half resolution or temporal accumulation.
+/// levels as mips), the two RGBA8 AO + key intermediates, per view the R8Unorm visibility,
+/// and the bind groups that tie them together; with half resolution also the full-size z and
+/// the half-size blurred visibility (the pyramid and the AO + key intermediates are then half
+/// size), and with temporal accumulation the frame's R8Unorm visibility and per view the two
+/// rg32uint history textures that alternate as read and written. The intermediates are shared
+/// by the views: the encodes of one submit run in order, each reading what it wrote. Rebuilt
+/// only when the size changes, or when new settings switch half resolution or temporal
+/// accumulation.
 #[derive(Debug)]
 pub struct SaoTargets {
     layout: Layout,
@@ -218,20 +348,16 @@ pub struct SaoTargets {
     raw_view: wgpu::TextureView,
     blurred: wgpu::Texture,
     blurred_view: wgpu::TextureView,
-    visibility: wgpu::Texture,
-    visibility_view: wgpu::TextureView,
     full_z: Option<Image>,
     half_visibility: Option<Image>,
     frame_visibility: Option<Image>,
-    history: Option<[Image; 2]>,
+    views: Vec<ViewTargets>,
     minify_groups: Vec<wgpu::BindGroup>,
     obscurance_group: wgpu::BindGroup,
     blur_h_group: wgpu::BindGroup,
     blur_v_group: wgpu::BindGroup,
     half_depth_group: Option<wgpu::BindGroup>,
     upsample_group: Option<wgpu::BindGroup>,
-    /// Group i reads history i (and the pass writes history 1 − i).
-    temporal_groups: Option<[wgpu::BindGroup; 2]>,
 }
 
 /// Mip levels of the pyramid texture: all of 0..=MAX_MIP_LEVEL that the size allows. A
@@ -242,7 +368,13 @@ fn pyramid_mips(width: u32, height: u32) -> u32 {
 }
 
 impl SaoTargets {
-    fn new(device: &wgpu::Device, pipelines: &SaoPipelines, buffers: &Buffers, layout: Layout) -> SaoTargets {
+    fn new(
+        device: &wgpu::Device,
+        pipelines: &SaoPipelines,
+        buffers: &Buffers,
+        layout: Layout,
+        views: u32,
+    ) -> SaoTargets {
         let texture = |label, (width, height): (u32, u32), format, mips, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -273,7 +405,6 @@ impl SaoTargets {
         let pyramid = texture("sao.z_pyramid", working, Z_FORMAT, mips, intermediate);
         let raw = texture("sao.ao_key.raw", working, AO_KEY_FORMAT, 1, intermediate);
         let blurred = texture("sao.ao_key.blurred_h", working, AO_KEY_FORMAT, 1, intermediate);
-        let visibility = texture("sao.visibility", size, VISIBILITY_FORMAT, 1, rendered);
         let half = layout.half_resolution;
         let full_z = half.then(|| image("sao.z_full", size, Z_FORMAT, intermediate));
         let half_visibility =
@@ -281,9 +412,6 @@ impl SaoTargets {
         let frame_visibility = layout
             .temporal
             .then(|| image("sao.visibility.frame", size, VISIBILITY_FORMAT, rendered));
-        let history = layout.temporal.then(|| {
-            ["sao.history.0", "sao.history.1"].map(|label| image(label, size, HISTORY_FORMAT, rendered))
-        });
         let pyramid_view = pyramid.create_view(&Default::default());
         let level_views: Vec<_> = (0..mips)
             .map(|level| {
@@ -297,7 +425,6 @@ impl SaoTargets {
             .collect();
         let raw_view = raw.create_view(&Default::default());
         let blurred_view = blurred.create_view(&Default::default());
-        let visibility_view = visibility.create_view(&Default::default());
         // The passes at the working size read its uniforms.
         let working_uniforms = if half {
             &buffers.half_uniforms
@@ -335,19 +462,33 @@ impl SaoTargets {
             _ => None,
         };
         let z_view = full_z.as_ref().map_or(&level_views[0], |z| &z.view);
-        let temporal_groups = match (&frame_visibility, &history) {
-            (Some(current), Some(history)) => Some([0, 1].map(|i| {
-                pipelines.temporal.bind_group(
-                    device,
-                    &buffers.uniforms,
-                    &buffers.temporal,
-                    z_view,
-                    &current.view,
-                    &history[i].view,
-                )
-            })),
-            _ => None,
-        };
+        let views = (0..views)
+            .map(|_| {
+                let visibility = image("sao.visibility", size, VISIBILITY_FORMAT, rendered);
+                let history = layout.temporal.then(|| {
+                    ["sao.history.0", "sao.history.1"]
+                        .map(|label| image(label, size, HISTORY_FORMAT, rendered))
+                });
+                let temporal_groups = match (&frame_visibility, &history) {
+                    (Some(current), Some(history)) => Some([0, 1].map(|i| {
+                        pipelines.temporal.bind_group(
+                            device,
+                            &buffers.uniforms,
+                            &buffers.temporal,
+                            z_view,
+                            &current.view,
+                            &history[i].view,
+                        )
+                    })),
+                    _ => None,
+                };
+                ViewTargets {
+                    visibility,
+                    history,
+                    temporal_groups,
+                }
+            })
+            .collect();
         SaoTargets {
             layout,
             working_size: working,
@@ -358,19 +499,16 @@ impl SaoTargets {
             raw_view,
             blurred,
             blurred_view,
-            visibility,
-            visibility_view,
             full_z,
             half_visibility,
             frame_visibility,
-            history,
+            views,
             minify_groups,
             obscurance_group,
             blur_h_group,
             blur_v_group,
             half_depth_group,
             upsample_group,
-            temporal_groups,
         }
     }
 
@@ -436,18 +574,28 @@ impl SaoTargets {
         &self.blurred
     }
 
-    /// The final R8Unorm visibility.
+    /// The final R8Unorm visibility of view 0.
     pub fn visibility(&self) -> &wgpu::Texture {
-        &self.visibility
+        &self.views[0].visibility.texture
     }
 
-    /// View of the final visibility.
+    /// View of the final visibility of view 0.
     pub fn visibility_view(&self) -> &wgpu::TextureView {
-        &self.visibility_view
+        &self.views[0].visibility.view
     }
 
-    /// Bytes of GPU memory the targets occupy: about 13.3 per pixel at full resolution, about
-    /// 8.3 with half resolution; temporal accumulation adds 17.
+    /// The final R8Unorm visibility of `view` (`None` past [`SaoPassDescriptor::views`]).
+    pub fn view_visibility(&self, view: u32) -> Option<&wgpu::Texture> {
+        Some(&self.views.get(view as usize)?.visibility.texture)
+    }
+
+    /// Bytes of GPU memory the targets occupy. At full resolution with one view: the
+    /// pyramid (4 B at level 0, 4/3 of that over all levels, ≈ 5.3), the two RGBA8
+    /// intermediates (8) and the output (1), about 14.3 per pixel; with half resolution a
+    /// quarter of the pyramid and intermediates (3.3), the half-size visibility (0.25), the
+    /// full-size z and the output (5), about 8.6; temporal
+    /// accumulation adds 17 (the frame's visibility and two 8-byte histories), and each
+    /// further view 1 (17 more with temporal accumulation).
     pub fn bytes(&self) -> u64 {
         let (w, h) = (self.layout.size.0 as u64, self.layout.size.1 as u64);
         let (ww, wh) = (self.working_size.0 as u64, self.working_size.1 as u64);
@@ -455,12 +603,13 @@ impl SaoTargets {
         for level in 0..self.level_views.len() as u32 {
             pyramid += 4 * (ww >> level).max(1) * (wh >> level).max(1);
         }
-        let mut bytes = pyramid + ww * wh * (4 + 4) + w * h;
+        let views = self.views.len() as u64;
+        let mut bytes = pyramid + ww * wh * (4 + 4) + w * h * views;
         if self.layout.half_resolution {
             bytes += w * h * 4 + ww * wh;
         }
         if self.layout.temporal {
-            bytes += w * h * (1 + 2 * 8);
+            bytes += w * h * (1 + 2 * 8 * views);
         }
         bytes
     }
@@ -481,26 +630,26 @@ impl SaoTargets {
     }
 
     /// Where the vertical blur writes: the half-size visibility (half resolution), the
-    /// frame's visibility (temporal accumulation), or the output.
-    fn blur_v_target(&self) -> &wgpu::TextureView {
+    /// frame's visibility (temporal accumulation), or `view`'s output.
+    fn blur_v_target(&self, view: usize) -> &wgpu::TextureView {
         match (&self.half_visibility, &self.frame_visibility) {
             (Some(half), _) => &half.view,
             (None, Some(frame)) => &frame.view,
-            (None, None) => &self.visibility_view,
+            (None, None) => &self.views[view].visibility.view,
         }
     }
 
-    /// Where the upsample writes: the frame's visibility (temporal accumulation) or the
+    /// Where the upsample writes: the frame's visibility (temporal accumulation) or `view`'s
     /// output.
-    fn upsample_target(&self) -> &wgpu::TextureView {
+    fn upsample_target(&self, view: usize) -> &wgpu::TextureView {
         self.frame_visibility
             .as_ref()
-            .map_or(&self.visibility_view, |frame| &frame.view)
+            .map_or(&self.views[view].visibility.view, |frame| &frame.view)
     }
 }
 
 /// What a [`SaoPass`] is created for.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SaoPassDescriptor {
     /// Frame width in pixels.
     pub width: u32,
@@ -508,21 +657,93 @@ pub struct SaoPassDescriptor {
     pub height: u32,
     /// SAO settings (validated by [`SaoPass::new`]).
     pub settings: Settings,
-    /// What the depth texture's values mean: window depth (the default; `Depth32Float` or
+    /// What the depth texture's values mean: window depth (the default; any depth format or
     /// `R32Float`), linear depth or ray distance in metres (`R32Float`).
     pub depth_format: DepthFormat,
+    /// How many views one submit may hold (split screen, VR eyes, probes): each view has its
+    /// own uniforms slot (bound with dynamic offsets), output texture and temporal history,
+    /// and [`SaoPass::encode_view`] picks one. At least 1; default 1. Each further view costs
+    /// one byte per pixel (17 more with temporal accumulation) and 512 bytes of uniforms.
+    pub views: u32,
+    /// Record GPU timestamps for each pass ([`SaoPass::read_timings`]): a resolve and a copy
+    /// per timed encode. Needs `Features::TIMESTAMP_QUERY`. Default off.
+    pub timestamps: bool,
+    /// The pipeline cache [`SaoPass::new`] compiles its pipelines through
+    /// ([`SaoPipelines::with_cache`]); [`SaoPass::with_pipelines`] uses the pipelines' own.
+    pub pipeline_cache: Option<wgpu::PipelineCache>,
 }
 
 impl SaoPassDescriptor {
-    /// A `width`×`height` pass with `settings`, reading window depth.
+    /// A `width`×`height` pass with `settings`, reading window depth, one view, no
+    /// timestamps and no pipeline cache.
     pub fn new(width: u32, height: u32, settings: Settings) -> SaoPassDescriptor {
         SaoPassDescriptor {
             width,
             height,
             settings,
             depth_format: DepthFormat::Window,
+            views: 1,
+            timestamps: false,
+            pipeline_cache: None,
         }
     }
+}
+
+/// The depth a [`SaoPass`] reads: one mip level of one array layer of a 2D texture. The pass
+/// makes its own single-layer, single-mip view of it (the depth aspect for depth-stencil
+/// formats), so it can check format, aspect and size itself; wgpu's `TextureView` does not
+/// say which subresource it shows.
+///
+/// Readable formats: `Depth32Float`, `Depth24Plus`, `Depth24PlusStencil8`,
+/// `Depth32FloatStencil8` and `Depth16Unorm` (window depth, their depth aspect as
+/// `texture_depth_2d`), and `R32Float` (any [`DepthFormat`]). The texture must be
+/// single-sampled with `TEXTURE_BINDING` usage, and the chosen mip level must have the pass's
+/// size. `From<&Texture>` takes mip 0 of layer 0.
+#[derive(Debug, Clone, Copy)]
+pub struct SaoDepth<'a> {
+    /// The texture (2D, possibly an array, possibly larger than the frame at mip 0).
+    pub texture: &'a wgpu::Texture,
+    /// The mip level holding the frame's depth.
+    pub mip_level: u32,
+    /// The array layer holding it.
+    pub array_layer: u32,
+}
+
+impl<'a> SaoDepth<'a> {
+    /// Mip 0 of layer 0 of `texture`.
+    pub fn new(texture: &'a wgpu::Texture) -> SaoDepth<'a> {
+        SaoDepth {
+            texture,
+            mip_level: 0,
+            array_layer: 0,
+        }
+    }
+
+    /// Mip 0 of layer `array_layer` (a texture array: one eye, one cascade, one probe face).
+    pub fn layer(texture: &'a wgpu::Texture, array_layer: u32) -> SaoDepth<'a> {
+        SaoDepth {
+            array_layer,
+            ..SaoDepth::new(texture)
+        }
+    }
+}
+
+impl<'a> From<&'a wgpu::Texture> for SaoDepth<'a> {
+    fn from(texture: &'a wgpu::Texture) -> SaoDepth<'a> {
+        SaoDepth::new(texture)
+    }
+}
+
+/// The CSZ bind group for the last depth a view read, with the view the pass made of it.
+#[derive(Debug)]
+struct DepthCache {
+    texture: wgpu::Texture,
+    mip_level: u32,
+    array_layer: u32,
+    binding: DepthBinding,
+    /// Kept alive with the bind group that binds it.
+    _view: wgpu::TextureView,
+    group: wgpu::BindGroup,
 }
 
 /// One frame of a sequence for temporal accumulation ([`SaoPass::encode_frame`]): the GPU
@@ -561,35 +782,53 @@ struct History {
     /// The view and projection of the frame in the latest history texture; `None` before the
     /// first frame and after a reset.
     previous: Option<(DMat4, Projection)>,
-    /// Temporal frames this pass has recorded: the still camera's frame number.
+    /// Temporal frames this view has recorded: the still camera's frame number.
     frames: u32,
     /// Which of the two history textures the last frame wrote (the next one reads it).
     latest: usize,
 }
 
+/// What a [`SaoPass`] keeps per view between encodes.
+#[derive(Debug, Default)]
+struct ViewState {
+    depth: Option<DepthCache>,
+    motion_group: Option<(wgpu::TextureView, wgpu::BindGroup)>,
+    /// What the view's uniform slots hold (uploads are skipped when nothing changed).
+    last_uniforms: Option<SaoUniforms>,
+    last_half_uniforms: Option<SaoUniforms>,
+    last_temporal: Option<TemporalUniforms>,
+    history: History,
+}
+
 /// The SAO pass for one device, frame size and settings.
 ///
-/// Pipelines are made once ([`SaoPipelines`]), the size-dependent [`SaoTargets`] only in
-/// [`SaoPass::new`], on a real [`SaoPass::resize`] and when [`SaoPass::set_settings`] switches
-/// half resolution or temporal accumulation; [`SaoPass::encode`] allocates nothing (the CSZ
-/// and motion bind groups are cached for the last views seen).
+/// Pipelines are shared ([`SaoPipelines`]) and compiled on first use; the size-dependent
+/// [`SaoTargets`] are made in [`SaoPass::new`], on a real [`SaoPass::resize`] and when
+/// [`SaoPass::set_settings`] switches half resolution or temporal accumulation;
+/// [`SaoPass::encode`] allocates nothing once a depth texture has been seen (the CSZ and
+/// motion bind groups are cached per view for the last textures seen). Nothing waits on the
+/// device: `new`, `resize` and `set_settings` check first what wgpu would reject (sizes
+/// against the device's limits, the descriptor, the settings) and return it as an [`Error`].
 ///
-/// With [`Settings::half_resolution`] the obscurance and blurs run at `⌈w/2⌉ × ⌈h/2⌉` on a
-/// point-subsampled z and a depth-aware upsample writes the output; with
-/// [`Settings::temporal`] each frame is blended into a reprojected history
-/// ([`SaoPass::encode_frame`] for a moving camera; [`SaoPass::encode`] is a still one), as
-/// `sao::Sao` does. The history is dropped by a resize, new settings and
-/// [`SaoPass::reset_history`].
+/// Each encode writes its own uniforms slot, so several views ([`SaoPassDescriptor::views`],
+/// [`SaoPass::encode_view`]) can be recorded into one submit; the intermediates are shared
+/// and reused in recording order. With [`Settings::half_resolution`] the obscurance and
+/// blurs run at `⌈w/2⌉ × ⌈h/2⌉` on a point-subsampled z and a depth-aware upsample writes the
+/// output; with [`Settings::temporal`] each frame is blended into the view's reprojected
+/// history ([`SaoPass::encode_frame`] for a moving camera; [`SaoPass::encode`] is a still
+/// one), as `sao::Sao` does. The history is dropped by a resize, new settings and
+/// [`SaoPass::reset_history`]. The viewer (`sao-view`, `Viewer::render`) is the worked
+/// example of a frame loop with resizes.
 ///
 /// ```no_run
-/// # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::TextureView,
+/// # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::Texture,
 /// #          projection: &sao::Projection) -> sao_wgpu::Result<()> {
 /// use sao_wgpu::{SaoPass, SaoPassDescriptor};
 /// // Once, for the device and the swap-chain size:
 /// let mut sao = SaoPass::new(device, queue, SaoPassDescriptor::new(1920, 1080, sao::Settings::pc()))?;
 /// // Every frame, after the depth pre-pass:
 /// let mut encoder = device.create_command_encoder(&Default::default());
-/// let visibility = sao.encode(&mut encoder, depth, projection)?.clone(); // R8Unorm
+/// let visibility = sao.encode(&mut encoder, depth, projection)?; // R8Unorm, yours to keep
 /// // ... bind `visibility` in the lighting pass and multiply ambient light by it ...
 /// queue.submit([encoder.finish()]);
 /// # Ok(()) }
@@ -603,18 +842,21 @@ pub struct SaoPass {
     depth_format: DepthFormat,
     buffers: Buffers,
     targets: SaoTargets,
-    csz_group: Option<(wgpu::TextureView, DepthBinding, wgpu::BindGroup)>,
-    motion_group: Option<(wgpu::TextureView, wgpu::BindGroup)>,
+    views: Vec<ViewState>,
     timestamps: Option<Timestamps>,
-    last_uniforms: Option<SaoUniforms>,
-    last_half_uniforms: Option<SaoUniforms>,
-    last_temporal: Option<TemporalUniforms>,
-    history: History,
 }
 
-/// The guard band must leave an interior, at full size and (with half resolution, where it
-/// is ⌈g/2⌉) at half size: the CPU reference's check and error.
-fn check_guard_band(settings: &Settings, width: u32, height: u32) -> Result<()> {
+/// The frame must not be empty, and the guard band must leave an interior, at full size and
+/// (with half resolution, where it is ⌈g/2⌉) at half size: the CPU reference's checks and
+/// errors.
+fn check_size(settings: &Settings, width: u32, height: u32) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(sao::DepthError::ZeroSize {
+            width: width as usize,
+            height: height as usize,
+        }
+        .into());
+    }
     let g = settings.guard_band as u64;
     let (w, h) = (width as u64, height as u64);
     let (hw, hh, hg) = if settings.half_resolution {
@@ -634,14 +876,21 @@ fn check_guard_band(settings: &Settings, width: u32, height: u32) -> Result<()> 
 }
 
 impl SaoPass {
-    /// Builds the pipelines and the targets for `desc`. `queue` uploads the per-frame
-    /// [`SaoUniforms`] and the spiral taps (`Queue::write_buffer`, applied at the next submit).
+    /// Makes the pipelines ([`SaoPipelines::with_cache`] with the descriptor's cache) and
+    /// the targets for `desc`. `queue` uploads the per-encode [`SaoUniforms`] and the spiral
+    /// taps (`Queue::write_buffer`). Never waits on the device; see [`SaoPass::with_pipelines`]
+    /// for what is checked.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, desc: SaoPassDescriptor) -> Result<SaoPass> {
-        let pipelines = SaoPipelines::new(device)?;
+        let pipelines = SaoPipelines::with_cache(device, desc.pipeline_cache.clone())?;
         SaoPass::with_pipelines(device, queue, pipelines, desc)
     }
 
-    /// Like [`SaoPass::new`], sharing pipelines built before on the same device.
+    /// Like [`SaoPass::new`], sharing pipelines made before on the same device. Checked
+    /// first, so that wgpu itself rejects nothing: the settings ([`sao::SettingsError`]), a
+    /// zero size or a guard band without an interior ([`sao::DepthError`]), the device's
+    /// limits for the size ([`check_device`]), `views` ≥ 1 and the uniform buffers within
+    /// `max_buffer_size`, and `TIMESTAMP_QUERY` when timestamps are asked for
+    /// ([`Error::Unsupported`]); a bad descriptor field is [`Error::Descriptor`].
     pub fn with_pipelines(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -649,21 +898,42 @@ impl SaoPass {
         desc: SaoPassDescriptor,
     ) -> Result<SaoPass> {
         desc.settings.validate()?;
-        if desc.width == 0 || desc.height == 0 {
-            return Err(sao::DepthError::ZeroSize {
-                width: desc.width as usize,
-                height: desc.height as usize,
-            }
-            .into());
-        }
-        check_guard_band(&desc.settings, desc.width, desc.height)?;
+        check_size(&desc.settings, desc.width, desc.height)?;
         check_device(device, desc.width, desc.height)?;
-        let scopes = ErrorScopes::push(device);
-        let buffers = Buffers::new(device);
+        if desc.views == 0 {
+            return Err(Error::Descriptor {
+                field: "views",
+                message: "must be >= 1, got 0".into(),
+            });
+        }
+        let (_, _, uniform_bytes, temporal_bytes) = Buffers::sizes(device, desc.views);
+        let max_buffer = device.limits().max_buffer_size;
+        if uniform_bytes.max(temporal_bytes) > max_buffer {
+            return Err(Error::Unsupported {
+                limit: "max_buffer_size",
+                required: format!(
+                    ">= {} (uniforms for {} views)",
+                    uniform_bytes.max(temporal_bytes),
+                    desc.views
+                ),
+                available: max_buffer.to_string(),
+            });
+        }
+        let timestamps = if desc.timestamps {
+            if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+                return Err(Error::Unsupported {
+                    limit: "Features::TIMESTAMP_QUERY",
+                    required: "enabled (SaoPassDescriptor::timestamps)".into(),
+                    available: "not enabled on this device".into(),
+                });
+            }
+            Some(Timestamps::new(device))
+        } else {
+            None
+        };
+        let buffers = Buffers::new(device, desc.views);
         let layout = Layout::new((desc.width, desc.height), &desc.settings);
-        let targets = SaoTargets::new(device, &pipelines, &buffers, layout);
-        let timestamps = Timestamps::new(device);
-        scopes.pop()?;
+        let targets = SaoTargets::new(device, &pipelines, &buffers, layout, desc.views);
         let pass = SaoPass {
             device: device.clone(),
             queue: queue.clone(),
@@ -672,13 +942,8 @@ impl SaoPass {
             depth_format: desc.depth_format,
             buffers,
             targets,
-            csz_group: None,
-            motion_group: None,
+            views: (0..desc.views).map(|_| ViewState::default()).collect(),
             timestamps,
-            last_uniforms: None,
-            last_half_uniforms: None,
-            last_temporal: None,
-            history: History::default(),
         };
         pass.write_taps();
         Ok(pass)
@@ -702,21 +967,22 @@ impl SaoPass {
     }
 
     /// Replaces the settings: validated first (on error nothing changes). No pipeline is
-    /// rebuilt; new spiral taps are uploaded when the sample count or turns change, and the
-    /// targets are rebuilt when half resolution or temporal accumulation is switched. Settings
-    /// that differ from the current ones drop the history (as `sao::Sao::set_settings`).
+    /// rebuilt (one the new settings need is compiled at the next encode); new spiral taps
+    /// are uploaded when the sample count or turns change, and the targets are rebuilt when
+    /// half resolution or temporal accumulation is switched. Settings that differ from the
+    /// current ones drop every view's history (as `sao::Sao::set_settings`).
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
         settings.validate()?;
         let size = self.targets.size();
-        check_guard_band(&settings, size.0, size.1)?;
+        check_size(&settings, size.0, size.1)?;
         let layout = Layout::new(size, &settings);
         if layout != self.targets.layout {
-            self.rebuild_targets(layout)?;
+            self.rebuild_targets(layout);
         }
         let taps_changed = settings.samples != self.settings.samples
             || settings.effective_spiral_turns() != self.settings.effective_spiral_turns();
         if settings != self.settings {
-            self.history.previous = None;
+            self.reset_history();
         }
         self.settings = settings;
         if taps_changed {
@@ -740,34 +1006,39 @@ impl SaoPass {
         self.targets.size()
     }
 
-    /// Rebuilds the targets for a new frame size and drops the history; does nothing if the
-    /// size is unchanged. The old targets are dropped (wgpu frees them once no submitted work
-    /// uses them).
+    /// How many views the pass holds ([`SaoPassDescriptor::views`]).
+    pub fn views(&self) -> u32 {
+        self.views.len() as u32
+    }
+
+    /// Rebuilds the targets for a new frame size and drops every view's history; does
+    /// nothing if the size is unchanged. Checks the size first (zero, guard band, the
+    /// device's `max_texture_dimension_2d`) and never waits on the device. The old targets
+    /// are dropped (wgpu frees them once no submitted work uses them), so views returned by
+    /// earlier encodes keep the last image written into them.
     pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
         if (width, height) == self.targets.size() {
             return Ok(());
         }
-        if width == 0 || height == 0 {
-            return Err(sao::DepthError::ZeroSize {
-                width: width as usize,
-                height: height as usize,
-            }
-            .into());
-        }
-        check_guard_band(&self.settings, width, height)?;
+        check_size(&self.settings, width, height)?;
         check_device(&self.device, width, height)?;
-        self.rebuild_targets(Layout::new((width, height), &self.settings))
+        self.rebuild_targets(Layout::new((width, height), &self.settings));
+        Ok(())
     }
 
-    fn rebuild_targets(&mut self, layout: Layout) -> Result<()> {
-        let scopes = ErrorScopes::push(&self.device);
-        let targets = SaoTargets::new(&self.device, &self.pipelines, &self.buffers, layout);
-        scopes.pop()?;
-        self.targets = targets;
-        self.csz_group = None;
-        self.history.previous = None;
-        self.history.latest = 0;
-        Ok(())
+    fn rebuild_targets(&mut self, layout: Layout) {
+        self.targets = SaoTargets::new(
+            &self.device,
+            &self.pipelines,
+            &self.buffers,
+            layout,
+            self.views.len() as u32,
+        );
+        for view in &mut self.views {
+            view.depth = None;
+            view.history.previous = None;
+            view.history.latest = 0;
+        }
     }
 
     /// The size-dependent textures (for reading intermediates back).
@@ -775,69 +1046,90 @@ impl SaoPass {
         &self.targets
     }
 
-    /// The R8Unorm visibility that [`SaoPass::encode`] writes.
+    /// The R8Unorm visibility that [`SaoPass::encode`] (view 0) writes.
     pub fn visibility_view(&self) -> &wgpu::TextureView {
-        &self.targets.visibility_view
+        self.targets.visibility_view()
     }
 
-    /// Temporal accumulation's history after the last recorded frame: an
+    /// Temporal accumulation's history of view 0 after the last recorded frame: an
     /// [`HISTORY_TEXEL_FORMAT`] texture of the frame's size, one [`sao::HistoryTexel`] per
     /// texel (`None` without temporal accumulation). Its contents mean nothing before the
     /// first frame or after a reset until a frame is recorded.
     pub fn history(&self) -> Option<&wgpu::Texture> {
-        let history = self.targets.history.as_ref()?;
-        Some(&history[self.history.latest].texture)
+        let history = self.targets.views[0].history.as_ref()?;
+        Some(&history[self.views[0].history.latest].texture)
     }
 
-    /// True when the next frame blends into a history (temporal accumulation is on and no
-    /// resize, settings change or reset has dropped it since the last frame).
+    /// True when view 0's next frame blends into a history (temporal accumulation is on and
+    /// no resize, settings change or reset has dropped it since the last frame).
     pub fn has_history(&self) -> bool {
-        self.settings.temporal && self.history.previous.is_some()
+        self.settings.temporal && self.views[0].history.previous.is_some()
     }
 
-    /// Drops temporal accumulation's history: the next frame starts afresh (a camera cut).
+    /// Drops temporal accumulation's history of every view: the next frames start afresh (a
+    /// camera cut).
     pub fn reset_history(&mut self) {
-        self.history.previous = None;
+        for view in &mut self.views {
+            view.history.previous = None;
+        }
     }
 
-    /// True when each pass records GPU timestamps (the device has `TIMESTAMP_QUERY`).
+    /// True when each encode records GPU timestamps ([`SaoPassDescriptor::timestamps`]).
     pub fn has_timestamps(&self) -> bool {
         self.timestamps.is_some()
     }
 
-    /// The full-size uniforms the last [`SaoPass::encode`] uploaded.
+    /// The full-size uniforms the last encode of view 0 uploaded.
     pub fn last_uniforms(&self) -> Option<&SaoUniforms> {
-        self.last_uniforms.as_ref()
+        self.views[0].last_uniforms.as_ref()
     }
 
-    /// The temporal uniforms the last temporal frame uploaded.
+    /// The temporal uniforms the last temporal frame of view 0 uploaded.
     pub fn last_temporal_uniforms(&self) -> Option<&TemporalUniforms> {
-        self.last_temporal.as_ref()
+        self.views[0].last_temporal.as_ref()
     }
 
-    fn depth_binding(&self, depth: &wgpu::TextureView) -> Result<DepthBinding> {
-        let texture = depth.texture();
-        let binding = match texture.format() {
-            wgpu::TextureFormat::Depth32Float => DepthBinding::Depth,
-            wgpu::TextureFormat::R32Float => DepthBinding::Float,
-            other => {
-                return Err(Error::DepthTexture(format!(
-                    "format {other:?} is not supported (use Depth32Float or R32Float)"
-                )))
-            }
-        };
+    /// Checks `depth` (format, subresource, size, usage, samples; see [`SaoDepth`]) and
+    /// returns how it is bound and the D2 view of its one subresource to bind.
+    fn depth_binding(&self, depth: &SaoDepth<'_>) -> Result<DepthBinding> {
+        let texture = depth.texture;
+        let format = texture.format();
+        let binding = depth_binding_for(format).ok_or_else(|| unreadable_format(format))?;
         if binding == DepthBinding::Depth && self.depth_format != DepthFormat::Window {
             return Err(Error::DepthTexture(format!(
-                "a Depth32Float texture holds window depth, but the pass expects {} depth",
+                "a {format:?} texture holds window depth, but the pass expects {} depth",
                 self.depth_format.name()
             )));
         }
-        let (w, h) = self.targets.size();
-        if (texture.width(), texture.height()) != (w, h) {
+        if texture.dimension() != wgpu::TextureDimension::D2 {
             return Err(Error::DepthTexture(format!(
-                "size {}x{} differs from the pass's {w}x{h} (call resize first)",
-                texture.width(),
-                texture.height()
+                "dimension is {:?} (use a 2D texture or 2D array)",
+                texture.dimension()
+            )));
+        }
+        if depth.mip_level >= texture.mip_level_count() {
+            return Err(Error::DepthTexture(format!(
+                "mip level {} does not exist (the texture has {})",
+                depth.mip_level,
+                texture.mip_level_count()
+            )));
+        }
+        if depth.array_layer >= texture.depth_or_array_layers() {
+            return Err(Error::DepthTexture(format!(
+                "array layer {} does not exist (the texture has {})",
+                depth.array_layer,
+                texture.depth_or_array_layers()
+            )));
+        }
+        let size = (
+            (texture.width() >> depth.mip_level).max(1),
+            (texture.height() >> depth.mip_level).max(1),
+        );
+        let (w, h) = self.targets.size();
+        if size != (w, h) {
+            return Err(Error::DepthTexture(format!(
+                "size {}x{} (mip {}) differs from the pass's {w}x{h} (call resize first)",
+                size.0, size.1, depth.mip_level
             )));
         }
         if !texture.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
@@ -850,6 +1142,51 @@ impl SaoPass {
             )));
         }
         Ok(binding)
+    }
+
+    /// The CSZ bind group of `view` for `depth`, made (with its view of the texture) when the
+    /// view last read another texture or subresource.
+    fn depth_group(&mut self, view: usize, depth: &SaoDepth<'_>, binding: DepthBinding) -> &wgpu::BindGroup {
+        let state = &mut self.views[view];
+        let cached = state.depth.as_ref().is_some_and(|c| {
+            &c.texture == depth.texture
+                && c.mip_level == depth.mip_level
+                && c.array_layer == depth.array_layer
+                && c.binding == binding
+        });
+        if !cached {
+            // Depth-stencil formats bind their depth aspect alone.
+            let aspect = match binding {
+                DepthBinding::Depth => wgpu::TextureAspect::DepthOnly,
+                DepthBinding::Float => wgpu::TextureAspect::All,
+            };
+            let texture_view = depth.texture.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("sao.depth"),
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                aspect,
+                base_mip_level: depth.mip_level,
+                mip_level_count: Some(1),
+                base_array_layer: depth.array_layer,
+                array_layer_count: Some(1),
+                ..Default::default()
+            });
+            let group = self.pipelines.csz.bind_group(
+                &self.device,
+                binding,
+                &self.buffers.uniforms,
+                self.targets.csz_target(),
+                &texture_view,
+            );
+            state.depth = Some(DepthCache {
+                texture: depth.texture.clone(),
+                mip_level: depth.mip_level,
+                array_layer: depth.array_layer,
+                binding,
+                _view: texture_view,
+                group,
+            });
+        }
+        &state.depth.as_ref().expect("set above").group
     }
 
     fn check_motion(&self, motion: &wgpu::TextureView) -> Result<()> {
@@ -883,25 +1220,29 @@ impl SaoPass {
         Ok(())
     }
 
-    /// Records CSZ → pyramid (levels 1..=5) → raw obscurance → blur H → blur V into
-    /// `encoder`, inside `push_debug_group("sao")` with `sao.<pass>` labels, and returns the
-    /// R8Unorm visibility (1 = unoccluded) that the recorded work writes. Half resolution
-    /// adds `sao.half_depth` before the pyramid and `sao.upsample` after blur V, temporal
-    /// accumulation `sao.temporal` last; with it, each call is one more frame of a still
-    /// camera ([`SaoPass::encode_frame`] for a moving one).
+    /// Records CSZ → pyramid (levels 1..=5) → raw obscurance → blur H → blur V for view 0
+    /// into `encoder`, inside `push_debug_group("sao")` with `sao.<pass>` labels, and returns
+    /// the R8Unorm visibility (1 = unoccluded) that the recorded work writes: a view the
+    /// caller may keep (wgpu views are reference counted); the next encode of view 0, or a
+    /// resize, writes it again or replaces it. Half resolution adds `sao.half_depth` before
+    /// the pyramid and `sao.upsample` after blur V, temporal accumulation `sao.temporal`
+    /// last; with it, each call is one more frame of a still camera
+    /// ([`SaoPass::encode_frame`] for a moving one).
     ///
-    /// `depth` must be a single-sampled `Depth32Float` or `R32Float` view of the pass's size
-    /// with `TEXTURE_BINDING` usage. The [`SaoUniforms`] for `projection` are uploaded with
-    /// `Queue::write_buffer`, which takes effect at the next submit: record one SAO frame per
-    /// submission. Depth values the CPU reference rejects (window depth outside [0, 1],
-    /// negative or infinite linear depth) are treated as background.
-    pub fn encode(
+    /// `depth` is a texture (mip 0 of layer 0) or a [`SaoDepth`]: see there for what it
+    /// accepts. The [`SaoUniforms`] for `projection` go to view 0's slot with
+    /// `Queue::write_buffer`, which takes effect at the next submit: encode each view at most
+    /// once per submit ([`SaoPass::encode_view`] for several views). Depth values the CPU
+    /// reference rejects (window depth outside [0, 1], NaN, negative or infinite linear depth)
+    /// are background here: an engine's depth buffer is not validated pixel by pixel
+    /// (`sao::csz` states the policy).
+    pub fn encode<'a>(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
-        depth: &wgpu::TextureView,
+        depth: impl Into<SaoDepth<'a>>,
         projection: &Projection,
-    ) -> Result<&wgpu::TextureView> {
-        self.record(encoder, depth, projection, None)
+    ) -> Result<wgpu::TextureView> {
+        self.record(0, encoder, &depth.into(), projection, None)
     }
 
     /// [`SaoPass::encode`] for one frame of a sequence: with [`Settings::temporal`], the
@@ -910,23 +1251,46 @@ impl SaoPass {
     /// [`SaoFrame::reset`] drops the history first, as `sao::Sao::compute_frame`. Without
     /// temporal accumulation the frame is not used. A non-finite or singular view matrix is
     /// the CPU's [`sao::FrameError`]; an unusable motion texture [`Error::MotionTexture`].
-    pub fn encode_frame(
+    pub fn encode_frame<'a>(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
-        depth: &wgpu::TextureView,
+        depth: impl Into<SaoDepth<'a>>,
         projection: &Projection,
         frame: &SaoFrame<'_>,
-    ) -> Result<&wgpu::TextureView> {
-        self.record(encoder, depth, projection, Some(frame))
+    ) -> Result<wgpu::TextureView> {
+        self.record(0, encoder, &depth.into(), projection, Some(frame))
+    }
+
+    /// [`SaoPass::encode`] or [`SaoPass::encode_frame`] (with `frame`) for view `view` of
+    /// [`SaoPassDescriptor::views`]: its own uniforms slot, output and history, so the views
+    /// of one submit do not overwrite each other. A view past the descriptor's count is
+    /// [`Error::View`].
+    pub fn encode_view<'a>(
+        &mut self,
+        view: u32,
+        encoder: &mut wgpu::CommandEncoder,
+        depth: impl Into<SaoDepth<'a>>,
+        projection: &Projection,
+        frame: Option<&SaoFrame<'_>>,
+    ) -> Result<wgpu::TextureView> {
+        if view >= self.views() {
+            return Err(Error::View {
+                view,
+                views: self.views(),
+            });
+        }
+        self.record(view, encoder, &depth.into(), projection, frame)
     }
 
     fn record(
         &mut self,
+        view_index: u32,
         encoder: &mut wgpu::CommandEncoder,
-        depth: &wgpu::TextureView,
+        depth: &SaoDepth<'_>,
         projection: &Projection,
         frame: Option<&SaoFrame<'_>>,
-    ) -> Result<&wgpu::TextureView> {
+    ) -> Result<wgpu::TextureView> {
+        let vi = view_index as usize;
         let binding = self.depth_binding(depth)?;
         let (w, h) = self.targets.size();
         let (half, temporal) = (self.settings.half_resolution, self.settings.temporal);
@@ -943,39 +1307,47 @@ impl SaoPass {
                 self.check_motion(m)?;
             }
         }
+        let (u_offset, t_offset) = self.buffers.offsets(view_index);
         let mut uniforms = SaoUniforms::new(&self.settings, projection, w, h, self.depth_format);
+        let state = &mut self.views[vi];
         // Temporal accumulation: this frame's view and number (a still camera without a frame).
         let view = if temporal {
             if frame.is_some_and(|f| f.reset) {
-                self.history.previous = None;
+                state.history.previous = None;
             }
-            let previous = self.history.previous.map(|(v, _)| v);
+            let previous = state.history.previous.map(|(v, _)| v);
             // The CPU's rule for the view and the turn (its motion vectors do not enter it).
             let cpu = frame.map(|f| sao::Frame {
                 reset: f.reset,
                 ..sao::Frame::new(f.view, f.index)
             });
-            let (view, turns) = frame_view(cpu.as_ref(), previous, self.history.frames);
+            let (view, turns) = frame_view(cpu.as_ref(), previous, state.history.frames);
             uniforms.frame_turns = turns;
             Some(view)
         } else {
             None
         };
-        if self.last_uniforms != Some(uniforms) {
-            self.queue
-                .write_buffer(&self.buffers.uniforms, 0, bytemuck::bytes_of(&uniforms));
-            self.last_uniforms = Some(uniforms);
+        if state.last_uniforms != Some(uniforms) {
+            self.queue.write_buffer(
+                &self.buffers.uniforms,
+                u_offset as u64,
+                bytemuck::bytes_of(&uniforms),
+            );
+            state.last_uniforms = Some(uniforms);
         }
         if half {
             let half_u = half_uniforms(&uniforms);
-            if self.last_half_uniforms != Some(half_u) {
-                self.queue
-                    .write_buffer(&self.buffers.half_uniforms, 0, bytemuck::bytes_of(&half_u));
-                self.last_half_uniforms = Some(half_u);
+            if state.last_half_uniforms != Some(half_u) {
+                self.queue.write_buffer(
+                    &self.buffers.half_uniforms,
+                    u_offset as u64,
+                    bytemuck::bytes_of(&half_u),
+                );
+                state.last_half_uniforms = Some(half_u);
             }
         }
         if let Some(view) = view {
-            let (previous_view, previous_projection) = self.history.previous.unwrap_or((view, *projection));
+            let (previous_view, previous_projection) = state.history.previous.unwrap_or((view, *projection));
             let t = TemporalUniforms::new(
                 &self.settings,
                 view,
@@ -983,32 +1355,22 @@ impl SaoPass {
                 &previous_projection,
                 w,
                 h,
-                self.history.previous.is_some(),
+                state.history.previous.is_some(),
                 motion.is_some(),
             );
-            if self.last_temporal != Some(t) {
+            if state.last_temporal != Some(t) {
                 self.queue
-                    .write_buffer(&self.buffers.temporal, 0, bytemuck::bytes_of(&t));
-                self.last_temporal = Some(t);
+                    .write_buffer(&self.buffers.temporal, t_offset as u64, bytemuck::bytes_of(&t));
+                state.last_temporal = Some(t);
             }
-        }
-        let cached = matches!(&self.csz_group, Some((view, b, _)) if view == depth && *b == binding);
-        if !cached {
-            let group = self.pipelines.csz.bind_group(
-                &self.device,
-                binding,
-                &self.buffers.uniforms,
-                self.targets.csz_target(),
-                depth,
-            );
-            self.csz_group = Some((depth.clone(), binding, group));
         }
         if let Some(m) = motion {
-            if !matches!(&self.motion_group, Some((view, _)) if view == m) {
+            if !matches!(&state.motion_group, Some((view, _)) if view == m) {
                 let group = self.pipelines.temporal.motion_bind_group(&self.device, m);
-                self.motion_group = Some((m.clone(), group));
+                state.motion_group = Some((m.clone(), group));
             }
         }
+        self.depth_group(vi, depth, binding);
         if let Some(ts) = self.timestamps.as_mut() {
             let mut passes = vec![TimedPass::Csz];
             if half {
@@ -1028,8 +1390,10 @@ impl SaoPass {
             }
             ts.begin(&passes);
         }
-        let csz_group = &self.csz_group.as_ref().expect("set above").2;
+        let state = &self.views[vi];
+        let csz_group = &state.depth.as_ref().expect("set above").group;
         let p = &*self.pipelines;
+        let ctx = &p.ctx;
         let t = &self.targets;
         let ts = self.timestamps.as_ref();
         let working = t.working_size;
@@ -1037,7 +1401,7 @@ impl SaoPass {
             encoder
                 .begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some(label),
-                    timestamp_writes: ts.map(|ts| ts.compute(pass)),
+                    timestamp_writes: ts.and_then(|ts| ts.compute(pass)),
                 })
                 .forget_lifetime()
         };
@@ -1045,32 +1409,35 @@ impl SaoPass {
         encoder.push_debug_group("sao");
         {
             let mut pass = compute(encoder, "sao.csz", TimedPass::Csz);
-            p.csz.record(&mut pass, binding, csz_group, (w, h));
+            p.csz
+                .record(ctx, &mut pass, binding, (csz_group, u_offset), (w, h));
         }
         if let Some(group) = &t.half_depth_group {
             let mut pass = compute(encoder, "sao.half_depth", TimedPass::HalfDepth);
-            p.minify.record_half_depth(&mut pass, group, working);
+            p.minify.record_half_depth(ctx, &mut pass, group, working);
         }
         {
             let mut pass = compute(encoder, "sao.pyramid", TimedPass::Pyramid);
             for (i, group) in t.minify_groups.iter().enumerate() {
                 let level = i as u32 + 1;
                 let size = ((working.0 >> level).max(1), (working.1 >> level).max(1));
-                p.minify.record(&mut pass, group, size);
+                p.minify.record(ctx, &mut pass, group, size);
             }
         }
         {
             let mut pass = compute(encoder, "sao.obscurance", TimedPass::Obscurance);
             p.obscurance.record(
+                ctx,
                 &mut pass,
                 (self.settings.estimator, self.settings.falloff),
-                &t.obscurance_group,
+                (&t.obscurance_group, u_offset),
                 working,
             );
         }
         {
             let mut pass = compute(encoder, "sao.blur_h", TimedPass::BlurH);
-            p.blur.record_h(&mut pass, &t.blur_h_group, working);
+            p.blur
+                .record_h(ctx, &mut pass, (&t.blur_h_group, u_offset), working);
         }
         let render = |encoder: &'_ mut wgpu::CommandEncoder,
                       label,
@@ -1081,7 +1448,7 @@ impl SaoPass {
                     label: Some(label),
                     color_attachments: targets,
                     depth_stencil_attachment: None,
-                    timestamp_writes: ts.map(|ts| ts.render(pass)),
+                    timestamp_writes: ts.and_then(|ts| ts.render(pass)),
                     occlusion_query_set: None,
                     multiview_mask: None,
                 })
@@ -1092,23 +1459,26 @@ impl SaoPass {
                 encoder,
                 "sao.blur_v",
                 TimedPass::BlurV,
-                &[attachment(t.blur_v_target(), wgpu::Color::WHITE)],
+                &[attachment(t.blur_v_target(vi), wgpu::Color::WHITE)],
             );
-            p.blur.record_v(&mut pass, &t.blur_v_group);
+            p.blur.record_v(ctx, &mut pass, (&t.blur_v_group, u_offset));
         }
         if let Some(group) = &t.upsample_group {
             let mut pass = render(
                 encoder,
                 "sao.upsample",
                 TimedPass::Upsample,
-                &[attachment(t.upsample_target(), wgpu::Color::WHITE)],
+                &[attachment(t.upsample_target(vi), wgpu::Color::WHITE)],
             );
-            p.upsample.record(&mut pass, group);
+            p.upsample.record(ctx, &mut pass, (group, u_offset));
         }
-        if let (Some(view), Some(groups), Some(history)) = (view, &t.temporal_groups, &t.history) {
-            let read = self.history.latest;
+        let targets = &t.views[vi];
+        let mut recorded = None;
+        if let (Some(view), Some(groups), Some(history)) = (view, &targets.temporal_groups, &targets.history)
+        {
+            let read = state.history.latest;
             let write = 1 - read;
-            let motion_group = match (motion, &self.motion_group) {
+            let motion_group = match (motion, &state.motion_group) {
                 (Some(_), Some((_, group))) => group,
                 _ => p.temporal.no_motion(),
             };
@@ -1118,26 +1488,39 @@ impl SaoPass {
                     "sao.temporal",
                     TimedPass::Temporal,
                     &[
-                        attachment(&t.visibility_view, wgpu::Color::WHITE),
+                        attachment(&targets.visibility.view, wgpu::Color::WHITE),
                         attachment(&history[write].view, wgpu::Color::TRANSPARENT),
                     ],
                 );
-                p.temporal.record(&mut pass, &groups[read], motion_group);
+                p.temporal.record(
+                    ctx,
+                    &mut pass,
+                    (&groups[read], [u_offset, t_offset]),
+                    motion_group,
+                );
             }
-            self.history.latest = write;
-            self.history.previous = Some((view, *projection));
-            self.history.frames = self.history.frames.wrapping_add(1);
+            recorded = Some((view, write));
         }
+        let output = targets.visibility.view.clone();
         if let Some(ts) = self.timestamps.as_mut() {
             ts.resolve(encoder);
         }
         encoder.pop_debug_group();
-        Ok(&self.targets.visibility_view)
+        if let Some((view, write)) = recorded {
+            let history = &mut self.views[vi].history;
+            history.latest = write;
+            history.previous = Some((view, *projection));
+            history.frames = history.frames.wrapping_add(1);
+        }
+        Ok(output)
     }
 
-    /// Waits for the last submitted frame and returns its GPU time per pass; `None` without
-    /// `TIMESTAMP_QUERY` or before the first frame. Call it after `Queue::submit` and before
-    /// recording the next frame (it maps a buffer that the next frame writes).
+    /// The GPU time per pass of the last timed encode ([`SaoPassDescriptor::timestamps`]), once
+    /// its submission has finished: `None` without timestamps, before any timed encode, and
+    /// while the GPU has not finished it (or it is not submitted yet). Never blocks: it polls
+    /// the device once (`PollType::Poll`) and returns. The timings wait until read; while
+    /// they do, later encodes are not timed, so read them each frame (after `Queue::submit`)
+    /// to time every frame.
     pub fn read_timings(&mut self) -> Result<Option<sao::PassTimings>> {
         match self.timestamps.as_mut() {
             Some(ts) => ts.read(&self.device, &self.queue),

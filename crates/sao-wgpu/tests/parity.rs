@@ -1122,7 +1122,6 @@ fn sao_pass_encode_frame_checks_and_resets() {
     .unwrap();
     let p = standard(w as usize, h as usize);
     let depth = depth_texture(&g, w, h, wgpu::TextureFormat::R32Float, U::TEXTURE_BINDING);
-    let depth = depth.create_view(&Default::default());
     let mut encoder = device.create_command_encoder(&Default::default());
     let singular = SaoFrame::new(Mat4::ZERO, 0);
     let e = pass
@@ -1178,6 +1177,12 @@ fn depth_texture(
 /// Copies an R32Float texture into a Depth32Float one by drawing a full-screen triangle
 /// that writes `frag_depth` (buffer-to-depth copies are not allowed in WebGPU).
 fn copy_to_depth32(g: &GpuSao, src: &wgpu::TextureView, dst: &wgpu::TextureView) {
+    copy_to_depth(g, src, dst, wgpu::TextureFormat::Depth32Float);
+}
+
+/// [`copy_to_depth32`] into `dst`, a view of any depth `format` (the stencil, if any, is left
+/// alone).
+fn copy_to_depth(g: &GpuSao, src: &wgpu::TextureView, dst: &wgpu::TextureView, format: wgpu::TextureFormat) {
     let device = g.device();
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("to depth"),
@@ -1204,7 +1209,7 @@ fn copy_to_depth32(g: &GpuSao, src: &wgpu::TextureView, dst: &wgpu::TextureView)
         },
         primitive: Default::default(),
         depth_stencil: Some(wgpu::DepthStencilState {
-            format: wgpu::TextureFormat::Depth32Float,
+            format,
             depth_write_enabled: Some(true),
             depth_compare: Some(wgpu::CompareFunction::Always),
             stencil: Default::default(),
@@ -1298,14 +1303,14 @@ fn sao_pass_reads_depth32float_like_r32float() {
         SaoPassDescriptor::new(w, h, Settings::pc()),
     )
     .unwrap();
-    let mut run = |view: &wgpu::TextureView| {
+    let mut run = |texture: &wgpu::Texture| {
         let mut encoder = device.create_command_encoder(&Default::default());
-        pass.encode(&mut encoder, view, &p).unwrap();
+        let output = pass.encode(&mut encoder, texture, &p).unwrap();
         queue.submit([encoder.finish()]);
-        sao_wgpu::read_texture(device, queue, pass.targets().visibility(), 0).unwrap()
+        sao_wgpu::read_texture(device, queue, output.texture(), 0).unwrap()
     };
-    let from_float = run(&float_view);
-    let from_d32 = run(&d32_view);
+    let from_float = run(&float);
+    let from_d32 = run(&d32);
     assert_eq!(from_float, from_d32);
     // The intermediates of the last run (Depth32Float input), from the pass's own targets.
     let rgba = |t: &wgpu::Texture| sao_wgpu::read_texture(device, queue, t, 0).unwrap();
@@ -1358,26 +1363,18 @@ fn sao_pass_rejects_unusable_depth_textures_and_resizes() {
     let p = standard(32, 16);
     let mut encoder = device.create_command_encoder(&Default::default());
     let r8 = depth_texture(&g, 32, 16, wgpu::TextureFormat::R8Unorm, U::TEXTURE_BINDING);
-    let e = pass
-        .encode(&mut encoder, &r8.create_view(&Default::default()), &p)
-        .unwrap_err();
+    let e = pass.encode(&mut encoder, &r8, &p).unwrap_err();
     assert!(e.to_string().contains("R8Unorm"), "{e}");
     let small = depth_texture(&g, 16, 16, wgpu::TextureFormat::R32Float, U::TEXTURE_BINDING);
-    let e = pass
-        .encode(&mut encoder, &small.create_view(&Default::default()), &p)
-        .unwrap_err();
+    let e = pass.encode(&mut encoder, &small, &p).unwrap_err();
     assert!(e.to_string().contains("16x16"), "{e}");
     let no_binding = depth_texture(&g, 32, 16, wgpu::TextureFormat::R32Float, U::COPY_DST);
-    let e = pass
-        .encode(&mut encoder, &no_binding.create_view(&Default::default()), &p)
-        .unwrap_err();
+    let e = pass.encode(&mut encoder, &no_binding, &p).unwrap_err();
     assert!(matches!(e, Error::DepthTexture(_)), "{e}");
     // Depth32Float holds window depth only.
     pass.set_depth_format(DepthFormat::Linear);
     let d32 = depth_texture(&g, 32, 16, wgpu::TextureFormat::Depth32Float, U::TEXTURE_BINDING);
-    let e = pass
-        .encode(&mut encoder, &d32.create_view(&Default::default()), &p)
-        .unwrap_err();
+    let e = pass.encode(&mut encoder, &d32, &p).unwrap_err();
     assert!(e.to_string().contains("linear"), "{e}");
     pass.set_depth_format(DepthFormat::Window);
     // Resizing rebuilds the targets; the same size is a no-op; invalid settings change nothing.
@@ -1401,4 +1398,366 @@ fn sao_pass_rejects_unusable_depth_textures_and_resizes() {
         .is_err());
     assert_eq!(pass.settings(), &Settings::pc());
     drop(encoder);
+}
+
+// ---------------------------------------------------------------------------------------
+// SaoPass in an engine: several views per submit, every readable depth format and
+// subresource, timestamps that never block, pipelines compiled on first use.
+
+/// An R32Float texture holding `depth` (window depth), `w`×`h`.
+fn r32_texture(g: &GpuSao, depth: &[f32], w: u32, h: u32) -> wgpu::Texture {
+    use wgpu::TextureUsages as U;
+    let t = depth_texture(
+        g,
+        w,
+        h,
+        wgpu::TextureFormat::R32Float,
+        U::TEXTURE_BINDING | U::COPY_DST,
+    );
+    g.queue().write_texture(
+        t.as_image_copy(),
+        bytemuck::cast_slice(depth),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * w),
+            rows_per_image: None,
+        },
+        t.size(),
+    );
+    t
+}
+
+/// Asserts `gpu` is within the parity tolerance of `want` (DESIGN §5).
+fn assert_close(name: &str, gpu: &[u8], want: &[u8]) {
+    let (max, mean, _) = byte_diff(gpu, want);
+    eprintln!("{name}: max |Δ| {max}/255, mean {mean:.4}/255");
+    assert!(
+        max <= MAX_DIFF && mean <= MEAN_DIFF,
+        "{name}: max |Δ| {max}/255, mean {mean:.4}/255; tolerance max {MAX_DIFF}, mean {MEAN_DIFF}"
+    );
+}
+
+/// Two views recorded into one encoder and one submit, with different depth and different
+/// projections: each view's output equals the CPU's for its own inputs. Before per-view
+/// uniforms, both encodes read the second one's uniforms.
+#[test]
+fn sao_pass_two_views_in_one_submit() {
+    let Some(g) = gpu() else { return };
+    let (device, queue) = (g.device(), g.queue());
+    let (w, h) = (64u32, 40u32);
+    let (wu, hu) = (w as usize, h as usize);
+    let near = standard(wu, hu);
+    let wide = Projection::perspective(80f64.to_radians(), w as f64 / h as f64, 0.05, 300.0).unwrap();
+    let depth_a = scene_image(&boxes(), &near, wu, hu, DepthFormat::Window);
+    let depth_b = scene_image(&crease(), &wide, wu, hu, DepthFormat::Window);
+    let (tex_a, tex_b) = (r32_texture(&g, &depth_a, w, h), r32_texture(&g, &depth_b, w, h));
+    let mut desc = SaoPassDescriptor::new(w, h, Settings::pc());
+    desc.views = 2;
+    let mut pass = SaoPass::with_pipelines(device, queue, g.pipelines().clone(), desc).unwrap();
+    assert_eq!(pass.views(), 2);
+    // Two encoders in one submit: Mesa 22.3's lavapipe crashes in
+    // vkCmdBeginDebugUtilsLabelEXT on a second debug group in one command buffer (the same
+    // test with one encoder passes under WGPU_DEBUG=0). The uniforms problem is the same:
+    // every write_buffer of a submit lands before any of its command buffers runs.
+    let mut encoder = device.create_command_encoder(&Default::default());
+    let a = pass.encode_view(0, &mut encoder, &tex_a, &near, None).unwrap();
+    let mut encoder2 = device.create_command_encoder(&Default::default());
+    let b = pass.encode_view(1, &mut encoder2, &tex_b, &wide, None).unwrap();
+    let e = pass
+        .encode_view(2, &mut encoder, &tex_b, &wide, None)
+        .unwrap_err();
+    assert!(matches!(e, Error::View { view: 2, views: 2 }), "{e}");
+    queue.submit([encoder.finish(), encoder2.finish()]);
+    assert_ne!(a, b, "the two views share an output");
+    assert_eq!(Some(a.texture()), pass.targets().view_visibility(0));
+    let gpu_a = sao_wgpu::read_texture(device, queue, a.texture(), 0).unwrap();
+    let gpu_b = sao_wgpu::read_texture(device, queue, b.texture(), 0).unwrap();
+    let cpu = |depth: &[f32], p: &Projection| {
+        let image = DepthImage::new(depth, wu, hu, DepthFormat::Window).unwrap();
+        let mut sao = Sao::new(Settings::pc()).unwrap();
+        sao.compute(&image, p).unwrap();
+        sao.visibility_u8().to_vec()
+    };
+    let (cpu_a, cpu_b) = (cpu(&depth_a, &near), cpu(&depth_b, &wide));
+    assert_ne!(
+        cpu_a, cpu_b,
+        "the two views must differ for the test to mean anything"
+    );
+    assert_close("view 0 (boxes, 60°)", &gpu_a, &cpu_a);
+    assert_close("view 1 (crease, 80°)", &gpu_b, &cpu_b);
+    // The kept view outlives the next encode of the other view.
+    let mut encoder = device.create_command_encoder(&Default::default());
+    pass.encode_view(1, &mut encoder, &tex_a, &near, None).unwrap();
+    queue.submit([encoder.finish()]);
+    assert_eq!(
+        sao_wgpu::read_texture(device, queue, a.texture(), 0).unwrap(),
+        gpu_a
+    );
+
+    let mut desc = SaoPassDescriptor::new(w, h, Settings::pc());
+    desc.views = 0;
+    let e = SaoPass::with_pipelines(device, queue, g.pipelines().clone(), desc).unwrap_err();
+    assert!(e.to_string().contains("views must be >= 1"), "{e}");
+}
+
+/// Every depth input SAO can read gives the Depth32Float image: Depth24Plus,
+/// Depth24PlusStencil8, Depth32FloatStencil8 (where the device has it), a layer of a
+/// Depth32Float array and mip 1 of a larger R32Float texture.
+#[test]
+fn sao_pass_reads_every_depth_format_and_subresource() {
+    let Some(g) = gpu() else { return };
+    let (device, queue) = (g.device(), g.queue());
+    use wgpu::TextureFormat as F;
+    use wgpu::TextureUsages as U;
+    let (w, h) = (72u32, 40u32);
+    let p = standard(w as usize, h as usize);
+    let depth = scene_image(&boxes(), &p, w as usize, h as usize, DepthFormat::Window);
+    let float = r32_texture(&g, &depth, w, h);
+    let float_view = float.create_view(&Default::default());
+    let mut pass = SaoPass::with_pipelines(
+        device,
+        queue,
+        g.pipelines().clone(),
+        SaoPassDescriptor::new(w, h, Settings::pc()),
+    )
+    .unwrap();
+    let mut run = |depth: sao_wgpu::SaoDepth<'_>| {
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let output = pass.encode(&mut encoder, depth, &p).unwrap();
+        queue.submit([encoder.finish()]);
+        sao_wgpu::read_texture(device, queue, output.texture(), 0).unwrap()
+    };
+    let d32 = depth_texture(
+        &g,
+        w,
+        h,
+        F::Depth32Float,
+        U::TEXTURE_BINDING | U::RENDER_ATTACHMENT,
+    );
+    copy_to_depth32(&g, &float_view, &d32.create_view(&Default::default()));
+    let reference = run((&d32).into());
+    let mut formats = vec![F::Depth24Plus, F::Depth24PlusStencil8];
+    if device.features().contains(wgpu::Features::DEPTH32FLOAT_STENCIL8) {
+        formats.push(F::Depth32FloatStencil8);
+    } else {
+        eprintln!("Depth32FloatStencil8 skipped: the device lacks DEPTH32FLOAT_STENCIL8");
+    }
+    for format in formats {
+        let t = depth_texture(&g, w, h, format, U::TEXTURE_BINDING | U::RENDER_ATTACHMENT);
+        let attachment = t.create_view(&wgpu::TextureViewDescriptor {
+            aspect: wgpu::TextureAspect::All,
+            ..Default::default()
+        });
+        copy_to_depth(&g, &float_view, &attachment, format);
+        assert_close(&format!("{format:?}"), &run((&t).into()), &reference);
+    }
+    // Layer 1 of a three-layer Depth32Float array.
+    let array = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("test depth array"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 3,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: F::Depth32Float,
+        usage: U::TEXTURE_BINDING | U::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let layer = |i| {
+        array.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2),
+            base_array_layer: i,
+            array_layer_count: Some(1),
+            ..Default::default()
+        })
+    };
+    let flat = r32_texture(&g, &vec![0.25f32; (w * h) as usize], w, h);
+    copy_to_depth32(&g, &flat.create_view(&Default::default()), &layer(0));
+    copy_to_depth32(&g, &float_view, &layer(1));
+    assert_eq!(
+        run(sao_wgpu::SaoDepth::layer(&array, 1)),
+        reference,
+        "array layer 1"
+    );
+    assert_ne!(
+        run(sao_wgpu::SaoDepth::layer(&array, 0)),
+        reference,
+        "layer 0 is another image"
+    );
+    // Mip 1 of a 2w×2h R32Float texture.
+    let big = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("test depth mips"),
+        size: wgpu::Extent3d {
+            width: 2 * w,
+            height: 2 * h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 2,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: F::R32Float,
+        usage: U::TEXTURE_BINDING | U::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            mip_level: 1,
+            ..big.as_image_copy()
+        },
+        bytemuck::cast_slice(&depth),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * w),
+            rows_per_image: None,
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    let mip1 = sao_wgpu::SaoDepth {
+        mip_level: 1,
+        ..sao_wgpu::SaoDepth::new(&big)
+    };
+    assert_eq!(run(mip1), reference, "mip 1 of a larger texture");
+    // Mip 0 of it is the wrong size, and missing subresources are named.
+    let mut encoder = device.create_command_encoder(&Default::default());
+    let e = pass.encode(&mut encoder, &big, &p).unwrap_err();
+    assert!(e.to_string().contains("144x80 (mip 0)"), "{e}");
+    let e = pass
+        .encode(&mut encoder, sao_wgpu::SaoDepth::layer(&array, 3), &p)
+        .unwrap_err();
+    assert!(e.to_string().contains("array layer 3 does not exist"), "{e}");
+    let no_mip = sao_wgpu::SaoDepth {
+        mip_level: 2,
+        ..sao_wgpu::SaoDepth::new(&big)
+    };
+    let e = pass.encode(&mut encoder, no_mip, &p).unwrap_err();
+    assert!(e.to_string().contains("mip level 2 does not exist"), "{e}");
+}
+
+/// Timestamps are a descriptor option; `read_timings` returns `None` before the encode is
+/// submitted and done, and `Some` after, without ever blocking.
+#[test]
+fn sao_pass_timestamps_are_optional_and_never_block() {
+    let Some(g) = gpu() else { return };
+    let (device, queue) = (g.device(), g.queue());
+    let (w, h) = (48u32, 32u32);
+    let p = standard(w as usize, h as usize);
+    let depth = scene_image(&boxes(), &p, w as usize, h as usize, DepthFormat::Window);
+    let texture = r32_texture(&g, &depth, w, h);
+    let new_pass = |timestamps| {
+        let mut desc = SaoPassDescriptor::new(w, h, Settings::pc());
+        desc.timestamps = timestamps;
+        SaoPass::with_pipelines(device, queue, g.pipelines().clone(), desc)
+    };
+    let mut untimed = new_pass(false).unwrap();
+    assert!(!untimed.has_timestamps());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    untimed.encode(&mut encoder, &texture, &p).unwrap();
+    queue.submit([encoder.finish()]);
+    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    assert!(untimed.read_timings().unwrap().is_none());
+    if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+        let e = new_pass(true).unwrap_err();
+        assert!(e.to_string().contains("TIMESTAMP_QUERY"), "{e}");
+        eprintln!("timed half skipped: the device lacks TIMESTAMP_QUERY");
+        return;
+    }
+    let mut pass = new_pass(true).unwrap();
+    assert!(pass.has_timestamps());
+    assert!(pass.read_timings().unwrap().is_none(), "before any encode");
+    let mut encoder = device.create_command_encoder(&Default::default());
+    pass.encode(&mut encoder, &texture, &p).unwrap();
+    assert!(pass.read_timings().unwrap().is_none(), "recorded, not submitted");
+    queue.submit([encoder.finish()]);
+    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let t = pass.read_timings().unwrap().expect("submitted and done");
+    eprintln!("timings: {t:?}");
+    assert!(t.obscurance > std::time::Duration::ZERO, "{t:?}");
+    assert!(pass.read_timings().unwrap().is_none(), "read once");
+    // An encoder dropped unsubmitted does not stop later encodes from being timed.
+    let mut encoder = device.create_command_encoder(&Default::default());
+    pass.encode(&mut encoder, &texture, &p).unwrap();
+    drop(encoder);
+    let mut encoder = device.create_command_encoder(&Default::default());
+    pass.encode(&mut encoder, &texture, &p).unwrap();
+    queue.submit([encoder.finish()]);
+    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    assert!(
+        pass.read_timings().unwrap().is_some(),
+        "timed after a dropped encoder"
+    );
+}
+
+/// Pipelines are compiled on first use, only those the settings need; `prepare` compiles
+/// them ahead. Size checks come before any GPU work.
+#[test]
+fn sao_pipelines_are_compiled_on_first_use() {
+    let Some(g) = gpu() else { return };
+    let (device, queue) = (g.device(), g.queue());
+    let pipelines = sao_wgpu::SaoPipelines::new(device).unwrap();
+    assert!(pipelines.compiled().is_empty(), "{:?}", pipelines.compiled());
+    assert!(pipelines.cache().is_none());
+    let (w, h) = (32u32, 24u32);
+    let p = standard(w as usize, h as usize);
+    let depth = scene_image(&boxes(), &p, w as usize, h as usize, DepthFormat::Window);
+    let texture = r32_texture(&g, &depth, w, h);
+    let mut pass = SaoPass::with_pipelines(
+        device,
+        queue,
+        pipelines.clone(),
+        SaoPassDescriptor::new(w, h, Settings::pc()),
+    )
+    .unwrap();
+    assert!(pipelines.compiled().is_empty(), "a pass alone compiles nothing");
+    let mut encoder = device.create_command_encoder(&Default::default());
+    pass.encode(&mut encoder, &texture, &p).unwrap();
+    queue.submit([encoder.finish()]);
+    assert_eq!(
+        pipelines.compiled(),
+        [
+            "sao.csz.r32float",
+            "sao.minify",
+            "sao.obscurance.b",
+            "sao.blur_h",
+            "sao.blur_v"
+        ]
+    );
+    let more = Settings {
+        falloff: Falloff::C,
+        half_resolution: true,
+        ..temporal(Settings::pc())
+    };
+    pipelines
+        .prepare(&more, wgpu::TextureFormat::Depth24Plus)
+        .unwrap();
+    assert_eq!(
+        pipelines.compiled(),
+        [
+            "sao.csz.depth",
+            "sao.csz.r32float",
+            "sao.minify",
+            "sao.half_depth",
+            "sao.obscurance.b",
+            "sao.obscurance.c",
+            "sao.blur_h",
+            "sao.blur_v",
+            "sao.upsample",
+            "sao.temporal"
+        ]
+    );
+    let e = pipelines
+        .prepare(&more, wgpu::TextureFormat::Rgba8Unorm)
+        .unwrap_err();
+    assert!(e.to_string().contains("Rgba8Unorm"), "{e}");
+    // What wgpu would reject is an error before any GPU work.
+    let max = device.limits().max_texture_dimension_2d;
+    let e = pass.resize(max + 1, 8).unwrap_err();
+    assert!(e.to_string().contains("max_texture_dimension_2d"), "{e}");
+    assert_eq!(pass.size(), (w, h));
 }

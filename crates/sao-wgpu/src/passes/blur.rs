@@ -5,24 +5,26 @@
 //! visibility that temporal accumulation reads.
 
 use std::mem::size_of;
+use std::sync::OnceLock;
 
 use sao::SaoUniforms;
 
 use super::{
     bind_group, color_target, compute_pipeline, fullscreen_pipeline, fullscreen_shader, groups,
-    storage_entry, texture_entry, uniform_entry,
+    storage_entry, texture_entry, uniform_entry, uniform_slot, Ctx,
 };
 
 /// Format of the 8-bit visibility targets (the output and the R8Unorm intermediates).
 pub(crate) const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
-/// Layouts and pipelines of both blur passes.
+/// Layouts and pipelines of both blur passes (module and pipelines compiled on first use).
 #[derive(Debug)]
 pub(crate) struct BlurPass {
     h_layout: wgpu::BindGroupLayout,
-    h_pipeline: wgpu::ComputePipeline,
     v_layout: wgpu::BindGroupLayout,
-    v_pipeline: wgpu::RenderPipeline,
+    module: OnceLock<wgpu::ShaderModule>,
+    h_pipeline: OnceLock<wgpu::ComputePipeline>,
+    v_pipeline: OnceLock<wgpu::RenderPipeline>,
 }
 
 impl BlurPass {
@@ -32,7 +34,7 @@ impl BlurPass {
         let h_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sao.blur_h"),
             entries: &[
-                uniform_entry(0, wgpu::ShaderStages::COMPUTE, uniform_size),
+                uniform_entry(0, wgpu::ShaderStages::COMPUTE, uniform_size, true),
                 texture_entry(1, wgpu::ShaderStages::COMPUTE, unfilterable),
                 storage_entry(2, wgpu::TextureFormat::Rgba8Unorm),
             ],
@@ -40,25 +42,56 @@ impl BlurPass {
         let v_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sao.blur_v"),
             entries: &[
-                uniform_entry(0, wgpu::ShaderStages::FRAGMENT, uniform_size),
+                uniform_entry(0, wgpu::ShaderStages::FRAGMENT, uniform_size, true),
                 texture_entry(1, wgpu::ShaderStages::FRAGMENT, unfilterable),
             ],
         });
-        let module = fullscreen_shader(device, "sao.blur", include_str!("blur.wgsl"));
-        let h_pipeline = compute_pipeline(device, "sao.blur_h", &h_layout, &module, "blur_h", &[]);
-        let v_pipeline = fullscreen_pipeline(
-            device,
-            "sao.blur_v",
-            &[&v_layout],
-            &module,
-            "blur_v",
-            &[color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED)],
-        );
         BlurPass {
             h_layout,
-            h_pipeline,
             v_layout,
-            v_pipeline,
+            module: OnceLock::new(),
+            h_pipeline: OnceLock::new(),
+            v_pipeline: OnceLock::new(),
+        }
+    }
+
+    fn module(&self, ctx: &Ctx) -> &wgpu::ShaderModule {
+        self.module
+            .get_or_init(|| fullscreen_shader(&ctx.device, "sao.blur", include_str!("blur.wgsl")))
+    }
+
+    fn h(&self, ctx: &Ctx) -> &wgpu::ComputePipeline {
+        self.h_pipeline.get_or_init(|| {
+            compute_pipeline(ctx, "sao.blur_h", &self.h_layout, self.module(ctx), "blur_h", &[])
+        })
+    }
+
+    fn v(&self, ctx: &Ctx) -> &wgpu::RenderPipeline {
+        self.v_pipeline.get_or_init(|| {
+            fullscreen_pipeline(
+                ctx,
+                "sao.blur_v",
+                &[&self.v_layout],
+                self.module(ctx),
+                "blur_v",
+                &[color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED)],
+            )
+        })
+    }
+
+    /// Compiles both pipelines.
+    pub(crate) fn prepare(&self, ctx: &Ctx) {
+        self.h(ctx);
+        self.v(ctx);
+    }
+
+    /// Labels of the pipelines compiled so far.
+    pub(crate) fn compiled(&self, out: &mut Vec<&'static str>) {
+        if self.h_pipeline.get().is_some() {
+            out.push("sao.blur_h");
+        }
+        if self.v_pipeline.get().is_some() {
+            out.push("sao.blur_v");
         }
     }
 
@@ -74,7 +107,7 @@ impl BlurPass {
             "sao.blur_h",
             &self.h_layout,
             [
-                uniforms.as_entire_binding(),
+                uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
                 wgpu::BindingResource::TextureView(src),
                 wgpu::BindingResource::TextureView(dst),
             ],
@@ -92,26 +125,34 @@ impl BlurPass {
             "sao.blur_v",
             &self.v_layout,
             [
-                uniforms.as_entire_binding(),
+                uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
                 wgpu::BindingResource::TextureView(src),
             ],
         )
     }
 
+    /// Records the horizontal pass; `offset` picks the view's uniforms.
     pub(crate) fn record_h(
         &self,
+        ctx: &Ctx,
         pass: &mut wgpu::ComputePass<'_>,
-        bind_group: &wgpu::BindGroup,
+        (bind_group, offset): (&wgpu::BindGroup, u32),
         size: (u32, u32),
     ) {
-        pass.set_pipeline(&self.h_pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_pipeline(self.h(ctx));
+        pass.set_bind_group(0, bind_group, &[offset]);
         pass.dispatch_workgroups(groups(size.0), groups(size.1), 1);
     }
 
-    pub(crate) fn record_v(&self, pass: &mut wgpu::RenderPass<'_>, bind_group: &wgpu::BindGroup) {
-        pass.set_pipeline(&self.v_pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
+    /// Records the vertical pass; `offset` picks the view's uniforms.
+    pub(crate) fn record_v(
+        &self,
+        ctx: &Ctx,
+        pass: &mut wgpu::RenderPass<'_>,
+        (bind_group, offset): (&wgpu::BindGroup, u32),
+    ) {
+        pass.set_pipeline(self.v(ctx));
+        pass.set_bind_group(0, bind_group, &[offset]);
         pass.draw(0..3, 0..1);
     }
 }

@@ -1,18 +1,23 @@
 //! Pass 1, camera-space z (DESIGN.md §3.1), driving `csz.wgsl`: depth texture in, level 0 of
-//! the z pyramid out. Two pipelines, for `Depth32Float` (bound as `texture_depth_2d`) and
-//! `R32Float` (bound as `texture_2d<f32>`) inputs; which depth *meaning* (window, linear,
-//! distance) the values have is a uniform.
+//! the z pyramid out. Two pipelines, for depth formats (`Depth32Float`, `Depth24Plus`, the
+//! depth aspect of the stencil formats, `Depth16Unorm`: bound as `texture_depth_2d`) and
+//! `R32Float` (bound as `texture_2d<f32>`), each compiled on first use; which depth
+//! *meaning* (window, linear, distance) the values have is a uniform.
 
 use std::mem::size_of;
+use std::sync::OnceLock;
 
 use sao::SaoUniforms;
 
-use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
+use super::{
+    bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry, uniform_slot,
+    Ctx,
+};
 
 /// How the depth texture is bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) enum DepthBinding {
-    /// `Depth32Float`: `texture_depth_2d`.
+    /// A depth format's depth aspect: `texture_depth_2d`.
     Depth,
     /// `R32Float`: `texture_2d<f32>`, unfilterable.
     Float,
@@ -27,10 +32,22 @@ const FLOAT_DECL: &str = "
 fn load_depth(p: vec2<i32>) -> f32 { return textureLoad(depth_in, p, 0).x; }
 ";
 
+/// One way of binding the depth: its layout (made up front, it is cheap) and its pipeline
+/// (compiled on first use).
 #[derive(Debug)]
 struct Variant {
+    binding: DepthBinding,
     layout: wgpu::BindGroupLayout,
-    pipeline: wgpu::ComputePipeline,
+    pipeline: OnceLock<wgpu::ComputePipeline>,
+}
+
+impl Variant {
+    fn decl(&self) -> (&'static str, &'static str) {
+        match self.binding {
+            DepthBinding::Depth => (DEPTH_DECL, "sao.csz.depth"),
+            DepthBinding::Float => (FLOAT_DECL, "sao.csz.r32float"),
+        }
+    }
 }
 
 /// Layouts and pipelines of the CSZ pass.
@@ -43,10 +60,9 @@ pub(crate) struct CszPass {
 impl CszPass {
     pub(crate) fn new(device: &wgpu::Device) -> CszPass {
         let variant = |binding: DepthBinding| {
-            let (decl, sample_type, label) = match binding {
-                DepthBinding::Depth => (DEPTH_DECL, wgpu::TextureSampleType::Depth, "sao.csz.depth32float"),
+            let (sample_type, label) = match binding {
+                DepthBinding::Depth => (wgpu::TextureSampleType::Depth, "sao.csz.depth"),
                 DepthBinding::Float => (
-                    FLOAT_DECL,
                     wgpu::TextureSampleType::Float { filterable: false },
                     "sao.csz.r32float",
                 ),
@@ -54,15 +70,21 @@ impl CszPass {
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(label),
                 entries: &[
-                    uniform_entry(0, wgpu::ShaderStages::COMPUTE, size_of::<SaoUniforms>() as u64),
+                    uniform_entry(
+                        0,
+                        wgpu::ShaderStages::COMPUTE,
+                        size_of::<SaoUniforms>() as u64,
+                        true,
+                    ),
                     storage_entry(1, wgpu::TextureFormat::R32Float),
                     texture_entry(2, wgpu::ShaderStages::COMPUTE, sample_type),
                 ],
             });
-            let source = format!("{}{decl}", include_str!("csz.wgsl"));
-            let module = shader(device, label, &source);
-            let pipeline = compute_pipeline(device, label, &layout, &module, "csz", &[]);
-            Variant { layout, pipeline }
+            Variant {
+                binding,
+                layout,
+                pipeline: OnceLock::new(),
+            }
         };
         CszPass {
             depth: variant(DepthBinding::Depth),
@@ -74,6 +96,26 @@ impl CszPass {
         match binding {
             DepthBinding::Depth => &self.depth,
             DepthBinding::Float => &self.float,
+        }
+    }
+
+    /// The pipeline for `binding`, compiled on first use.
+    pub(crate) fn pipeline(&self, ctx: &Ctx, binding: DepthBinding) -> &wgpu::ComputePipeline {
+        let variant = self.variant(binding);
+        variant.pipeline.get_or_init(|| {
+            let (decl, label) = variant.decl();
+            let source = format!("{}{decl}", include_str!("csz.wgsl"));
+            let module = shader(&ctx.device, label, &source);
+            compute_pipeline(ctx, label, &variant.layout, &module, "csz", &[])
+        })
+    }
+
+    /// Labels of the pipelines compiled so far.
+    pub(crate) fn compiled(&self, out: &mut Vec<&'static str>) {
+        for v in [&self.depth, &self.float] {
+            if v.pipeline.get().is_some() {
+                out.push(v.decl().1);
+            }
         }
     }
 
@@ -91,22 +133,24 @@ impl CszPass {
             "sao.csz",
             &self.variant(binding).layout,
             [
-                uniforms.as_entire_binding(),
+                uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
                 wgpu::BindingResource::TextureView(level0),
                 wgpu::BindingResource::TextureView(depth),
             ],
         )
     }
 
+    /// Records the pass over a `size` image; `offset` picks the view's uniforms.
     pub(crate) fn record(
         &self,
+        ctx: &Ctx,
         pass: &mut wgpu::ComputePass<'_>,
         binding: DepthBinding,
-        bind_group: &wgpu::BindGroup,
+        (bind_group, offset): (&wgpu::BindGroup, u32),
         size: (u32, u32),
     ) {
-        pass.set_pipeline(&self.variant(binding).pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_pipeline(self.pipeline(ctx, binding));
+        pass.set_bind_group(0, bind_group, &[offset]);
         pass.dispatch_workgroups(groups(size.0), groups(size.1), 1);
     }
 }

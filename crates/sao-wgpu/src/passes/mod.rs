@@ -1,4 +1,4 @@
-//! The five passes of DESIGN.md §3, and the two that half resolution and temporal
+//! The four passes of DESIGN.md §3 (the blur runs twice), and the two that half resolution and temporal
 //! accumulation add (`sao::upsample`, `sao::temporal`), one module each, beside the WGSL it
 //! drives: a pass owns what lives as long as the device (bind-group layout and pipeline) and
 //! records its dispatches into a pass it is given. Bind-group entries follow each shader's
@@ -13,12 +13,23 @@ pub(crate) mod temporal;
 pub(crate) mod upsample;
 
 use std::borrow::Cow;
+use std::num::NonZeroU64;
 
 use sao::constants::WORKGROUP_SIZE;
 
 use crate::prelude::with_prelude;
 
-/// Compiles a pass's WGSL with the generated prelude in front.
+/// What building a pipeline needs: the device, and the caller's optional pipeline cache
+/// (`wgpu::PipelineCache`, which drivers use to skip recompiling across runs).
+#[derive(Debug)]
+pub(crate) struct Ctx {
+    pub(crate) device: wgpu::Device,
+    pub(crate) cache: Option<wgpu::PipelineCache>,
+}
+
+/// Compiles a pass's WGSL with the generated prelude in front. Modules, like pipelines, are
+/// made on first use (held in a `OnceLock` by each pass), so settings that never need a pass
+/// never compile it.
 pub(crate) fn shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
@@ -40,13 +51,14 @@ pub(crate) fn fullscreen_shader(device: &wgpu::Device, label: &str, source: &str
 /// [`fullscreen_shader`]) with fragment entry point `entry_point` into `targets`, no blending,
 /// with explicit bind-group `layouts`.
 pub(crate) fn fullscreen_pipeline(
-    device: &wgpu::Device,
+    ctx: &Ctx,
     label: &str,
     layouts: &[&wgpu::BindGroupLayout],
     module: &wgpu::ShaderModule,
     entry_point: &str,
     targets: &[Option<wgpu::ColorTargetState>],
 ) -> wgpu::RenderPipeline {
+    let device = &ctx.device;
     let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|&l| Some(l)).collect();
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
@@ -72,7 +84,7 @@ pub(crate) fn fullscreen_pipeline(
             targets,
         }),
         multiview_mask: None,
-        cache: None,
+        cache: ctx.cache.as_ref(),
     })
 }
 
@@ -126,22 +138,35 @@ pub(crate) fn bind_group<const N: usize>(
     })
 }
 
-/// A uniform-buffer entry of a bind-group layout.
+/// A uniform-buffer entry of a bind-group layout. The per-encode uniforms ([`sao::SaoUniforms`],
+/// the temporal ones) are `dynamic`: each view of a pass has its own slot of one buffer, picked
+/// by the offset given to `set_bind_group`, so several encodes can share one submit.
 pub(crate) fn uniform_entry(
     binding: u32,
     visibility: wgpu::ShaderStages,
     size: u64,
+    dynamic: bool,
 ) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
         ty: wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
+            has_dynamic_offset: dynamic,
             min_binding_size: wgpu::BufferSize::new(size),
         },
         count: None,
     }
+}
+
+/// One `size`-byte slot at the start of `buffer`, for a dynamic-offset uniform binding (the
+/// offset given to `set_bind_group` moves it to a view's slot).
+pub(crate) fn uniform_slot(buffer: &wgpu::Buffer, size: u64) -> wgpu::BindingResource<'_> {
+    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+        buffer,
+        offset: 0,
+        size: NonZeroU64::new(size),
+    })
 }
 
 /// A sampled (textureLoad only) 2D texture entry.
@@ -178,13 +203,14 @@ pub(crate) fn storage_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::
 
 /// A compute pipeline with an explicit one-group layout.
 pub(crate) fn compute_pipeline(
-    device: &wgpu::Device,
+    ctx: &Ctx,
     label: &str,
     layout: &wgpu::BindGroupLayout,
     module: &wgpu::ShaderModule,
     entry_point: &str,
     constants: &[(&str, f64)],
 ) -> wgpu::ComputePipeline {
+    let device = &ctx.device;
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
         bind_group_layouts: &[Some(layout)],
@@ -199,7 +225,7 @@ pub(crate) fn compute_pipeline(
             constants,
             ..Default::default()
         },
-        cache: None,
+        cache: ctx.cache.as_ref(),
     })
 }
 

@@ -1,14 +1,19 @@
 //! Pass 3, raw obscurance (DESIGN.md §3.3), driving `obscurance.wgsl`: one invocation per
 //! 2×2 quad. The falloff kernel is an override constant, so there is one pipeline per
-//! kernel, all four built up front (the key of [`ObscurancePass::pipeline`]).
+//! kernel (and one for the horizon estimator), each compiled the first time a setting needs
+//! it: the key of [`ObscurancePass::pipeline`], as Bevy's `SsaoPipelineKey`.
 
 use std::mem::size_of;
+use std::sync::OnceLock;
 
 use sao::constants::{HORIZON_KERNEL, MAX_SAMPLES};
 use sao::obscurance::SpiralTap;
 use sao::{Estimator, Falloff, SaoUniforms};
 
-use super::{bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry};
+use super::{
+    bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry, uniform_slot,
+    Ctx,
+};
 
 /// The pass's WGSL, without the prelude that [`shader`] puts in front.
 const SOURCE: &str = include_str!("obscurance.wgsl");
@@ -16,11 +21,21 @@ const SOURCE: &str = include_str!("obscurance.wgsl");
 /// Bytes of the spiral-tap uniform array (`array<SpiralTap, MAX_SAMPLES>`).
 pub(crate) const TAPS_BYTES: u64 = (MAX_SAMPLES as usize * size_of::<SpiralTap>()) as u64;
 
+/// Pipeline labels by key index: the four falloffs of the sum estimator, then the horizon.
+const LABELS: [&str; 5] = [
+    "sao.obscurance.a",
+    "sao.obscurance.b",
+    "sao.obscurance.c",
+    "sao.obscurance.d",
+    "sao.obscurance.horizon",
+];
+
 /// Layout and per-kernel pipelines of the obscurance pass.
 #[derive(Debug)]
 pub(crate) struct ObscurancePass {
     layout: wgpu::BindGroupLayout,
-    pipelines: [wgpu::ComputePipeline; 5],
+    module: OnceLock<wgpu::ShaderModule>,
+    pipelines: [OnceLock<wgpu::ComputePipeline>; 5],
 }
 
 impl ObscurancePass {
@@ -28,8 +43,13 @@ impl ObscurancePass {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sao.obscurance"),
             entries: &[
-                uniform_entry(0, wgpu::ShaderStages::COMPUTE, size_of::<SaoUniforms>() as u64),
-                uniform_entry(1, wgpu::ShaderStages::COMPUTE, TAPS_BYTES),
+                uniform_entry(
+                    0,
+                    wgpu::ShaderStages::COMPUTE,
+                    size_of::<SaoUniforms>() as u64,
+                    true,
+                ),
+                uniform_entry(1, wgpu::ShaderStages::COMPUTE, TAPS_BYTES, false),
                 texture_entry(
                     2,
                     wgpu::ShaderStages::COMPUTE,
@@ -38,26 +58,46 @@ impl ObscurancePass {
                 storage_entry(3, wgpu::TextureFormat::Rgba8Unorm),
             ],
         });
-        let module = shader(device, "sao.obscurance", SOURCE);
-        let kernels = [0, 1, 2, 3, HORIZON_KERNEL].map(|k| k as f64);
-        let pipelines = kernels.map(|kernel| {
-            compute_pipeline(
-                device,
-                "sao.obscurance",
-                &layout,
-                &module,
-                "obscurance",
-                &[("FALLOFF", kernel)],
-            )
-        });
-        ObscurancePass { layout, pipelines }
+        ObscurancePass {
+            layout,
+            module: OnceLock::new(),
+            pipelines: Default::default(),
+        }
     }
 
-    /// The pipeline for one falloff kernel of the sum estimator, or the horizon estimator.
-    pub(crate) fn pipeline(&self, estimator: Estimator, falloff: Falloff) -> &wgpu::ComputePipeline {
-        match estimator {
-            Estimator::Sum => &self.pipelines[falloff.index() as usize],
-            Estimator::Horizon => &self.pipelines[HORIZON_KERNEL as usize],
+    /// The pipeline for one falloff kernel of the sum estimator, or the horizon estimator,
+    /// compiled on first use with the kernel as the `FALLOFF` override constant.
+    pub(crate) fn pipeline(
+        &self,
+        ctx: &Ctx,
+        estimator: Estimator,
+        falloff: Falloff,
+    ) -> &wgpu::ComputePipeline {
+        let kernel = match estimator {
+            Estimator::Sum => falloff.index(),
+            Estimator::Horizon => HORIZON_KERNEL,
+        } as usize;
+        self.pipelines[kernel].get_or_init(|| {
+            let module = self
+                .module
+                .get_or_init(|| shader(&ctx.device, "sao.obscurance", SOURCE));
+            compute_pipeline(
+                ctx,
+                LABELS[kernel],
+                &self.layout,
+                module,
+                "obscurance",
+                &[("FALLOFF", kernel as f64)],
+            )
+        })
+    }
+
+    /// Labels of the pipelines compiled so far.
+    pub(crate) fn compiled(&self, out: &mut Vec<&'static str>) {
+        for (pipeline, label) in self.pipelines.iter().zip(LABELS) {
+            if pipeline.get().is_some() {
+                out.push(label);
+            }
         }
     }
 
@@ -74,7 +114,7 @@ impl ObscurancePass {
             "sao.obscurance",
             &self.layout,
             [
-                uniforms.as_entire_binding(),
+                uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
                 taps.as_entire_binding(),
                 wgpu::BindingResource::TextureView(pyramid),
                 wgpu::BindingResource::TextureView(ao_key),
@@ -82,16 +122,18 @@ impl ObscurancePass {
         )
     }
 
-    /// Records the pass over a `size` image: one invocation per quad.
+    /// Records the pass over a `size` image: one invocation per quad; `offset` picks the
+    /// view's uniforms.
     pub(crate) fn record(
         &self,
+        ctx: &Ctx,
         pass: &mut wgpu::ComputePass<'_>,
         (estimator, falloff): (Estimator, Falloff),
-        bind_group: &wgpu::BindGroup,
+        (bind_group, offset): (&wgpu::BindGroup, u32),
         size: (u32, u32),
     ) {
-        pass.set_pipeline(self.pipeline(estimator, falloff));
-        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_pipeline(self.pipeline(ctx, estimator, falloff));
+        pass.set_bind_group(0, bind_group, &[offset]);
         pass.dispatch_workgroups(groups(size.0.div_ceil(2)), groups(size.1.div_ceil(2)), 1);
     }
 }

@@ -4,22 +4,27 @@
 //! caller's motion vectors (bind group 1; a 1×1 dummy that the shader never reads without).
 
 use std::mem::size_of;
+use std::sync::OnceLock;
 
 use sao::temporal::TemporalUniforms;
 use sao::SaoUniforms;
 
 use super::blur::VISIBILITY_FORMAT;
-use super::{bind_group, color_target, fullscreen_pipeline, fullscreen_shader, texture_entry, uniform_entry};
+use super::{
+    bind_group, color_target, fullscreen_pipeline, fullscreen_shader, texture_entry, uniform_entry,
+    uniform_slot, Ctx,
+};
 
 /// Format of the history textures: [`sao::HistoryTexel`] as (packed, z bits).
 pub(crate) const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
-/// Layouts, pipeline and the dummy motion binding of the temporal pass.
+/// Layouts, pipeline (compiled on first use, i.e. only with temporal accumulation) and the
+/// dummy motion binding of the temporal pass.
 #[derive(Debug)]
 pub(crate) struct TemporalPass {
     layout: wgpu::BindGroupLayout,
     motion_layout: wgpu::BindGroupLayout,
-    pipeline: wgpu::RenderPipeline,
+    pipeline: OnceLock<wgpu::RenderPipeline>,
     /// Bound as the motion vectors when the caller has none (the shader reads them only with
     /// `TEMPORAL_FLAG_MOTION`).
     no_motion: wgpu::BindGroup,
@@ -32,8 +37,8 @@ impl TemporalPass {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sao.temporal"),
             entries: &[
-                uniform_entry(0, fragment, size_of::<SaoUniforms>() as u64),
-                uniform_entry(1, fragment, size_of::<TemporalUniforms>() as u64),
+                uniform_entry(0, fragment, size_of::<SaoUniforms>() as u64, true),
+                uniform_entry(1, fragment, size_of::<TemporalUniforms>() as u64, true),
                 texture_entry(2, fragment, unfilterable),
                 texture_entry(3, fragment, unfilterable),
                 texture_entry(4, fragment, wgpu::TextureSampleType::Uint),
@@ -43,18 +48,6 @@ impl TemporalPass {
             label: Some("sao.temporal.motion"),
             entries: &[texture_entry(0, fragment, unfilterable)],
         });
-        let module = fullscreen_shader(device, "sao.temporal", include_str!("temporal.wgsl"));
-        let pipeline = fullscreen_pipeline(
-            device,
-            "sao.temporal",
-            &[&layout, &motion_layout],
-            &module,
-            "temporal",
-            &[
-                color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED),
-                color_target(HISTORY_FORMAT, wgpu::ColorWrites::ALL),
-            ],
-        );
         let dummy = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("sao.temporal.no_motion"),
             size: wgpu::Extent3d {
@@ -74,8 +67,33 @@ impl TemporalPass {
         TemporalPass {
             layout,
             motion_layout,
-            pipeline,
+            pipeline: OnceLock::new(),
             no_motion,
+        }
+    }
+
+    /// The pipeline, compiled on first use.
+    pub(crate) fn prepare(&self, ctx: &Ctx) -> &wgpu::RenderPipeline {
+        self.pipeline.get_or_init(|| {
+            let module = fullscreen_shader(&ctx.device, "sao.temporal", include_str!("temporal.wgsl"));
+            fullscreen_pipeline(
+                ctx,
+                "sao.temporal",
+                &[&self.layout, &self.motion_layout],
+                &module,
+                "temporal",
+                &[
+                    color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED),
+                    color_target(HISTORY_FORMAT, wgpu::ColorWrites::ALL),
+                ],
+            )
+        })
+    }
+
+    /// Labels of the pipelines compiled so far.
+    pub(crate) fn compiled(&self, out: &mut Vec<&'static str>) {
+        if self.pipeline.get().is_some() {
+            out.push("sao.temporal");
         }
     }
 
@@ -121,8 +139,8 @@ impl TemporalPass {
             "sao.temporal",
             &self.layout,
             [
-                uniforms.as_entire_binding(),
-                temporal.as_entire_binding(),
+                uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
+                uniform_slot(temporal, size_of::<TemporalUniforms>() as u64),
                 wgpu::BindingResource::TextureView(full_z),
                 wgpu::BindingResource::TextureView(current),
                 wgpu::BindingResource::TextureView(history),
@@ -130,14 +148,16 @@ impl TemporalPass {
         )
     }
 
+    /// Records the pass; `offsets` pick the view's full-size and temporal uniforms.
     pub(crate) fn record(
         &self,
+        ctx: &Ctx,
         pass: &mut wgpu::RenderPass<'_>,
-        group: &wgpu::BindGroup,
+        (group, offsets): (&wgpu::BindGroup, [u32; 2]),
         motion: &wgpu::BindGroup,
     ) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, group, &[]);
+        pass.set_pipeline(self.prepare(ctx));
+        pass.set_bind_group(0, group, &offsets);
         pass.set_bind_group(1, motion, &[]);
         pass.draw(0..3, 0..1);
     }
