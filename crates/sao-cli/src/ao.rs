@@ -15,7 +15,7 @@ use clap::{Args, ValueEnum};
 use rayon::prelude::*;
 use sao_scene::formats::{self, DepthMap, Format, Limits, Mask, PngDepth, WriteOptions};
 
-use crate::args::{DepthKind, SettingsArgs};
+use crate::args::{BackendArgs, DepthKind, QuietArgs, SettingsArgs};
 use crate::backend::{Backend, Engine, Factory};
 use crate::camera::{self, CameraArgs, CameraSpec, Resolved};
 use crate::{usage, UsageError};
@@ -43,12 +43,10 @@ pub struct AoArgs {
     /// Read files of any size (the default refuses images over 512 MiB decoded).
     #[arg(long)]
     pub no_limits: bool,
-    /// No progress bar or summary (errors are still printed).
-    #[arg(short, long)]
-    pub quiet: bool,
-    /// Which implementation runs the passes.
-    #[arg(long, value_enum, default_value_t, value_name = "NAME")]
-    pub backend: Backend,
+    #[command(flatten)]
+    pub quiet: QuietArgs,
+    #[command(flatten)]
+    pub backend: BackendArgs,
     #[command(flatten)]
     pub camera: CameraArgs,
     #[command(flatten)]
@@ -64,15 +62,21 @@ Examples:
   sao ao renders/ -o out/ --format exr --camera camera.json
 
 Camera JSON (--camera FILE, or a sidecar beside an input: a.pfm.json, else a.json);
-every field is optional, flags override the file, the file overrides the sidecar:
+every field is optional, flags override the file, the file overrides the sidecar. It is the
+schema scene cameras use too: a scene camera's \"fov_y_degrees\" is read as \"fovy\", and its
+\"eye\", \"target\" and \"up\" are ignored (a depth file has no pose), each with a warning:
   {\"fovy\": 60}  or  {\"intrinsics\": [fx, fy, cx, cy]}  or  {\"ortho_height\": 10}
   or {\"matrix\": [[P00,P01,P02,P03], ..4 rows..], \"clip\": \"zero-to-one\"|\"neg-one-to-one\"}
   plus \"near\": M, \"far\": M|\"inf\", \"depth\": \"window\"|\"window-reversed\"|\"linear\"|
   \"distance\"|\"disparity\", \"depth_scale\": K, \"baseline\": M, \"doffs\": PX
 
-Values: window depth must lie in [0, 1] (the clear value 1, or 0 reversed, is background);
-linear, distance and disparity inputs use 0 (and disparity inf) for no measurement. NaN or
-negative depth is an error.
+Values (the `sao` library's policy, sao::DepthFormat): window depth must lie in [0, 1]
+(the clear value 1, or 0 reversed, is background) and NaN there is an error; linear,
+distance and disparity inputs use 0 or NaN (and disparity inf) for no measurement, which is
+background. Negative depth is an error.
+
+--backend gpu writes 8-bit visibility (its target is R8Unorm), so it refuses float outputs
+(.exr, .pfm, .npy, --png16): use --backend cpu for those.
 
 Exit codes: 0 all written, 1 a file or its data was at fault, 2 a usage error.";
 
@@ -192,6 +196,32 @@ fn plan(a: &AoArgs) -> anyhow::Result<(Vec<Job>, bool)> {
     Ok((jobs, batch))
 }
 
+/// Refuses float outputs from a backend whose visibility is 8-bit, rather than writing 256
+/// levels into a float file without a word.
+fn check_precision(backend: Backend, jobs: &[Job], png16: bool) -> anyhow::Result<()> {
+    if backend.has_float_output() {
+        return Ok(());
+    }
+    let what = if png16 {
+        Some("--png16".to_string())
+    } else {
+        jobs.iter()
+            .map(|j| Format::from_path(&j.output))
+            .find_map(|f| match f {
+                Ok(Format::Png) | Err(_) => None,
+                Ok(f) => Some(format!(".{} output", f.extension())),
+            })
+    };
+    match what {
+        Some(what) => Err(usage(format!(
+            "--backend {} writes 8-bit visibility, so {what} would hold only 256 levels: \
+             use --backend cpu for float output, or write an 8-bit .png",
+            backend.name()
+        ))),
+        None => Ok(()),
+    }
+}
+
 fn same_file(a: &Path, b: &Path) -> bool {
     match (a.canonicalize(), b.canonicalize()) {
         (Ok(x), Ok(y)) => x == y,
@@ -219,7 +249,13 @@ fn to_sao_depth(
     for (i, &raw) in map.data.iter().enumerate() {
         let (x, y) = (i % w, i / w);
         if raw.is_nan() {
-            anyhow::bail!("depth at pixel ({x}, {y}) is NaN");
+            // The library's policy: NaN is "no measurement" for metric depth, and has no
+            // meaning in window depth.
+            if format == sao::DepthFormat::Window {
+                anyhow::bail!("window depth at pixel ({x}, {y}) is NaN");
+            }
+            out.push(background);
+            continue;
         }
         let v = raw as f64 * r.depth_scale;
         let v = match r.disparity {
@@ -287,9 +323,10 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
 /// Runs `sao ao`.
 pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
     let settings = a.settings.settings()?;
-    a.backend.resolve()?;
+    let backend = a.backend.backend.resolve()?;
     let (jobs, batch) = plan(&a)?;
-    let factory = Factory::new(a.backend)?;
+    check_precision(backend, &jobs, a.png16)?;
+    let factory = Factory::new(backend)?;
     let mut camera_file = CameraSpec::default();
     if let Some(calib) = &a.camera.calib {
         camera_file = CameraSpec::from_calib(calib)?;
@@ -330,7 +367,7 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
     }
     std::fs::create_dir_all(&a.output)
         .with_context(|| format!("creating output directory {}", a.output.display()))?;
-    let bar = if a.quiet || !std::io::stderr().is_terminal() {
+    let bar = if a.quiet.quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
         let bar = indicatif::ProgressBar::new(jobs.len() as u64);
@@ -365,7 +402,7 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
         eprintln!("sao: {e:#}");
     }
     if failures.is_empty() {
-        if !a.quiet {
+        if !a.quiet.quiet {
             eprintln!(
                 "sao: wrote {} visibility images to {}",
                 jobs.len(),
@@ -424,7 +461,7 @@ mod tests {
         .unwrap();
         assert_eq!(a.inputs.len(), 2);
         assert_eq!(
-            (a.format, a.png16, a.quiet, a.backend),
+            (a.format, a.png16, a.quiet.quiet, a.backend.backend),
             (Some(OutFormat::Exr), true, true, Backend::Cpu)
         );
         let a = parse(&["a.pfm", "-o", "v.png", "--mask", "m.png", "--no-limits"]).unwrap();
@@ -458,9 +495,21 @@ mod tests {
         )
         .unwrap();
         assert_eq!(v, vec![2.5, 0.0]);
+        // NaN: no measurement in metric depth (background, as the library reads it), an
+        // error in window depth.
         let nan = DepthMap::new(2, 1, vec![1.0, f32::NAN]).unwrap();
-        let e = to_sao_depth(&nan, &resolved(DepthKind::Linear, 1.0, None), None).unwrap_err();
-        assert_eq!(e.to_string(), "depth at pixel (1, 0) is NaN");
+        let (v, _) = to_sao_depth(&nan, &resolved(DepthKind::Linear, 1.0, None), None).unwrap();
+        assert_eq!(v, vec![1.0, 0.0]);
+        let (v, _) = to_sao_depth(
+            &nan,
+            &resolved(DepthKind::Disparity, 1.0, Some((0.5, 100.0, 10.0))),
+            None,
+        )
+        .unwrap();
+        assert_eq!(v[1], 0.0);
+        let nan = DepthMap::new(2, 1, vec![0.5, f32::NAN]).unwrap();
+        let e = to_sao_depth(&nan, &resolved(DepthKind::Window, 1.0, None), None).unwrap_err();
+        assert_eq!(e.to_string(), "window depth at pixel (1, 0) is NaN");
         let neg = DepthMap::new(1, 1, vec![-2.0]).unwrap();
         let e = to_sao_depth(&neg, &resolved(DepthKind::Distance, 1.0, None), None).unwrap_err();
         assert_eq!(e.to_string(), "distance depth at pixel (0, 0) is negative: -2");
@@ -472,5 +521,31 @@ mod tests {
         let map = DepthMap::new(2, 1, vec![0.5, 0.5]).unwrap();
         let (v, _) = to_sao_depth(&map, &resolved(DepthKind::Window, 1.0, None), Some(&mask)).unwrap();
         assert_eq!(v, vec![1.0, 0.5]);
+    }
+}
+
+#[cfg(test)]
+mod precision_tests {
+    use super::*;
+
+    #[test]
+    fn an_8_bit_backend_refuses_float_outputs() {
+        let job = |out: &str| Job {
+            input: "a.pfm".into(),
+            output: out.into(),
+        };
+        assert!(check_precision(Backend::Gpu, &[job("v.png")], false).is_ok());
+        assert!(check_precision(Backend::Cpu, &[job("v.exr")], true).is_ok());
+        for (jobs, png16, want) in [
+            (vec![job("v.exr")], false, ".exr output"),
+            (vec![job("v.png"), job("w.npy")], false, ".npy output"),
+            (vec![job("v.pfm")], false, ".pfm output"),
+            (vec![job("v.png")], true, "--png16"),
+        ] {
+            let e = check_precision(Backend::Gpu, &jobs, png16).unwrap_err();
+            assert!(e.downcast_ref::<UsageError>().is_some(), "{e}");
+            assert!(e.to_string().contains(want), "{e}");
+            assert!(e.to_string().contains("--backend cpu"), "{e}");
+        }
     }
 }

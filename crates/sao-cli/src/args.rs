@@ -6,7 +6,66 @@ use std::str::FromStr;
 
 use clap::{Args, ValueEnum};
 
+use crate::backend::Backend;
 use crate::usage;
+
+/// `--backend`, shared by every command that runs SAO once per image (`bench`, which times
+/// several, takes a list of its own).
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct BackendArgs {
+    /// Which implementation runs the passes.
+    #[arg(long, value_enum, default_value_t, value_name = "NAME")]
+    pub backend: Backend,
+}
+
+/// `-q/--quiet`, shared by the commands that draw a progress bar.
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct QuietArgs {
+    /// No progress bar or summary (errors are still printed).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// `--size WxH`, shared by the commands that render a frame; each command gives its own
+/// default with `#[command(mut_arg("size", |a| a.default_value(..).required(false)))]` (the
+/// field is not an `Option`, so clap would otherwise require the flag).
+#[derive(Debug, Clone, Copy, Args)]
+pub struct SizeArgs {
+    /// Frame size in pixels, WxH.
+    #[arg(long, value_name = "WxH")]
+    pub size: Size,
+}
+
+/// The command-line flag that sets the [`sao::Settings`] field `name`, for messages: users
+/// typed the flag, not the field. `None` for fields no flag sets.
+pub fn settings_flag(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "radius" => "--radius",
+        "bias" => "--bias",
+        "intensity" => "--intensity",
+        "samples" => "--samples",
+        "blur_radius" => "--blur-radius",
+        "blur_stride" => "--blur-stride",
+        "sharpness" => "--sharpness",
+        "key_far_z" => "--key-far",
+        "guard_band" => "--guard-band",
+        _ => return None,
+    })
+}
+
+/// A settings error as a usage error that names the flag ("--blur-radius must be in
+/// 0..=6, got 9"), or the setting where no flag sets it.
+pub fn settings_error(e: &sao::SettingsError) -> anyhow::Error {
+    match settings_flag(e.name) {
+        // The flag is metres > 0; the field is the negated camera-space z.
+        Some("--key-far") => usage(format!(
+            "--key-far must be > 0 metres, got {}",
+            e.value.strip_prefix('-').unwrap_or(&e.value)
+        )),
+        Some(flag) => usage(format!("{flag} must be {}, got {}", e.requirement, e.value)),
+        None => usage(format!("invalid settings: {e}")),
+    }
+}
 
 /// An image size `WxH` in pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -293,8 +352,7 @@ impl SettingsArgs {
         s.use_mip = !self.no_mip;
         s.quad_filter = !self.no_quad_filter;
         s.half_resolution = self.half_res;
-        s.validate()
-            .map_err(|e| usage(format!("invalid settings: {e}")))?;
+        s.validate().map_err(|e| settings_error(&e))?;
         Ok(s)
     }
 }
@@ -443,16 +501,54 @@ mod tests {
     #[test]
     fn bad_settings_are_usage_errors() {
         for (args, want) in [
-            (&["--radius", "-1"][..], "radius must be > 0 and finite, got -1"),
-            (&["--samples", "0"], "samples must be in 1..=99, got 0"),
-            (&["--blur-radius", "9"], "blur_radius must be in 0..=6, got 9"),
+            (&["--radius", "-1"][..], "--radius must be > 0 and finite, got -1"),
+            (&["--samples", "0"], "--samples must be in 1..=99, got 0"),
+            (&["--blur-radius", "9"], "--blur-radius must be in 0..=6, got 9"),
+            (&["--blur-stride", "0"], "--blur-stride must be"),
+            (&["--sharpness", "-1"], "--sharpness must be"),
             (&["--key-far", "0"], "--key-far must be > 0 metres, got 0"),
         ] {
             let e = settings(args).unwrap_err();
-            assert!(e.to_string().contains(want), "{e}");
+            assert!(e.to_string().starts_with(want), "{e}");
+            assert!(!e.to_string().contains('_'), "names a Rust field: {e}");
             assert!(e.downcast_ref::<crate::UsageError>().is_some());
         }
         assert!(settings(&["--falloff", "e"]).is_err());
         assert!(settings(&["--preset", "ultra"]).is_err());
+    }
+}
+
+#[cfg(test)]
+mod shared_tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    #[command(mut_arg("size", |a| a.default_value("64x32").required(false)))]
+    struct T {
+        #[command(flatten)]
+        backend: BackendArgs,
+        #[command(flatten)]
+        quiet: QuietArgs,
+        #[command(flatten)]
+        size: SizeArgs,
+    }
+
+    #[test]
+    fn shared_flags_parse_with_a_per_command_default() {
+        let t = T::try_parse_from(["t"]).unwrap();
+        assert_eq!((t.backend.backend, t.quiet.quiet), (Backend::Auto, false));
+        assert_eq!(t.size.size.to_string(), "64x32");
+        let t = T::try_parse_from(["t", "--backend", "cpu", "-q", "--size", "8x4"]).unwrap();
+        assert_eq!((t.backend.backend, t.quiet.quiet), (Backend::Cpu, true));
+        assert_eq!(t.size.size.to_string(), "8x4");
+        assert!(T::try_parse_from(["t", "--backend", "tpu"]).is_err());
+    }
+
+    #[test]
+    fn every_settings_field_with_a_flag_maps_to_it() {
+        assert_eq!(settings_flag("blur_radius"), Some("--blur-radius"));
+        assert_eq!(settings_flag("key_far_z"), Some("--key-far"));
+        assert_eq!(settings_flag("slices"), None);
     }
 }

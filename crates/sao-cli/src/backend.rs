@@ -7,6 +7,7 @@
 
 use clap::ValueEnum;
 
+use crate::args::settings_error;
 use crate::usage;
 
 /// The `--backend` flag.
@@ -40,6 +41,13 @@ impl Backend {
                 "GPU backend not built in: rebuild with the `gpu` feature or use --backend cpu",
             )),
         }
+    }
+
+    /// True when the backend's visibility is the float result; false for the GPU's, which
+    /// is its 8-bit target read back (256 levels), so float outputs (.exr, .pfm, .npy,
+    /// 16-bit PNG) would claim a precision it does not have.
+    pub fn has_float_output(self) -> bool {
+        !matches!(self, Backend::Gpu)
     }
 
     /// Lower-case name.
@@ -95,9 +103,7 @@ impl Factory {
 
     /// An engine with `settings` (validated: a bad value is a usage error).
     pub fn engine(&self, settings: sao::Settings) -> anyhow::Result<Engine> {
-        settings
-            .validate()
-            .map_err(|e| usage(format!("invalid settings: {e}")))?;
+        settings.validate().map_err(|e| settings_error(&e))?;
         #[cfg(feature = "gpu")]
         if let Some(g) = &self.gpu {
             return Ok(Engine {
@@ -110,7 +116,7 @@ impl Factory {
                 },
             });
         }
-        let cpu = sao::Sao::new(settings).map_err(|e| usage(format!("invalid settings: {e}")))?;
+        let cpu = sao::Sao::new(settings).map_err(|e| settings_error(&e))?;
         Ok(Engine {
             inner: Inner::Cpu(Box::new(cpu)),
         })
@@ -154,7 +160,7 @@ impl Engine {
     }
 
     /// Runs all passes; returns the visibility (1 = unoccluded), row-major. The GPU's is
-    /// its 8-bit target read back, `v/255`.
+    /// its 8-bit target read back, `v/255` ([`Backend::has_float_output`]).
     pub fn compute(
         &mut self,
         depth: &sao::DepthImage<'_>,

@@ -2,7 +2,10 @@
 //! Middlebury `calib.txt`, merged and turned into a `sao::Projection`.
 //!
 //! The JSON form (every field optional; at most one of `fovy`, `intrinsics`,
-//! `ortho_height`, `matrix`):
+//! `ortho_height`, `matrix`). It is one schema with the scene cameras of `compare`, `view`
+//! and `sao_scene::Camera` (which add the pose `eye`, `target`, `up`): a scene camera read
+//! here has its `fov_y_degrees` taken as `fovy` and its pose ignored, each with a warning on
+//! stderr, and [`read_scene_camera`] reads `fov_y_degrees` with a warning too.
 //!
 //! ```json
 //! {
@@ -135,6 +138,12 @@ pub struct CameraSpec {
 #[serde(deny_unknown_fields)]
 struct CameraJson {
     fovy: Option<f64>,
+    /// A scene camera's older name of `fovy`.
+    fov_y_degrees: Option<f64>,
+    /// A scene camera's pose: meaningless for a depth file, read only to be ignored.
+    eye: Option<serde_json::Value>,
+    target: Option<serde_json::Value>,
+    up: Option<serde_json::Value>,
     intrinsics: Option<[f64; 4]>,
     ortho_height: Option<f64>,
     matrix: Option<[[f64; 4]; 4]>,
@@ -147,12 +156,59 @@ struct CameraJson {
     doffs: Option<f64>,
 }
 
+/// Prints each warning about camera file `path` on stderr, as `sao: warning: PATH: ...`.
+fn warn(path: &Path, warnings: &[String]) {
+    for w in warnings {
+        eprintln!("sao: warning: {}: {w}", path.display());
+    }
+}
+
+/// Parses `text`, a scene's camera JSON read from `path` (`sao_scene::Camera`'s form, the
+/// same schema as a depth file's plus the pose); warnings about its keys go to stderr.
+pub fn read_scene_camera(text: &str, path: &Path) -> anyhow::Result<sao_scene::Camera> {
+    let (camera, warnings) = sao_scene::Camera::from_json_with_warnings(text)
+        .with_context(|| format!("reading camera {}", path.display()))?;
+    warn(path, &warnings);
+    Ok(camera)
+}
+
 impl CameraSpec {
     /// Parses the JSON form (see the module docs).
+    #[cfg(test)]
     pub fn from_json(text: &str) -> anyhow::Result<CameraSpec> {
+        CameraSpec::from_json_with_warnings(text).map(|(spec, _)| spec)
+    }
+
+    /// Parses the JSON form, and says which keys of a scene camera it met (see the module
+    /// docs), one sentence each.
+    pub fn from_json_with_warnings(text: &str) -> anyhow::Result<(CameraSpec, Vec<String>)> {
         let j: CameraJson = serde_json::from_str(text).context("invalid camera JSON")?;
+        let mut warnings = Vec::new();
         let mut models = Vec::new();
-        if let Some(v) = j.fovy {
+        let fovy = match (j.fovy, j.fov_y_degrees) {
+            (Some(_), Some(_)) => anyhow::bail!("give \"fovy\" or \"fov_y_degrees\", not both"),
+            (Some(v), None) => Some(v),
+            (None, Some(v)) => {
+                warnings
+                    .push("\"fov_y_degrees\" is read as \"fovy\", the key of the one camera schema".into());
+                Some(v)
+            }
+            (None, None) => None,
+        };
+        let pose: Vec<&str> = [("eye", &j.eye), ("target", &j.target), ("up", &j.up)]
+            .into_iter()
+            .filter_map(|(k, v)| v.is_some().then_some(k))
+            .collect();
+        if !pose.is_empty() {
+            warnings.push(format!(
+                "{} ignored: a depth file's camera has no pose",
+                pose.iter()
+                    .map(|k| format!("\"{k}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+        if let Some(v) = fovy {
             models.push(Model::Fovy(v));
         }
         if let Some(v) = j.intrinsics {
@@ -177,7 +233,7 @@ impl CameraSpec {
             }
             Some(other) => anyhow::bail!("\"far\" must be a number or \"inf\", got {other}"),
         };
-        Ok(CameraSpec {
+        let spec = CameraSpec {
             model: models.pop(),
             near: j.near,
             far,
@@ -185,14 +241,18 @@ impl CameraSpec {
             depth_scale: j.depth_scale,
             baseline: j.baseline,
             doffs: j.doffs,
-        })
+        };
+        Ok((spec, warnings))
     }
 
-    /// Reads a camera JSON file.
+    /// Reads a camera JSON file; warnings about its keys go to stderr.
     pub fn from_file(path: &Path) -> anyhow::Result<CameraSpec> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading camera {}", path.display()))?;
-        CameraSpec::from_json(&text).with_context(|| format!("reading camera {}", path.display()))
+        let (spec, warnings) = CameraSpec::from_json_with_warnings(&text)
+            .with_context(|| format!("reading camera {}", path.display()))?;
+        warn(path, &warnings);
+        Ok(spec)
     }
 
     /// A Middlebury `calib.txt`: cam0's intrinsics, baseline (mm, made metres), doffs.

@@ -11,8 +11,8 @@ use sao_scene::shared::SharedScene;
 use sao_scene::{quality, Camera, Scene, Tracer};
 use serde::Serialize;
 
-use crate::args::{FalloffArg, List, PresetArg, Size};
-use crate::backend::{Backend, Factory};
+use crate::args::{BackendArgs, FalloffArg, List, PresetArg, QuietArgs, SizeArgs};
+use crate::backend::Factory;
 use crate::bench::measure;
 use crate::output::{median, Table};
 use crate::scenes::progress_bar;
@@ -23,8 +23,9 @@ use crate::usage;
 #[command(after_long_help = "\
 SCENE is \"builtin\", a scene of the shared data folder by name (sponza, van-gogh, cornell,
 bunny; needs SAO_DATA_DIR), or a .gltf/.glb/.obj file with a camera JSON beside it
-(SCENE.json: {\"eye\": [x,y,z], \"target\": [x,y,z], \"fov_y_degrees\": 60, \"near\": 0.1,
-\"far\": 100}). Each variant is a sample count (from --presets and --samples) with a falloff,
+(SCENE.json: {\"eye\": [x,y,z], \"target\": [x,y,z], \"fovy\": 60, \"near\": 0.1,
+\"far\": 100}, the camera schema of `sao ao` plus the pose; the older \"fov_y_degrees\" is
+read with a warning). Each variant is a sample count (from --presets and --samples) with a falloff,
 or the accurate preset (its horizon estimator has no falloff);
 all are compared with one truth per scene at the same radius. MAE, RMSE and SSIM are of the
 visibility (1 = unoccluded) over the pixels that show a surface; bias is the mean of SAO −
@@ -45,35 +46,50 @@ the median time of one frame over frames 2 to N (the first allocates and has no 
 upsample, timed as the single frame is. Given both, a variant has both rows, in that
 order, and no row combines them. The GPU backend runs both as the CPU does.
 
-Exit codes: 0 done and every row within --max-mae, 1 a row's MAE is over --max-mae (each
-named on stderr), 2 an error (usage, or a scene or file at fault).")]
+Exit codes: 0 done and every row within --max-mae, 1 a scene or file at fault, 2 a usage
+error, 3 done but a row's MAE is over --max-mae (each named on stderr): a threshold code of
+its own, so a script can tell \"worse\" from \"broken\".")]
+#[command(mut_arg("size", |a| a
+    .default_value("480x270")
+    .required(false)
+    .help("Frame size in pixels, WxH; the truth is traced at every 2nd pixel of it")))]
 pub struct CompareArgs {
     /// Scenes: "builtin", a shared scene name, or a .gltf/.glb/.obj file.
     #[arg(required = true, value_name = "SCENE")]
     pub scenes: Vec<String>,
-    /// Presets to compare, comma-separated (console, pc, high, future, accurate). Default pc, or none
-    /// when --samples is given.
-    #[arg(long, value_name = "NAME,...")]
-    pub presets: Option<List<String>>,
+    /// Presets to compare, comma-separated. Default pc, or none when --samples is given.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        ignore_case = true,
+        value_name = "NAME,..."
+    )]
+    pub presets: Option<Vec<PresetArg>>,
     /// Sample counts to compare as well, comma-separated (1..=99).
     #[arg(long, value_name = "N,...")]
     pub samples: Option<List<u32>>,
-    /// Falloff kernels, comma-separated (a, b, c, d).
-    #[arg(long, value_name = "K,...", default_value = "b")]
-    pub falloffs: List<String>,
+    /// Falloff kernels, comma-separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        ignore_case = true,
+        value_name = "K,...",
+        default_value = "b"
+    )]
+    pub falloffs: Vec<FalloffArg>,
     /// Sampling radius in metres (scene units). Default: the shared scene's suggestion, 1
     /// otherwise.
     #[arg(long, value_name = "M")]
     pub radius: Option<f32>,
-    /// Frame size; the truth is traced at every 2nd pixel of it.
-    #[arg(long, value_name = "WxH", default_value = "480x270")]
-    pub size: Size,
+    #[command(flatten)]
+    pub size: SizeArgs,
     /// Truth rays per pixel.
     #[arg(long, value_name = "N", default_value_t = 256)]
     pub rays: u32,
-    /// Which implementation runs the passes.
-    #[arg(long, value_enum, default_value_t, value_name = "NAME")]
-    pub backend: Backend,
+    #[command(flatten)]
+    pub backend: BackendArgs,
     /// Write the results as CSV to FILE.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
@@ -88,13 +104,16 @@ pub struct CompareArgs {
     /// height, then the depth-aware upsample.
     #[arg(long)]
     pub half_res: bool,
-    /// Exit with 1 if any row's MAE is above X (>= 0).
+    /// Exit with 3 (EXIT_OVER_MAX_MAE) if any row's MAE is above X (>= 0).
     #[arg(long, value_name = "X")]
     pub max_mae: Option<f64>,
-    /// No progress bar.
-    #[arg(short, long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub quiet: QuietArgs,
 }
+
+/// `compare`'s exit code when it ran but a row is over `--max-mae`: its own code, apart from
+/// the 1 (data at fault) and 2 (usage) that every command shares.
+pub const EXIT_OVER_MAX_MAE: u8 = 3;
 
 /// One result row; field names are the CSV header and the JSON keys.
 #[derive(Debug, Clone, Serialize)]
@@ -241,19 +260,13 @@ impl Mode {
 }
 
 fn variants(a: &CompareArgs) -> anyhow::Result<Vec<Variant>> {
-    use clap::ValueEnum;
     let mut counts: Vec<(String, sao::Preset, u32)> = Vec::new();
-    let presets: Vec<String> = match (&a.presets, &a.samples) {
-        (Some(p), _) => p.0.clone(),
+    let presets: Vec<PresetArg> = match (&a.presets, &a.samples) {
+        (Some(p), _) => p.clone(),
         (None, Some(_)) => Vec::new(),
-        (None, None) => vec!["pc".into()],
+        (None, None) => vec![PresetArg::Pc],
     };
-    for p in presets {
-        let preset = PresetArg::from_str(&p, true).map_err(|_| {
-            usage(format!(
-                "unknown preset {p:?} (console, pc, high, future, accurate)"
-            ))
-        })?;
+    for preset in presets {
         counts.push((
             preset.name().to_string(),
             preset.preset(),
@@ -266,12 +279,11 @@ fn variants(a: &CompareArgs) -> anyhow::Result<Vec<Variant>> {
         }
         counts.push((n.to_string(), sao::Preset::Custom { samples: n }, n));
     }
-    let mut falloffs = Vec::new();
-    for f in a.falloffs.iter() {
-        let falloff = FalloffArg::from_str(f, true)
-            .map_err(|_| usage(format!("unknown falloff {f:?} (a, b, c, d)")))?;
-        falloffs.push((f.to_ascii_lowercase(), falloff));
-    }
+    let falloffs: Vec<(String, FalloffArg)> = a
+        .falloffs
+        .iter()
+        .map(|&f| (format!("{f:?}").to_ascii_lowercase(), f))
+        .collect();
     let mut out = Vec::new();
     for (name, preset, samples) in counts {
         if preset == sao::Preset::Accurate {
@@ -328,8 +340,7 @@ pub(crate) fn load(spec: &str) -> anyhow::Result<(String, Scene, Camera, f32)> {
             camera_path.display()
         ))
     })?;
-    let camera =
-        Camera::from_json(&text).with_context(|| format!("reading camera {}", camera_path.display()))?;
+    let camera = crate::camera::read_scene_camera(&text, &camera_path)?;
     let scene = Scene::load(path, &Default::default()).with_context(|| format!("loading scene {spec}"))?;
     let name = path
         .file_stem()
@@ -350,13 +361,13 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             return Err(usage(format!("--max-mae must be a number >= 0, got {max}")));
         }
     }
-    let factory = Factory::new(a.backend)?;
+    let factory = Factory::new(a.backend.backend)?;
     let mut rows = Vec::new();
     for spec in &a.scenes {
         let (name, scene, camera, default_radius) = load(spec)?;
         let radius = a.radius.unwrap_or(default_radius);
         let tracer = Tracer::new(&scene);
-        let view = camera.view(a.size.width, a.size.height)?;
+        let view = camera.view(a.size.size.width, a.size.size.height)?;
         let frame = sao_scene::render(&tracer, &view);
         let edges = quality::near_depth_edges(&frame.linear_depth, frame.width, frame.height)?;
         let truth_settings = TruthSettings {
@@ -366,7 +377,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             ..TruthSettings::default()
         };
         let (_, gh) = ground_truth::grid_size(view.width, view.height, truth_settings.stride);
-        let bar = progress_bar(gh as u64, a.quiet, &format!("truth of {name}"));
+        let bar = progress_bar(gh as u64, a.quiet.quiet, &format!("truth of {name}"));
         let report = |p: ground_truth::Progress| bar.set_position(p.done as u64);
         let truth = ground_truth::obscurance(&tracer, &view, &truth_settings, Some(&report))?;
         bar.finish_and_clear();
@@ -473,7 +484,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
             .collect();
         if !over.is_empty() {
             eprintln!("sao: over --max-mae {max}: {}", over.join(", "));
-            return Ok(ExitCode::from(1));
+            return Ok(ExitCode::from(EXIT_OVER_MAX_MAE));
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -557,8 +568,15 @@ mod tests {
         assert_eq!(v[2].falloff_name(), "horizon");
         let only = parse(&["builtin", "--samples", "4,8"]).unwrap();
         assert_eq!(variants(&only).unwrap().len(), 2);
-        assert!(variants(&parse(&["builtin", "--presets", "ultra"]).unwrap()).is_err());
-        assert!(variants(&parse(&["builtin", "--falloffs", "e"]).unwrap()).is_err());
+        // Clap refuses unknown names, listing the possible values.
+        let e = parse(&["builtin", "--presets", "pc,ultra"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("ultra") && e.contains("accurate"), "{e}");
+        let e = parse(&["builtin", "--falloffs", "e"]).unwrap_err().to_string();
+        assert!(e.contains("possible values: a, b, c, d"), "{e}");
+        let upper = parse(&["builtin", "--falloffs", "a,D"]).unwrap();
+        assert_eq!(upper.falloffs, [FalloffArg::A, FalloffArg::D]);
         assert!(variants(&parse(&["builtin", "--samples", "0"]).unwrap()).is_err());
         assert!(parse(&[]).is_err());
         assert_eq!(csv_field("a,b"), "\"a,b\"");

@@ -7,8 +7,8 @@ use anyhow::Context;
 use clap::Args;
 use sao_scene::{Camera, LoadOptions, Scene};
 
-use crate::args::{Far, SettingsArgs, Size, Vec3Arg};
-use crate::backend::{Backend, Factory};
+use crate::args::{BackendArgs, Far, SettingsArgs, SizeArgs, Vec3Arg};
+use crate::backend::Factory;
 use crate::scenes::{run_scene, SceneJob};
 use crate::usage;
 
@@ -19,17 +19,17 @@ Writes into DIR: depth.exr (window depth, channel Z), visibility.png (SAO, 1 = u
 shaded.png (sun with shadows + sky ambient × visibility), and at a quarter of the size
 truth.png (ray-traced, 256 rays per pixel), error.png (|SAO − truth|, black 0 to white
 ≥ 0.5) and compare.png (SAO | truth | error). Prints the time of each step and pass, and
-the mean absolute and RMS error against the truth.")]
+the mean absolute and RMS error against the truth. The truth, error and compare images are a
+quarter of --size.")]
+#[command(mut_arg("size", |a| a.default_value("1920x1080").required(false)))]
 pub struct DemoArgs {
-    /// Output directory (created if missing).
-    #[arg(long, value_name = "DIR", default_value = "out")]
-    pub out: PathBuf,
-    /// Frame size in pixels (truth, error and compare images are a quarter of it).
-    #[arg(long, value_name = "WxH", default_value = "1920x1080")]
-    pub size: Size,
-    /// Which implementation runs the passes.
-    #[arg(long, value_enum, default_value_t, value_name = "NAME")]
-    pub backend: Backend,
+    /// Output directory (created if missing). `--out` is an older spelling.
+    #[arg(short, long, alias = "out", value_name = "DIR", default_value = "out")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub size: SizeArgs,
+    #[command(flatten)]
+    pub backend: BackendArgs,
     #[command(flatten)]
     pub settings: SettingsArgs,
 }
@@ -41,6 +41,7 @@ Example (Crytek Sponza, in centimetres, without its banner):
   sao render sponza.glb --eye 0,120,40 --target -1000,200,40 --fovy 75 \\
       --drop 16___Default --radius 100 --truth -o out/sponza
 or in metres: add --scale 0.01 and use --eye 0,1.2,0.4 --target -10,2,0.4 --radius 1.")]
+#[command(mut_arg("size", |a| a.default_value("1920x1080").required(false)))]
 pub struct RenderArgs {
     /// Scene file: .gltf, .glb or .obj.
     #[arg(value_name = "SCENE")]
@@ -57,9 +58,8 @@ pub struct RenderArgs {
     /// Vertical field of view, degrees.
     #[arg(long, value_name = "DEG")]
     pub fovy: f64,
-    /// Frame size in pixels.
-    #[arg(long, value_name = "WxH", default_value = "1920x1080")]
-    pub size: Size,
+    #[command(flatten)]
+    pub size: SizeArgs,
     /// Multiply the file's positions by K (e.g. 0.01 for centimetres to metres). Default 1.
     #[arg(long, value_name = "K", default_value_t = 1.0)]
     pub scale: f32,
@@ -78,24 +78,23 @@ pub struct RenderArgs {
     /// Output directory (created if missing).
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
-    /// Which implementation runs the passes.
-    #[arg(long, value_enum, default_value_t, value_name = "NAME")]
-    pub backend: Backend,
+    #[command(flatten)]
+    pub backend: BackendArgs,
     #[command(flatten)]
     pub settings: SettingsArgs,
 }
 
 /// Runs `sao demo`.
 pub fn run_demo(a: DemoArgs) -> anyhow::Result<ExitCode> {
-    let factory = Factory::new(a.backend)?;
+    let factory = Factory::new(a.backend.backend)?;
     let (scene, camera) = Scene::builtin();
     let job = SceneJob {
         scene: &scene,
         camera,
-        size: a.size,
+        size: a.size.size,
         settings: a.settings.settings()?,
         factory: &factory,
-        out: &a.out,
+        out: &a.output,
         truth: true,
     };
     run_scene(&job, &mut std::io::stdout().lock())?;
@@ -108,7 +107,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<ExitCode> {
     if !(a.scale.is_finite() && a.scale > 0.0) {
         return Err(usage(format!("--scale must be > 0, got {}", a.scale)));
     }
-    let factory = Factory::new(a.backend)?;
+    let factory = Factory::new(a.backend.backend)?;
     let options = LoadOptions {
         scale: a.scale,
         exclude: a.drop.clone(),
@@ -146,7 +145,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<ExitCode> {
     let job = SceneJob {
         scene: &scene,
         camera,
-        size: a.size,
+        size: a.size.size,
         settings,
         factory: &factory,
         out: &a.output,
@@ -159,6 +158,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<ExitCode> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::backend::Backend;
     use clap::Parser;
 
     #[derive(Debug, Parser)]
@@ -174,15 +174,19 @@ mod tests {
             panic!()
         };
         assert_eq!(
-            (d.out.to_str(), d.size.to_string(), d.backend),
+            (d.output.to_str(), d.size.size.to_string(), d.backend.backend),
             (Some("out"), "1920x1080".into(), Backend::Auto)
         );
-        let T::Demo(d) =
-            T::try_parse_from(["t", "demo", "--out", "o", "--size", "64x36", "--backend", "cpu"]).unwrap()
-        else {
-            panic!()
-        };
-        assert_eq!((d.size.width, d.backend), (64, Backend::Cpu));
+        // -o/--output as every command spells it, and the older --out (hidden).
+        for flag in ["-o", "--output", "--out"] {
+            let T::Demo(d) =
+                T::try_parse_from(["t", "demo", flag, "o", "--size", "64x36", "--backend", "cpu"]).unwrap()
+            else {
+                panic!()
+            };
+            assert_eq!(d.output.to_str(), Some("o"), "{flag}");
+            assert_eq!((d.size.size.width, d.backend.backend), (64, Backend::Cpu));
+        }
         let args = [
             "t", "render", "s.glb", "--eye", "-1,2,3", "--target", "0,0,-5", "--up", "0,0,1", "--fovy", "45",
             "--size", "32x16", "--scale", "0.01", "--near", "0.5", "--far", "inf", "--drop", "banner",

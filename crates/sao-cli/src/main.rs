@@ -5,9 +5,10 @@
 //! and, through [`backend`], the GPU backend, and writes the results. Computing belongs in
 //! those crates.
 //!
-//! Exit codes: 0 on success (and when stdout is a closed pipe), 1 when a file or its data is
-//! at fault, 2 for a usage error (bad flag, missing camera, unknown extension). `compare`
-//! splits them as ripgrep does: 1 only when a variant is over `--max-mae`, 2 for any error.
+//! Exit codes, the same for every subcommand: 0 on success (and when stdout is a closed
+//! pipe), 1 when a file or its data is at fault, 2 for a usage error (bad flag, missing
+//! camera, unknown extension), and 3 only from `compare`, when it ran but a row is over
+//! `--max-mae` ([`compare::EXIT_OVER_MAX_MAE`]): a threshold is an answer, not an error.
 
 mod ao;
 mod args;
@@ -48,6 +49,9 @@ pub fn usage(message: impl Into<String>) -> anyhow::Error {
 /// ambient light by them. Distances are metres unless a scene's file says otherwise.
 #[derive(Debug, Parser)]
 #[command(name = "sao", version, about, long_about = None, propagate_version = true)]
+#[command(after_help = "\
+Exit codes: 0 success, 1 a file or its data at fault, 2 a usage error, 3 `compare` over
+--max-mae.")]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -114,13 +118,6 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    // `compare`'s 1 is an answer (a variant over --max-mae), so an error there must not
-    // look like one: everything that stops it is 2.
-    let failed = if matches!(cli.command, Command::Compare(_)) {
-        2
-    } else {
-        1
-    };
     match run(cli) {
         Ok(code) => code,
         Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
@@ -129,7 +126,7 @@ fn main() -> ExitCode {
             if err.chain().any(|e| e.downcast_ref::<UsageError>().is_some()) {
                 ExitCode::from(2)
             } else {
-                ExitCode::from(failed)
+                ExitCode::from(1)
             }
         }
     }
@@ -143,6 +140,9 @@ mod tests {
     fn subcommands_parse() {
         for args in [
             &["sao", "demo"][..],
+            &["sao", "demo", "-o", "d"],
+            &["sao", "demo", "--output", "d"],
+            &["sao", "demo", "--out", "d"],
             &["sao", "ao", "a.pfm", "-o", "b.png", "--fovy", "60"],
             &["sao", "bench", "--json"],
             &["sao", "compare", "builtin"],

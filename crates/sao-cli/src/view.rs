@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 
-use crate::args::{SettingsArgs, Size, Vec3Arg};
+use crate::args::{SettingsArgs, SizeArgs, Vec3Arg};
 use crate::output::median;
 use crate::usage;
 
@@ -34,13 +34,13 @@ the same frames are rendered offscreen. Prints the adapter, the median frame tim
 per-pass GPU times where the adapter has timestamp queries.
 
 Exit codes: 0 done, 1 a file or the GPU at fault, 2 a usage error.")]
+#[command(mut_arg("size", |a| a.default_value("1280x720").required(false)))]
 pub struct ViewArgs {
     /// Scene: \"builtin\", a shared scene name, or a .gltf/.glb/.obj file.
     #[arg(value_name = "SCENE", default_value = "builtin")]
     pub scene: String,
-    /// View size in pixels.
-    #[arg(long, value_name = "WxH", default_value = "1280x720")]
-    pub size: Size,
+    #[command(flatten)]
+    pub size: SizeArgs,
     /// What the view shows: shaded, visibility, raw (before the blur), depth, normals.
     #[arg(long, value_name = "MODE", default_value = "shaded")]
     pub mode: String,
@@ -105,8 +105,7 @@ fn load(a: &ViewArgs) -> anyhow::Result<(String, sao_scene::Scene, sao_scene::Ca
                         json.display()
                     ))
                 })?;
-                sao_scene::Camera::from_json(&text)
-                    .with_context(|| format!("reading camera {}", json.display()))?
+                crate::camera::read_scene_camera(&text, &json)?
             }
         };
         let name = path
@@ -158,7 +157,7 @@ pub fn run(a: ViewArgs) -> anyhow::Result<ExitCode> {
     // The interactive window accumulates over frames (the panel switches it off); a
     // --frames run keeps single-frame SAO, so that its screenshot is `sao ao`'s result.
     settings.temporal |= a.frames.is_none();
-    let (w, h) = (a.size.width, a.size.height);
+    let (w, h) = (a.size.size.width, a.size.size.height);
     let view = camera
         .view(w, h)
         .with_context(|| format!("the camera of {name}"))?;

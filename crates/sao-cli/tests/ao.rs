@@ -364,7 +364,8 @@ fn gpu_backend_matches_the_cpu() {
             "ao",
             "box.pfm",
             "-o",
-            "gpu.pfm",
+            // 8-bit: the GPU backend refuses float outputs (its visibility is R8Unorm).
+            "gpu.png",
             "--depth",
             "linear",
             "--fovy",
@@ -394,7 +395,7 @@ fn gpu_backend_matches_the_cpu() {
         return;
     }
     let cpu = read_visibility(&s.join("cpu.pfm"), W, H);
-    let gpu = read_visibility(&s.join("gpu.pfm"), W, H);
+    let gpu = read_visibility(&s.join("gpu.png"), W, H);
     let diffs: Vec<f32> = cpu.iter().zip(&gpu).map(|(a, b)| (a - b).abs()).collect();
     let max = diffs.iter().copied().fold(0.0, f32::max);
     let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;

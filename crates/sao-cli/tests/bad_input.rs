@@ -109,14 +109,24 @@ fn truncated_corrupt_and_absurd_files() {
 #[test]
 fn bad_values() {
     let s = setup("bad-values");
+    // NaN is the library's "no measurement" in linear depth, and an error in window depth.
     let mut nan = box_scene(W, H);
     nan[3 * W + 5] = f32::NAN;
     write_depth(&s.join("nan.pfm"), W, H, nan);
+    s.sao(&ao("nan.pfm", "nan.pfm.png", &CAM)).assert().success();
+    std::fs::remove_file(s.join("nan.pfm.png")).unwrap();
+    let mut nan = vec![0.9f32; W * H];
+    nan[3 * W + 5] = f32::NAN;
+    write_depth(&s.join("nanw.pfm"), W, H, nan);
     fails(
         &s,
-        &ao("nan.pfm", "v.png", &CAM),
+        &ao(
+            "nanw.pfm",
+            "v.png",
+            &["--fovy", "60", "--near", "0.1", "--far", "100"],
+        ),
         1,
-        &["depth map nan.pfm", "depth at pixel (5, 3) is NaN"],
+        &["depth map nanw.pfm", "window depth at pixel (5, 3) is NaN"],
     );
     let mut neg = box_scene(W, H);
     neg[7] = -1.0;
@@ -202,12 +212,14 @@ fn bad_flags_are_usage_errors() {
     write_depth(&s.join("d.pfm"), W, H, box_scene(W, H));
     let mut args = ao("d.pfm", "v.png", &CAM);
     args.extend_from_slice(&["--radius", "-1"]);
-    fails(
-        &s,
-        &args,
-        2,
-        &["invalid settings: radius must be > 0 and finite, got -1"],
-    );
+    fails(&s, &args, 2, &["--radius must be > 0 and finite, got -1"]);
+    // The flag the user typed, never the Rust field.
+    let mut args = ao("d.pfm", "v.png", &CAM);
+    args.extend_from_slice(&["--blur-radius", "9"]);
+    fails(&s, &args, 2, &["sao: --blur-radius must be in 0..=6, got 9"]);
+    let mut args = ao("d.pfm", "v.png", &CAM);
+    args.extend_from_slice(&["--blur-stride", "0"]);
+    fails(&s, &args, 2, &["sao: --blur-stride must be"]);
     let mut args = ao("d.pfm", "v.png", &CAM);
     args.extend_from_slice(&["--backend", "tpu"]);
     let out = s.sao(&args).output().unwrap();
@@ -277,4 +289,61 @@ fn batch_with_one_bad_file() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("same output"), "{}", stderr(&out));
     assert!(!s.join("o2").exists());
+}
+
+/// `--backend gpu` computes 8-bit visibility: float outputs are refused by name, before any
+/// GPU is opened (so this holds on machines without one).
+#[test]
+fn gpu_backend_refuses_float_outputs() {
+    let s = setup("gpu-float");
+    write_depth(&s.join("d.pfm"), W, H, box_scene(W, H));
+    for (out, extra, want) in [
+        ("v.exr", &[][..], ".exr output"),
+        ("v.npy", &[], ".npy output"),
+        ("v.pfm", &[], ".pfm output"),
+        ("v.png", &["--png16"], "--png16"),
+    ] {
+        let mut args = ao("d.pfm", out, &CAM);
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--backend", "gpu"]);
+        fails(
+            &s,
+            &args,
+            2,
+            &["--backend gpu writes 8-bit visibility", want, "--backend cpu"],
+        );
+    }
+    // A directory batch with --format exr too.
+    std::fs::create_dir(s.join("outdir")).unwrap();
+    let mut args = ao("d.pfm", "outdir/", &CAM);
+    args.extend_from_slice(&["--format", "exr", "--backend", "gpu"]);
+    fails(&s, &args, 2, &[".exr output"]);
+}
+
+/// One camera schema: a scene camera beside a depth file is read (its field of view), with
+/// a warning for each key a depth file's camera does not have.
+#[test]
+fn a_scene_camera_beside_a_depth_file_warns_and_works() {
+    let s = setup("camera-schema");
+    write_depth(&s.join("d.pfm"), W, H, box_scene(W, H));
+    std::fs::write(
+        s.join("d.json"),
+        r#"{"eye": [0, 0, 1], "target": [0, 0, 0], "fov_y_degrees": 60, "depth": "linear"}"#,
+    )
+    .unwrap();
+    let out = s.sao(&["ao", "d.pfm", "-o", "v.png"]).output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("sao: warning: ") && err.contains("d.json"), "{err}");
+    assert!(err.contains("\"fov_y_degrees\" is read as \"fovy\""), "{err}");
+    assert!(err.contains("\"eye\", \"target\" ignored"), "{err}");
+    // The same file in the one schema's spelling is silent and gives the same image.
+    let first = std::fs::read(s.join("v.png")).unwrap();
+    std::fs::write(s.join("d.json"), r#"{"fovy": 60, "depth": "linear"}"#).unwrap();
+    let out = s.sao(&["ao", "d.pfm", "-o", "v.png"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_eq!(stderr(&out), "");
+    assert_eq!(std::fs::read(s.join("v.png")).unwrap(), first);
+    std::fs::write(s.join("d.json"), r#"{"fovy": 60, "fov_y_degrees": 60}"#).unwrap();
+    fails(&s, &["ao", "d.pfm", "-o", "w.png"], 1, &["not both"]);
 }

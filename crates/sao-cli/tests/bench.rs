@@ -266,7 +266,7 @@ fn bad_settings_flags_are_usage_errors() {
             "invalid value 'ultra' for '--preset <NAME>'",
         ),
         (&["--samples", "0"], "samples must be in 1..=99, got 0"),
-        (&["--blur-radius", "9"], "blur_radius must be in 0..=6, got 9"),
+        (&["--blur-radius", "9"], "--blur-radius must be in 0..=6, got 9"),
         (&["--bias", "-1"], "bias"),
         (
             &["--radius", "2"],

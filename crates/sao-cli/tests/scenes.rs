@@ -21,10 +21,7 @@ fn rgb_size(path: &std::path::Path) -> (u32, u32) {
 #[test]
 fn demo_writes_every_image_and_the_table() {
     let s = setup("demo");
-    let out = s
-        .sao(&["demo", "--out", "o", "--size", "128x72"])
-        .output()
-        .unwrap();
+    let out = s.sao(&["demo", "-o", "o", "--size", "128x72"]).output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     for want in [
@@ -309,7 +306,7 @@ fn compare_without_depth_edges_reports_no_edge_mae() {
     .unwrap();
     std::fs::write(
         s.join("floor.json"),
-        r#"{"eye": [0, 0, 2], "target": [0, 0, 0], "fov_y_degrees": 60}"#,
+        r#"{"eye": [0, 0, 2], "target": [0, 0, 0], "fovy": 60}"#,
     )
     .unwrap();
     let out = s
@@ -394,9 +391,10 @@ fn compare_max_mae_exit_codes() {
     let out = run(&["--max-mae", "0.06"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert_eq!(stderr(&out), "");
-    // Over: 1, naming each variant over (and only those); the table is still printed.
+    // Over: 3, a code of its own, naming each variant over (and only those); the table is
+    // still printed.
     let out = run(&["--max-mae", "0.05", "--json", "over.json"]);
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     assert_eq!(
         stderr(&out),
         "sao: over --max-mae 0.05: builtin pc/b (MAE 0.0538)\n"
@@ -409,7 +407,7 @@ fn compare_max_mae_exit_codes() {
         2
     );
     assert!(s.join("over.json").is_file());
-    // Errors are 2, never 1 (which means "over"): usage ones ...
+    // Errors are never 3 (which means "over"): usage ones are 2 ...
     for bad in [
         &["atlantis"][..],
         &["builtin", "--max-mae", "nan"],
@@ -433,12 +431,31 @@ fn compare_max_mae_exit_codes() {
     std::fs::write(s.join("bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
     std::fs::write(
         s.join("bad.json"),
-        r#"{"eye": [0, 0, 1], "target": [0, 0, 0], "fov_y_degrees": 60}"#,
+        r#"{"eye": [0, 0, 1], "target": [0, 0, 0], "fovy": 60}"#,
     )
     .unwrap();
+    // ... and a scene file that does not load is 1, as in every command.
     let out = s.sao(&["compare", "bad.obj", "--max-mae", "1"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("bad.obj"), "{}", stderr(&out));
+    // --help documents the codes.
+    let out = s.sao(&["compare", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        help.contains("3 done but a row's MAE is over --max-mae"),
+        "{help}"
+    );
+    // Presets and falloffs are clap's: an unknown one lists the possible values.
+    let out = s
+        .sao(&["compare", "builtin", "--presets", "ultra"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("possible values: console, pc, high, future, accurate"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
@@ -562,4 +579,45 @@ fn compare_temporal_and_half_res_add_a_row_beside_each_variant() {
     }
     let out = s.sao(&["compare", "builtin", "--temporal"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}
+
+/// One vocabulary: `-o/--output` for every command's output (`demo --out` kept, hidden), and
+/// the shared flags defined once, with each command's own default.
+#[test]
+fn output_flag_and_shared_flags_are_spelled_alike() {
+    let s = setup("vocabulary");
+    for cmd in ["ao", "demo", "render"] {
+        let out = s.sao(&[cmd, "--help"]).output().unwrap();
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(help.contains("-o, --output"), "{cmd}: {help}");
+        assert!(!help.contains("--out "), "{cmd}: --out is hidden: {help}");
+        assert!(help.contains("--backend <NAME>"), "{cmd}: {help}");
+    }
+    for (cmd, size) in [
+        ("demo", "1920x1080"),
+        ("compare", "480x270"),
+        ("view", "1280x720"),
+    ] {
+        let out = s.sao(&[cmd, "--help"]).output().unwrap();
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(help.contains(&format!("[default: {size}]")), "{cmd}: {help}");
+    }
+    for cmd in ["ao", "compare"] {
+        let out = s.sao(&[cmd, "--help"]).output().unwrap();
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("-q, --quiet"),
+            "{cmd}"
+        );
+    }
+    // The hidden --out still works.
+    s.sao(&["demo", "--out", "old", "--size", "32x18"])
+        .assert()
+        .success();
+    assert!(s.join("old/visibility.png").is_file());
+    // Top-level help lists the exit codes.
+    let out = s.sao(&["--help"]).output().unwrap();
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("3 `compare` over"),
+        "exit codes"
+    );
 }

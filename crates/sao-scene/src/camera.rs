@@ -1,10 +1,13 @@
 //! Cameras: look-at, vertical field of view, near/far, and the depth convention of the
 //! core crate's projections (DESIGN.md §2).
 //!
-//! A [`Camera`] is plain data with a JSON form (serde):
+//! A [`Camera`] is plain data with a JSON form (serde). Its keys are those of the `sao`
+//! command line's depth-file cameras (`fovy` in degrees, `near`, `far`), plus the pose
+//! (`eye`, `target`, `up`) and `depth`: one schema for scenes and depth files. The older key
+//! `fov_y_degrees` is still read; [`Camera::from_json_with_warnings`] says when it was.
 //!
 //! ```
-//! let json = r#"{ "eye": [0, 1.2, 0.4], "target": [-10, 2, 0.4], "fov_y_degrees": 75 }"#;
+//! let json = r#"{ "eye": [0, 1.2, 0.4], "target": [-10, 2, 0.4], "fovy": 75 }"#;
 //! let camera = sao_scene::Camera::from_json(json)?;
 //! assert_eq!(camera.near, 0.1); // defaults: up +Y, near 0.1 m, far 100 m, standard depth
 //! let view = camera.view(480, 270)?;
@@ -43,7 +46,9 @@ pub struct Camera {
     /// Up direction (not parallel to the view direction). Default +Y.
     #[serde(default = "default_up")]
     pub up: [f64; 3],
-    /// Vertical field of view, degrees, in (0, 180).
+    /// Vertical field of view, degrees, in (0, 180). JSON key `fovy` (`fov_y_degrees` is read
+    /// too).
+    #[serde(rename = "fovy", alias = "fov_y_degrees")]
     pub fov_y_degrees: f64,
     /// Near plane distance, metres, > 0. Default 0.1.
     #[serde(default = "default_near")]
@@ -130,9 +135,20 @@ impl Camera {
 
     /// Parses the JSON form and validates it.
     pub fn from_json(json: &str) -> Result<Camera> {
-        let camera: Camera = serde_json::from_str(json)?;
+        Camera::from_json_with_warnings(json).map(|(camera, _)| camera)
+    }
+
+    /// [`Camera::from_json`], and what a user should hear about the file: keys of the older
+    /// schema (`fov_y_degrees`), each as a sentence without the file's name.
+    pub fn from_json_with_warnings(json: &str) -> Result<(Camera, Vec<String>)> {
+        let value: serde_json::Value = serde_json::from_str(json)?;
+        let mut warnings = Vec::new();
+        if value.get("fov_y_degrees").is_some() {
+            warnings.push("\"fov_y_degrees\" is read as \"fovy\", the key of the one camera schema".into());
+        }
+        let camera: Camera = serde_json::from_value(value)?;
         camera.validate()?;
-        Ok(camera)
+        Ok((camera, warnings))
     }
 
     /// The JSON form (pretty-printed).
@@ -166,11 +182,7 @@ impl Camera {
             ));
         }
         if !(self.fov_y_degrees > 0.0 && self.fov_y_degrees < 180.0) {
-            return Err(bad(
-                "fov_y_degrees",
-                "in (0, 180)",
-                self.fov_y_degrees.to_string(),
-            ));
+            return Err(bad("fovy", "in (0, 180)", self.fov_y_degrees.to_string()));
         }
         if !(self.near.is_finite() && self.near > 0.0) {
             return Err(bad("near", "> 0 and finite", self.near.to_string()));
@@ -267,8 +279,19 @@ mod tests {
         assert!(c.to_json().contains("infinite_reversed"));
         let e = Camera::from_json(r#"{"eye":[0,0,0],"target":[0,0,0],"fov_y_degrees":60}"#).unwrap_err();
         assert!(e.to_string().contains("target must be different from eye"), "{e}");
-        let e = Camera::from_json(r#"{"eye":[0,0,0],"target":[0,0,-1],"fov_y_degrees":190}"#).unwrap_err();
-        assert!(e.to_string().contains("fov_y_degrees"), "{e}");
+        let e = Camera::from_json(r#"{"eye":[0,0,0],"target":[0,0,-1],"fovy":190}"#).unwrap_err();
+        assert!(e.to_string().contains("fovy"), "{e}");
+        // One schema: "fovy" as depth-file cameras spell it; the older key with a warning.
+        assert!(c.to_json().contains("\"fovy\""), "{}", c.to_json());
+        let (new, none) =
+            Camera::from_json_with_warnings(r#"{"eye":[0,0,1],"target":[0,0,0],"fovy":50}"#).unwrap();
+        assert!(none.is_empty(), "{none:?}");
+        let (old, warnings) =
+            Camera::from_json_with_warnings(r#"{"eye":[0,0,1],"target":[0,0,0],"fov_y_degrees":50}"#)
+                .unwrap();
+        assert_eq!(old, new);
+        assert_eq!(warnings.len(), 1);
+        assert!(warnings[0].contains("fov_y_degrees"), "{warnings:?}");
         assert!(matches!(Camera::from_json("{"), Err(SceneError::CameraJson(_))));
     }
 
