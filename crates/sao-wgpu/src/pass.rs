@@ -663,7 +663,8 @@ pub struct SaoPassDescriptor {
     /// How many views one submit may hold (split screen, VR eyes, probes): each view has its
     /// own uniforms slot (bound with dynamic offsets), output texture and temporal history,
     /// and [`SaoPass::encode_view`] picks one. At least 1; default 1. Each further view costs
-    /// one byte per pixel (17 more with temporal accumulation) and 512 bytes of uniforms.
+    /// one byte per pixel (17 more with temporal accumulation) and three uniform slots of
+    /// the device's `min_uniform_buffer_offset_alignment` (typically 256 bytes) each.
     pub views: u32,
     /// Record GPU timestamps for each pass ([`SaoPass::read_timings`]): a resolve and a copy
     /// per timed encode. Needs `Features::TIMESTAMP_QUERY`. Default off.

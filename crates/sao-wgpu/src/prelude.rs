@@ -72,8 +72,8 @@ impl FieldType {
     }
 }
 
-/// The fields of [`SaoUniforms`] in declaration order, with their Rust offsets. The WGSL
-/// struct is written from this table, and [`check_layouts`] proves that WGSL's layout rules
+/// The fields of [`SaoUniforms`] in declaration order, with their Rust offsets (the Rust
+/// `_pad: [u32; 2]` as two `u32`s). The WGSL struct is written from this table, and [`check_layouts`] proves that WGSL's layout rules
 /// place every field at the offset `#[repr(C)]` gives it.
 fn uniform_fields() -> [(&'static str, FieldType, usize); 26] {
     use FieldType::*;
@@ -95,9 +95,7 @@ fn uniform_fields() -> [(&'static str, FieldType, usize); 26] {
         field!(bias, F32),
         field!(obscurance_scale, F32),
         field!(key_far_z, F32),
-        field!(sharpness, F32),
         field!(samples, U32),
-        field!(spiral_turns, U32),
         field!(falloff, U32),
         field!(blur_radius, U32),
         field!(blur_stride, U32),
@@ -108,6 +106,8 @@ fn uniform_fields() -> [(&'static str, FieldType, usize); 26] {
         field!(horizon_fade_add, F32),
         field!(horizon_neg_fade_mul, F32),
         field!(frame_turns, U32),
+        ("_pad0", U32, offset_of!(SaoUniforms, _pad)),
+        ("_pad1", U32, offset_of!(SaoUniforms, _pad) + 4),
         // Sentinel: the struct's end, checked against its size.
         ("", F32, size_of::<SaoUniforms>()),
     ]
@@ -374,7 +374,12 @@ mod tests {
         let p = wgsl_prelude();
         assert!(p.starts_with("// generated — edit sao::constants"));
         assert!(p.contains("struct SaoUniforms {"));
-        assert!(p.contains("    depth_format: u32, // offset 100"));
+        assert!(p.contains("    depth_format: u32, // offset 92"));
+        assert!(p.contains("    _pad1: u32, // offset 124"));
+        assert!(
+            !p.contains("sharpness") && !p.contains("spiral_turns: u32"),
+            "unread fields"
+        );
         assert!(p.contains("const HASH_MULTIPLIER: u32 = 0x976fc894u;"));
     }
 }

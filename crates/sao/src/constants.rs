@@ -109,7 +109,7 @@ pub const MAX_BLUR_STRIDE: u32 = 8;
 /// Gaussian weights of the bilateral blur, `BLUR_GAUSSIAN[|r|]` for tap r (DESIGN §3.4).
 ///
 /// Entries 0..=4 are DESIGN's table verbatim. That table is `exp(−r²/18)` normalised over
-/// nine taps (a standard deviation of 3 taps; the reference's comment says σ = 2); entries 5 and 6
+/// nine taps (σ = 3 taps, as DESIGN §3.4 says; the reference's comment says σ = 2); entries 5 and 6
 /// continue the same curve so that radii 5 and 6 widen the kernel without reshaping it.
 pub const BLUR_GAUSSIAN: [f32; MAX_BLUR_RADIUS as usize + 1] = [
     0.153170, 0.144893, 0.122649, 0.092902, 0.062970, 0.038193, 0.020729,

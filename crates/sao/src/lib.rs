@@ -10,9 +10,9 @@
 //! Conventions: view space is right-handed with the camera looking down −Z (visible z < 0),
 //! metres; window depth is in [0, 1]; images are row-major with row 0 at the top.
 //!
-//! The five passes, each usable alone: [`csz`] (camera-space z), [`pyramid`] (rotated-grid
-//! z levels), [`obscurance`] (raw AO and key), [`blur`] (bilateral, horizontal then
-//! vertical). Two options add passes: [`upsample`] (half resolution: the passes at half size,
+//! The four passes of DESIGN §3, each usable alone: [`csz`] (camera-space z), [`pyramid`]
+//! (rotated-grid z levels), [`obscurance`] (raw AO and key), [`blur`] (bilateral, run twice:
+//! horizontal then vertical). Two options add passes: [`upsample`] (half resolution: the passes at half size,
 //! then a depth-aware upsample) and [`temporal`] (accumulation over frames with
 //! reprojection, [`Sao::compute_frame`]). [`Sao`] runs them with reusable storage. Each pass has a `*_with(isa, …)`
 //! form that picks the SIMD kernels: an [`Isa`] can only come from run-time detection, so

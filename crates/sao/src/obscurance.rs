@@ -7,13 +7,13 @@
 //! clamped z at its own, unclamped pixel centre; a pair whose partner lies outside the image
 //! is not quad-filtered.
 //!
-//! **The tap position (DESIGN §3.3's rule; a departure from the reference shader).** The
+//! **The tap position (DESIGN §3.3's rule; the reference shader differs).** The
 //! reference rebuilds a tap's position Q at the pixel centre `ssP + ½` with the z of level m
 //! at `ssP >> m`. That z belongs to another pixel, up to 2^m − 1 pixels away (the pyramid
 //! point-samples), and on any surface not facing the camera the mismatch puts Q in front of
 //! the surface: a tilted plane came out 1–2.5 % occluded at 640×360 (visibility 0.977–0.993
 //! for falloffs A–D, worse with resolution), and taps past the image edge invented geometry.
-//! As DESIGN states, Q is rebuilt here at the centre of the level-0 pixel the z came from
+//! DESIGN makes this the rule: Q is rebuilt here at the centre of the level-0 pixel the z came from
 //! ([`ZPyramid::source_pixel`], the same texel's own position), so every tap is a real
 //! surface point: planes are unoccluded at any tilt and border taps see the edge pixels.
 //! Tap directions, radii, mip selection and the z read are the reference's; the position

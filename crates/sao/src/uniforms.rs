@@ -46,12 +46,8 @@ pub struct SaoUniforms {
     pub obscurance_scale: f32,
     /// Camera-space z of key 1 (metres, < 0).
     pub key_far_z: f32,
-    /// Blur edge sharpness.
-    pub sharpness: f32,
     /// Taps per pixel s.
     pub samples: u32,
-    /// Spiral turns τ.
-    pub spiral_turns: u32,
     /// Falloff kernel index (A = 0 … D = 3).
     pub falloff: u32,
     /// Blur taps on each side.
@@ -76,6 +72,10 @@ pub struct SaoUniforms {
     /// pixel's hash rotation (wrapping): `frame·FRAME_ROTATION_TURNS` with temporal
     /// accumulation, 0 otherwise (the paper's fixed pattern).
     pub frame_turns: u32,
+    /// Zero: rounds the struct up to WGSL's 16-byte uniform size. (The sharpness and the
+    /// spiral turns are not here: the blur reads [`SaoUniforms::blur_edge_per_key`], and the
+    /// turns reach the passes through the spiral taps.)
+    pub _pad: [u32; 2],
 }
 
 const _: () = assert!(std::mem::size_of::<SaoUniforms>() == 128);
@@ -136,9 +136,7 @@ impl SaoUniforms {
             bias: settings.bias,
             obscurance_scale: scale as f32,
             key_far_z: settings.key_far_z,
-            sharpness: settings.sharpness,
             samples: settings.samples,
-            spiral_turns: settings.effective_spiral_turns(),
             falloff: settings.falloff.index(),
             blur_radius: settings.blur_radius,
             blur_stride: settings.blur_stride,
@@ -149,6 +147,7 @@ impl SaoUniforms {
             horizon_fade_add: fade as f32,
             horizon_neg_fade_mul: (-fade / (r * r)) as f32,
             frame_turns: 0,
+            _pad: [0; 2],
         }
     }
 

@@ -187,7 +187,7 @@ pub enum PngDepth {
     Sixteen,
 }
 
-/// How [`write`] encodes an image.
+/// How [`write()`] encodes an image.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct WriteOptions {
     /// PNG sample depth; PNG stores values in [0, 1] (clamped; NaN as 0).

@@ -256,8 +256,8 @@ fn tap_dots(f: TapFrame, i: u32) -> vec2<f32> {
     }
     let tap = fetch_tap(m, vec2<i32>(px >> m, py >> m), f.last_level);
     // Q is rebuilt at the centre of the level-0 pixel whose z was read, so every tap is
-    // a real surface point (the core crate's departure from DESIGN §3.3, documented in
-    // sao::obscurance).
+    // a real surface point (DESIGN §3.3's rule, where the reference shader differs;
+    // sao::obscurance explains why).
     let v = tap_vector(f32(tap.source.x) + 0.5, f32(tap.source.y) + 0.5, tap.z, f.c);
     // sao::pixel::obscurance::tap_dots: fused chains from z inwards.
     let vv = fma(v.x, v.x, fma(v.y, v.y, v.z * v.z));
