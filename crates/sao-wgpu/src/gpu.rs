@@ -156,9 +156,12 @@ impl GpuSao {
                 available: format!("{:?} without compute shaders", info.backend),
             });
         }
-        // Timestamps for `sao bench`; Depth32FloatStencil8 so that SaoPass's depth-stencil
-        // input can be tested where the adapter has it.
-        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::DEPTH32FLOAT_STENCIL8;
+        // Timestamps for `sao bench`; Depth32FloatStencil8 and the pipeline cache so that
+        // SaoPass's depth-stencil input and cached compiles can be tested where the adapter
+        // has them.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::DEPTH32FLOAT_STENCIL8
+            | wgpu::Features::PIPELINE_CACHE;
         let features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sao"),

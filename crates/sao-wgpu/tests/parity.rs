@@ -1761,3 +1761,51 @@ fn sao_pipelines_are_compiled_on_first_use() {
     assert!(e.to_string().contains("max_texture_dimension_2d"), "{e}");
     assert_eq!(pass.size(), (w, h));
 }
+
+/// A `PipelineCache` in the descriptor is what `SaoPass::new`'s pipelines compile through;
+/// the image is the one compiled without it.
+#[test]
+fn sao_pass_compiles_through_a_pipeline_cache() {
+    let Some(g) = gpu() else { return };
+    let (device, queue) = (g.device(), g.queue());
+    if !device.features().contains(wgpu::Features::PIPELINE_CACHE) {
+        eprintln!("skipped: the device lacks PIPELINE_CACHE");
+        return;
+    }
+    // SAFETY: no data is given, so there is nothing from an earlier run to trust.
+    let cache = unsafe {
+        device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+            label: Some("sao test cache"),
+            data: None,
+            fallback: true,
+        })
+    };
+    let (w, h) = (40u32, 24u32);
+    let p = standard(w as usize, h as usize);
+    let depth = scene_image(&boxes(), &p, w as usize, h as usize, DepthFormat::Window);
+    let texture = r32_texture(&g, &depth, w, h);
+    let mut desc = SaoPassDescriptor::new(w, h, Settings::pc());
+    desc.pipeline_cache = Some(cache.clone());
+    let mut cached = SaoPass::new(device, queue, desc).unwrap();
+    assert_eq!(cached.pipelines().cache(), Some(&cache));
+    let mut plain = SaoPass::with_pipelines(
+        device,
+        queue,
+        g.pipelines().clone(),
+        SaoPassDescriptor::new(w, h, Settings::pc()),
+    )
+    .unwrap();
+    // One encode per encoder: see sao_pass_two_views_in_one_submit about lavapipe.
+    let run = |pass: &mut SaoPass| {
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let out = pass.encode(&mut encoder, &texture, &p).unwrap();
+        queue.submit([encoder.finish()]);
+        sao_wgpu::read_texture(device, queue, out.texture(), 0).unwrap()
+    };
+    assert_eq!(run(&mut cached), run(&mut plain));
+    assert!(!cached.pipelines().compiled().is_empty());
+    eprintln!(
+        "pipeline cache data after compiling: {} bytes",
+        cache.get_data().map_or(0, |d| d.len())
+    );
+}
