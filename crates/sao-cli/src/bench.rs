@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use clap::Args;
 use serde::Serialize;
 
-use crate::args::{List, SettingsArgs, Size};
+use crate::args::{settings_error, List, SettingsArgs, Size};
 use crate::backend::{Backend, Engine, Factory};
 use crate::output::{median, Table};
 use crate::{scenes, usage};
@@ -151,6 +151,12 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
             "sao bench takes its radii from --radii, not --radius (got --radius {r})"
         )));
     }
+    // The flag the user typed is --radii, so its values are checked under that name.
+    if let Some(&r) = a.radii.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
+        return Err(usage(format!(
+            "--radii must be > 0 and finite metres each, got {r}"
+        )));
+    }
     let base = sao::Settings {
         temporal: a.temporal,
         ..a.settings.settings()?
@@ -162,9 +168,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         let depth = frame.depth_image();
         for &radius in a.radii.iter() {
             let settings = sao::Settings { radius, ..base };
-            settings
-                .validate()
-                .map_err(|e| usage(format!("invalid settings: {e}")))?;
+            settings.validate().map_err(|e| settings_error(&e))?;
             for factory in &factories {
                 let mut engine = factory.engine(settings)?;
                 let m = measure(&mut engine, &depth, &view.projection, a.frames)?;

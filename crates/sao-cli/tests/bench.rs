@@ -272,7 +272,10 @@ fn bad_settings_flags_are_usage_errors() {
             &["--radius", "2"],
             "sao bench takes its radii from --radii, not --radius (got --radius 2)",
         ),
-        (&["--radii=-1"], "radius must be > 0"),
+        (
+            &["--radii=-1"],
+            "--radii must be > 0 and finite metres each, got -1",
+        ),
     ] {
         let mut all = vec!["bench", "--sizes", "32x16", "--frames", "1"];
         all.extend_from_slice(args);
