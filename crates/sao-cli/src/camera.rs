@@ -5,7 +5,8 @@
 //! `ortho_height`, `matrix`). It is one schema with the scene cameras of `compare`, `view`
 //! and `sao_scene::Camera` (which add the pose `eye`, `target`, `up`): a scene camera read
 //! here has its `fov_y_degrees` taken as `fovy` and its pose ignored, each with a warning on
-//! stderr, and [`read_scene_camera`] reads `fov_y_degrees` with a warning too.
+//! stderr; [`read_scene_camera`] warns likewise of `fov_y_degrees` and of a depth file's
+//! keys (`intrinsics`, `depth_scale`, ...), which a scene camera ignores.
 //!
 //! ```json
 //! {

@@ -138,13 +138,34 @@ impl Camera {
         Camera::from_json_with_warnings(json).map(|(camera, _)| camera)
     }
 
-    /// [`Camera::from_json`], and what a user should hear about the file: keys of the older
-    /// schema (`fov_y_degrees`), each as a sentence without the file's name.
+    /// [`Camera::from_json`], and what a user should hear about the file, each as a sentence
+    /// without the file's name: the older key `fov_y_degrees`, and keys of a depth file's
+    /// camera that a scene camera does not use (`intrinsics`, `ortho_height`, `matrix`,
+    /// `clip`, `depth_scale`, `baseline`, `doffs`), which are ignored.
     pub fn from_json_with_warnings(json: &str) -> Result<(Camera, Vec<String>)> {
         let value: serde_json::Value = serde_json::from_str(json)?;
         let mut warnings = Vec::new();
         if value.get("fov_y_degrees").is_some() {
             warnings.push("\"fov_y_degrees\" is read as \"fovy\", the key of the one camera schema".into());
+        }
+        let unused: Vec<String> = [
+            "intrinsics",
+            "ortho_height",
+            "matrix",
+            "clip",
+            "depth_scale",
+            "baseline",
+            "doffs",
+        ]
+        .into_iter()
+        .filter(|k| value.get(k).is_some())
+        .map(|k| format!("\"{k}\""))
+        .collect();
+        if !unused.is_empty() {
+            warnings.push(format!(
+                "{} ignored: a scene camera is a look-at with \"fovy\"",
+                unused.join(", ")
+            ));
         }
         let camera: Camera = serde_json::from_value(value)?;
         camera.validate()?;
@@ -292,6 +313,15 @@ mod tests {
         assert_eq!(old, new);
         assert_eq!(warnings.len(), 1);
         assert!(warnings[0].contains("fov_y_degrees"), "{warnings:?}");
+        // A depth file's keys are read past, each named.
+        let (_, warnings) = Camera::from_json_with_warnings(
+            r#"{"eye":[0,0,1],"target":[0,0,0],"fovy":50,"intrinsics":[1,1,1,1],"depth_scale":2}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            warnings,
+            ["\"intrinsics\", \"depth_scale\" ignored: a scene camera is a look-at with \"fovy\""]
+        );
         assert!(matches!(Camera::from_json("{"), Err(SceneError::CameraJson(_))));
     }
 
