@@ -266,13 +266,16 @@ fn bad_settings_flags_are_usage_errors() {
             "invalid value 'ultra' for '--preset <NAME>'",
         ),
         (&["--samples", "0"], "samples must be in 1..=99, got 0"),
-        (&["--blur-radius", "9"], "blur_radius must be in 0..=6, got 9"),
+        (&["--blur-radius", "9"], "--blur-radius must be in 0..=6, got 9"),
         (&["--bias", "-1"], "bias"),
         (
             &["--radius", "2"],
             "sao bench takes its radii from --radii, not --radius (got --radius 2)",
         ),
-        (&["--radii=-1"], "radius must be > 0"),
+        (
+            &["--radii=-1"],
+            "--radii must be > 0 and finite metres each, got -1",
+        ),
     ] {
         let mut all = vec!["bench", "--sizes", "32x16", "--frames", "1"];
         all.extend_from_slice(args);
