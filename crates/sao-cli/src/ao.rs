@@ -13,6 +13,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use rayon::prelude::*;
+use sao::quantisation::{condition_depth, detect_step, DepthStep};
 use sao_scene::formats::{self, DepthMap, Format, Limits, Mask, PngDepth, WriteOptions};
 
 use crate::args::{BackendArgs, DepthKind, QuietArgs, SettingsArgs};
@@ -43,6 +44,13 @@ pub struct AoArgs {
     /// Read files of any size (the default refuses images over 512 MiB decoded).
     #[arg(long)]
     pub no_limits: bool,
+    /// The step the input's values come in, in its own units (before --depth-scale): "auto"
+    /// finds it in the data (16-bit depth, rounded disparity) and says what it found, "none"
+    /// for continuous data, or the step. Quantised linear, distance or disparity depth is
+    /// smoothed within its step before SAO (sao::quantisation), so that its staircase does
+    /// not read as occlusion; window depth never is.
+    #[arg(long, value_name = "auto|none|STEP", default_value = "auto", value_parser = parse_depth_step)]
+    pub depth_step: DepthStepArg,
     #[command(flatten)]
     pub quiet: QuietArgs,
     #[command(flatten)]
@@ -112,8 +120,66 @@ struct Job {
 }
 
 /// What every job shares.
+/// `--depth-step`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DepthStepArg {
+    /// Find the step in the data.
+    Auto,
+    /// Continuous data.
+    None,
+    /// This step, in the input's own units.
+    Step(f64),
+}
+
+fn parse_depth_step(s: &str) -> Result<DepthStepArg, String> {
+    match s {
+        "auto" => Ok(DepthStepArg::Auto),
+        "none" => Ok(DepthStepArg::None),
+        _ => match s.parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => Ok(DepthStepArg::Step(v)),
+            _ => Err(format!("expected auto, none or a step > 0, got {s:?}")),
+        },
+    }
+}
+
+/// The quantisation `--depth-step` gives `map` read as `r` says: the step in the input's
+/// units, whether it was found, and the library's form (None: nothing to condition).
+fn depth_step(
+    arg: DepthStepArg,
+    map: &DepthMap,
+    r: &Resolved,
+) -> anyhow::Result<Option<(f64, bool, DepthStep)>> {
+    let window = matches!(r.depth, DepthKind::Window | DepthKind::WindowReversed);
+    let (raw, found) = match arg {
+        DepthStepArg::None => return Ok(None),
+        DepthStepArg::Auto if window => return Ok(None),
+        DepthStepArg::Step(_) if window => {
+            return Err(usage(
+                "--depth-step applies to linear, distance and disparity depth, not window depth".to_string(),
+            ))
+        }
+        DepthStepArg::Auto => match detect_step(&map.data) {
+            Some(step) => (step as f64, true),
+            None => return Ok(None),
+        },
+        DepthStepArg::Step(step) => (step, false),
+    };
+    let scaled = (raw * r.depth_scale) as f32;
+    let step = match r.disparity {
+        Some((baseline, fx, _)) => DepthStep::Disparity {
+            pixels: scaled,
+            focal_baseline: (baseline * fx) as f32,
+        },
+        None => DepthStep::Linear { metres: scaled },
+    };
+    Ok(Some((raw, found, step)))
+}
+
 struct Shared {
     settings: sao::Settings,
+    depth_step: DepthStepArg,
+    /// One input and not --quiet: say what step was used.
+    report_step: bool,
     camera_file: CameraSpec,
     flags: CameraSpec,
     mask: Option<Mask>,
@@ -307,8 +373,25 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
             );
         }
     }
-    let (values, format) = to_sao_depth(&map, &resolved, shared.mask.as_ref())
+    let (mut values, format) = to_sao_depth(&map, &resolved, shared.mask.as_ref())
         .with_context(|| format!("depth map {}", job.input.display()))?;
+    if let Some((raw, found, step)) = depth_step(shared.depth_step, &map, &resolved)? {
+        let mut conditioned = vec![0.0f32; values.len()];
+        condition_depth(&values, map.width, map.height, &step, &mut conditioned)
+            .with_context(|| format!("depth map {}", job.input.display()))?;
+        values = conditioned;
+        if shared.report_step {
+            let how = if found {
+                "found in the data"
+            } else {
+                "--depth-step"
+            };
+            eprintln!(
+                "sao: {}: values come in steps of {raw} ({how}); smoothed within the step (--depth-step none to keep them)",
+                job.input.display()
+            );
+        }
+    }
     let image = sao::DepthImage::new(&values, map.width, map.height, format)
         .with_context(|| format!("depth map {}", job.input.display()))?;
     let visibility = engine
@@ -347,6 +430,8 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
     };
     let shared = Shared {
         settings,
+        depth_step: a.depth_step,
+        report_step: !batch && !a.quiet.quiet,
         camera_file,
         flags: CameraSpec::from_flags(&a.camera),
         mask,

@@ -497,4 +497,101 @@ mod real_data {
             assert!(mean > 0.5 && mean < 0.99, "mean visibility {mean}");
         }
     }
+
+    /// Disparity rounded to ¼ px, as a stereo matcher gives it: `--depth-step auto` (the
+    /// default) finds the step, says so and brings SAO back near the clean input's result;
+    /// `none` keeps today's dark staircase; float disparity has no step.
+    #[test]
+    fn rounded_disparity_finds_its_step() {
+        let Some(data) = data_dir_for_test("ao::real_data::rounded_disparity_finds_its_step") else {
+            return;
+        };
+        let s = setup("ao-rounded-disparity");
+        let dir = data.join("middlebury2014_Q/Adirondack");
+        let clean = sao_scene::formats::read(&dir.join("disp0GT.pfm"), &Default::default()).unwrap();
+        let (w, h) = (clean.width, clean.height);
+        let rounded: Vec<f32> = clean
+            .data
+            .iter()
+            .map(|&d| if d.is_finite() { (d * 4.0).round() / 4.0 } else { d })
+            .collect();
+        write_depth(&s.join("rounded.pfm"), w, h, rounded);
+        let calib = dir.join("calib.txt");
+        let run = |input: &str, out: &str, extra: &[&str]| {
+            let mut args = vec![
+                "ao",
+                input,
+                "-o",
+                out,
+                "--calib",
+                calib.to_str().unwrap(),
+                "--radius",
+                "0.3",
+            ];
+            args.extend_from_slice(extra);
+            let o = s.sao(&args).output().unwrap();
+            assert!(o.status.success(), "{}", stderr(&o));
+            (read_visibility(&s.join(out), w, h), stderr(&o))
+        };
+        let (clean_v, clean_err) = run(dir.join("disp0GT.pfm").to_str().unwrap(), "clean.pfm", &[]);
+        assert!(!clean_err.contains("steps of"), "{clean_err}");
+        let (auto_v, auto_err) = run("rounded.pfm", "auto.pfm", &[]);
+        assert!(
+            auto_err.contains("steps of 0.25 (found in the data)"),
+            "{auto_err}"
+        );
+        let (none_v, none_err) = run("rounded.pfm", "none.pfm", &["--depth-step", "none"]);
+        assert!(!none_err.contains("steps of"), "{none_err}");
+        let (given_v, _) = run("rounded.pfm", "given.pfm", &["--depth-step", "0.25"]);
+        assert_eq!(given_v, auto_v);
+        let mae = |v: &[f32]| {
+            let n = v.len() as f64;
+            v.iter()
+                .zip(&clean_v)
+                .map(|(a, b)| (a - b).abs() as f64)
+                .sum::<f64>()
+                / n
+        };
+        let (today, now) = (mae(&none_v), mae(&auto_v));
+        eprintln!("rounded disparity: MAE against clean {today:.4} as is, {now:.4} conditioned");
+        assert!(today > 0.1 && now < 0.04, "{today} {now}");
+    }
+}
+
+#[test]
+fn depth_step_values_are_checked() {
+    let s = setup("ao-depth-step");
+    write_depth(&s.join("box.pfm"), W, H, box_scene(W, H));
+    for (bad, want) in [
+        (&["--depth-step", "0"][..], "expected auto, none or a step > 0"),
+        (&["--depth-step", "fine"][..], "expected auto, none or a step > 0"),
+    ] {
+        let mut args = vec![
+            "ao", "box.pfm", "-o", "v.png", "--depth", "linear", "--fovy", "60",
+        ];
+        args.extend_from_slice(bad);
+        let o = s.sao(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{}", stderr(&o));
+    }
+    // Window depth has no step to smooth.
+    let o = s
+        .sao(&[
+            "ao",
+            "box.pfm",
+            "-o",
+            "v.png",
+            "--fovy",
+            "60",
+            "--near",
+            "0.1",
+            "--far",
+            "100",
+            "--depth-step",
+            "0.01",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("not window depth"), "{}", stderr(&o));
 }
