@@ -119,7 +119,6 @@ struct Job {
     output: PathBuf,
 }
 
-/// What every job shares.
 /// `--depth-step`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DepthStepArg {
@@ -175,6 +174,7 @@ fn depth_step(
     Ok(Some((raw, found, step)))
 }
 
+/// What every job shares.
 struct Shared {
     settings: sao::Settings,
     depth_step: DepthStepArg,

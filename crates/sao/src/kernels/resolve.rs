@@ -178,7 +178,6 @@ unsafe fn upsample_row_avx2(
     let (scale, bg_z) = (_mm256_set1_ps(255.0), _mm256_set1_ps(BACKGROUND_Z));
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let (g_lo, g_hi) = (_mm256_set1_epi32(g as i32), _mm256_set1_epi32((w - g) as i32));
-    // round_unit_range of lanes in [0, 2²³], through i32.
     let mut xb = 0;
     // Taps i0 = x/2 ≤ xb/2 + 3 and i1 = i0 + 1 ≤ xb/2 + 4 must stay in the half row unclamped.
     while xb + 8 <= w && xb / 2 + 4 < hw {
