@@ -174,7 +174,7 @@ unsafe fn upsample_row_avx2(
     let sign = _mm256_set1_ps(-0.0);
     let neg_edge = _mm256_set1_ps(-u.blur_edge_per_key);
     let background = _mm256_set1_ps(KEY_MAX as f32);
-    let (key_far, key_scale) = (_mm256_set1_ps(u.key_far_z), _mm256_set1_ps(65535.0));
+    let key_far = _mm256_set1_ps(u.key_far_z);
     let (scale, bg_z) = (_mm256_set1_ps(255.0), _mm256_set1_ps(BACKGROUND_Z));
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let (g_lo, g_hi) = (_mm256_set1_epi32(g as i32), _mm256_set1_epi32((w - g) as i32));
@@ -183,10 +183,7 @@ unsafe fn upsample_row_avx2(
     while xb + 8 <= w && xb / 2 + 4 < hw {
         let i = xb / 2;
         let zs = unsafe { _mm256_loadu_ps(z[xb..xb + 8].as_ptr()) };
-        let key = _mm256_cvtepi32_ps(round_lanes(_mm256_mul_ps(
-            _mm256_min_ps(_mm256_max_ps(_mm256_div_ps(zs, key_far), zero), one),
-            key_scale,
-        )));
+        let key = _mm256_cvtepi32_ps(round_unit_lanes(_mm256_div_ps(zs, key_far), 65535.0));
         let taps = [
             (duplicated_bytes(v0, i), duplicated_keys(k0, i)),
             (duplicated_bytes(v0, i + 1), duplicated_keys(k0, i + 1)),
@@ -219,19 +216,22 @@ unsafe fn upsample_row_avx2(
         let skip = _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(zs, bg_z), columns);
         let v = _mm256_blendv_ps(v, one, skip);
         unsafe { _mm256_storeu_ps(row[xb..xb + 8].as_mut_ptr(), v) };
-        let bytes_out = round_lanes(_mm256_mul_ps(_mm256_min_ps(_mm256_max_ps(v, zero), one), scale));
+        let bytes_out = round_unit_lanes(v, 255.0);
         store_bytes(&mut row_u8[xb..xb + 8], bytes_out);
         xb += 8;
     }
     xb
 }
 
-/// `round_unit_range` of 8 lanes in [0, 2²³], through i32.
+/// `round_unit_range(v.clamp(0, 1) · scale)` of 8 lanes (scale ≤ 2²³; through i32): what
+/// `pack_key`, `pack_visibility` and `HistoryTexel::new` do per value.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-fn round_lanes(v: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256i {
+fn round_unit_lanes(v: std::arch::x86_64::__m256, scale: f32) -> std::arch::x86_64::__m256i {
     use std::arch::x86_64::*;
+    let v = _mm256_min_ps(_mm256_max_ps(v, _mm256_setzero_ps()), _mm256_set1_ps(1.0));
+    let v = _mm256_mul_ps(v, _mm256_set1_ps(scale));
     let whole = _mm256_cvttps_epi32(v);
     let fraction = _mm256_sub_ps(v, _mm256_cvtepi32_ps(whole));
     let up = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(fraction, _mm256_set1_ps(0.5)));
@@ -386,12 +386,6 @@ unsafe fn accumulate_row_avx2(
     let dot = |r: &[f32; 4], c: [__m256; 3]| {
         let xy = _mm256_add_ps(_mm256_mul_ps(splat(r[0]), c[0]), _mm256_mul_ps(splat(r[1]), c[1]));
         _mm256_add_ps(_mm256_add_ps(xy, _mm256_mul_ps(splat(r[2]), c[2])), splat(r[3]))
-    };
-    let unit = |v: __m256, scale: f32| {
-        round_lanes(_mm256_mul_ps(
-            _mm256_min_ps(_mm256_max_ps(v, zero), one),
-            splat(scale),
-        ))
     };
     let has_history = t.flags & TEMPORAL_FLAG_HISTORY != 0;
     let use_motion = t.flags & TEMPORAL_FLAG_MOTION != 0;
@@ -598,11 +592,11 @@ unsafe fn accumulate_row_avx2(
         // A background pixel keeps this frame's visibility and no history.
         let v = _mm256_blendv_ps(v, current, background);
         let frames = _mm256_andnot_si256(_mm256_castps_si256(background), frames);
-        let packed = _mm256_or_si256(unit(v, 65535.0), _mm256_slli_epi32::<16>(frames));
+        let packed = _mm256_or_si256(round_unit_lanes(v, 65535.0), _mm256_slli_epi32::<16>(frames));
         let z_bits = _mm256_castps_si256(zs);
         let lo = _mm256_unpacklo_epi32(packed, z_bits);
         let hi = _mm256_unpackhi_epi32(packed, z_bits);
-        let bytes_out = unit(v, 255.0);
+        let bytes_out = round_unit_lanes(v, 255.0);
         unsafe {
             _mm256_storeu_ps(row[xb..xb + 8].as_mut_ptr(), v);
             let next = row_next[xb..xb + 8].as_mut_ptr().cast::<__m256i>();
