@@ -183,47 +183,74 @@ fn fit_rows(isa: Isa, src: &[f32], width: usize, step: &DepthStep, out: &mut [f3
     });
 }
 
+/// A depth that is a measurement: positive and finite (NaN fails both tests).
+#[inline(always)]
 pub(crate) fn measured(z: f32) -> bool {
-    z.is_finite() && z > 0.0
+    (z > 0.0) & (z < f32::INFINITY)
 }
 
-/// How far from a pixel's depth `z` a neighbour may lie and still join its fit.
+/// How far from their centres' depths `c` neighbours may lie and still join the fits.
 #[inline(always)]
-pub(crate) fn fit_limit(step: &DepthStep, z: f32) -> f32 {
-    CONDITION_RANGE * step.uncertainty(z)
+pub(crate) fn fit_limits<const L: usize>(step: &DepthStep, c: &[f32; L]) -> [f32; L] {
+    std::array::from_fn(|l| CONDITION_RANGE * step.uncertainty(c[l]))
 }
 
-/// One neighbour at offset `d` into a fit's sums Σ1, Σd, Σd², Σ(v − c), Σ(v − c)·d: kept if
-/// measured and within `limit` of the centre `c` (a kept one adds 1, d, d², …; a dropped
-/// one 0 — NaN and ∞ fail one of the tests).
-#[inline(always)]
-pub(crate) fn fit_add(sums: &mut [f32; 5], v: f32, c: f32, limit: f32, d: f32) {
-    let dv = v - c;
-    let keep = (v > 0.0) & (dv.abs() <= limit);
-    let k = if keep { 1.0 } else { 0.0 };
-    let dv = if keep { dv } else { 0.0 };
-    sums[0] += k;
-    sums[1] += k * d;
-    sums[2] += k * (d * d);
-    sums[3] += dv;
-    sums[4] += dv * d;
+/// The sums of L line fits, one per lane: Σ1, Σd, Σd², Σ(v − c), Σ(v − c)·d over the kept
+/// neighbours. The scalar reference runs one lane, the kernels sixteen; lane arrays rather
+/// than a struct per fit, so that each sum is a vector there.
+pub(crate) struct LineFits<const L: usize> {
+    n: [f32; L],
+    sd: [f32; L],
+    sdd: [f32; L],
+    sv: [f32; L],
+    svd: [f32; L],
 }
 
-/// The fitted line's value at the centre `c` from its sums; a mean where the kept neighbours
-/// do not span a line; `c` itself where it is no measurement.
-#[inline(always)]
-pub(crate) fn fit_value(sums: &[f32; 5], c: f32) -> f32 {
-    let [n, sd, sdd, sv, svd] = *sums;
-    let det = n * sdd - sd * sd;
-    let at_centre = if det > 0.5 {
-        (sv * sdd - sd * svd) / det
-    } else {
-        sv / n
-    };
-    if measured(c) {
-        c + at_centre
-    } else {
-        c
+impl<const L: usize> LineFits<L> {
+    pub(crate) fn new() -> LineFits<L> {
+        LineFits {
+            n: [0.0; L],
+            sd: [0.0; L],
+            sdd: [0.0; L],
+            sv: [0.0; L],
+            svd: [0.0; L],
+        }
+    }
+
+    /// The neighbours `v` at offset `d` of centres `c`: each kept if measured and within its
+    /// `limit` of its centre (a kept one adds 1, d, d², …; a dropped one 0, branch-free —
+    /// NaN and ∞ fail one of the tests).
+    #[inline(always)]
+    pub(crate) fn add(&mut self, v: &[f32; L], c: &[f32; L], limit: &[f32; L], d: f32) {
+        for l in 0..L {
+            let dv = v[l] - c[l];
+            let keep = (v[l] > 0.0) & (dv.abs() <= limit[l]);
+            let k = if keep { 1.0 } else { 0.0 };
+            let dv = if keep { dv } else { 0.0 };
+            self.n[l] += k;
+            self.sd[l] += k * d;
+            self.sdd[l] += k * (d * d);
+            self.sv[l] += dv;
+            self.svd[l] += dv * d;
+        }
+    }
+
+    /// The fitted lines' values at their centres `c`; a mean where the kept neighbours do
+    /// not span a line; `c` itself where it is no measurement (both candidates, then
+    /// selects).
+    #[inline(always)]
+    pub(crate) fn values(&self, c: &[f32; L]) -> [f32; L] {
+        std::array::from_fn(|l| {
+            let det = self.n[l] * self.sdd[l] - self.sd[l] * self.sd[l];
+            let line = (self.sv[l] * self.sdd[l] - self.sd[l] * self.svd[l]) / det;
+            let mean = self.sv[l] / self.n[l];
+            let at_centre = if det > 0.5 { line } else { mean };
+            if measured(c[l]) {
+                c[l] + at_centre
+            } else {
+                c[l]
+            }
+        })
     }
 }
 
@@ -237,10 +264,10 @@ pub(crate) fn fit_pixel(
     step: &DepthStep,
 ) -> f32 {
     let height = src.len() / width;
-    let c = src[y * width + x];
-    let limit = fit_limit(step, c);
+    let c = [src[y * width + x]];
+    let limit = fit_limits(step, &c);
     let r = CONDITION_RADIUS as isize;
-    let mut sums = [0.0f32; 5];
+    let mut fit = LineFits::<1>::new();
     for d in -r..=r {
         let (xx, yy) = if column {
             (x as isize, y as isize + d)
@@ -250,15 +277,9 @@ pub(crate) fn fit_pixel(
         if xx < 0 || yy < 0 || xx >= width as isize || yy >= height as isize {
             continue;
         }
-        fit_add(
-            &mut sums,
-            src[yy as usize * width + xx as usize],
-            c,
-            limit,
-            d as f32,
-        );
+        fit.add(&[src[yy as usize * width + xx as usize]], &c, &limit, d as f32);
     }
-    fit_value(&sums, c)
+    fit.values(&c)[0]
 }
 
 #[cfg(test)]

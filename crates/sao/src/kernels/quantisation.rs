@@ -1,12 +1,11 @@
 //! Quantised depth's conditioning ([`crate::quantisation`]), a row of one of its two line-fit
 //! passes 16 pixels at a time: the neighbours at each offset are a run of the row (or of
-//! another row), so the lanes need no gathers. The same operations in the same order as
-//! [`fit_pixel`] (its `fit_limit`, `fit_add` and `fit_value`, written out on lane arrays), so
-//! the same bits; pixels whose window leaves the image along a row go
-//! through [`fit_pixel`] itself.
+//! another row), so the lanes need no gathers. The fits are [`fit_pixel`]'s own
+//! ([`LineFits`], sixteen lanes instead of one), so the bits are the reference's; pixels whose
+//! window leaves the image along a row go through [`fit_pixel`] itself.
 
-use crate::constants::{CONDITION_RADIUS, CONDITION_RANGE};
-use crate::quantisation::{fit_pixel, DepthStep};
+use crate::constants::CONDITION_RADIUS;
+use crate::quantisation::{fit_limits, fit_pixel, DepthStep, LineFits};
 
 fn fit_row<const V: usize, const K: u8>(
     src: &[f32],
@@ -33,24 +32,9 @@ fn fit_row<const V: usize, const K: u8>(
     let blocks = (last - first) / L;
     for b in 0..blocks {
         let xb = first + b * L;
-        let c: [f32; L] = centre[xb..xb + L].try_into().unwrap();
-        // `fit_limit` lane-wise, with the match on the step outside the lanes.
-        let mut limit = [0.0f32; L];
-        match *step {
-            DepthStep::None => {}
-            DepthStep::Linear { metres } => limit = [CONDITION_RANGE * metres; L],
-            DepthStep::Disparity {
-                pixels,
-                focal_baseline,
-            } => {
-                for l in 0..L {
-                    limit[l] = CONDITION_RANGE * (c[l] * c[l] * pixels / focal_baseline);
-                }
-            }
-        }
-        // The sums as five lane arrays (Σ1, Σd, Σd², Σ(v − c), Σ(v − c)·d), so that each
-        // becomes one vector; `fit_add`'s operations, lane by lane.
-        let mut sums = [[0.0f32; L]; 5];
+        let c: &[f32; L] = centre[xb..xb + L].try_into().unwrap();
+        let limit = fit_limits(step, c);
+        let mut fit = LineFits::<L>::new();
         for d in -(r as isize)..=r as isize {
             let run = if column {
                 let yy = y as isize + d;
@@ -61,31 +45,9 @@ fn fit_row<const V: usize, const K: u8>(
             } else {
                 &centre[(xb as isize + d) as usize..][..L]
             };
-            let df = d as f32;
-            let [n, sd, sdd, sv, svd] = &mut sums;
-            for l in 0..L {
-                let dv = run[l] - c[l];
-                let keep = (run[l] > 0.0) & (dv.abs() <= limit[l]);
-                let k = if keep { 1.0 } else { 0.0 };
-                let dv = if keep { dv } else { 0.0 };
-                n[l] += k;
-                sd[l] += k * df;
-                sdd[l] += k * (df * df);
-                sv[l] += dv;
-                svd[l] += dv * df;
-            }
+            fit.add(run.try_into().unwrap(), c, &limit, d as f32);
         }
-        // `fit_value` lane-wise: both candidates, then selects.
-        let [n, sd, sdd, sv, svd] = &sums;
-        let out = &mut row[xb..xb + L];
-        for l in 0..L {
-            let det = n[l] * sdd[l] - sd[l] * sd[l];
-            let line = (sv[l] * sdd[l] - sd[l] * svd[l]) / det;
-            let mean = sv[l] / n[l];
-            let at_centre = if det > 0.5 { line } else { mean };
-            let measured = (c[l] > 0.0) & (c[l] < f32::INFINITY);
-            out[l] = if measured { c[l] + at_centre } else { c[l] };
-        }
+        row[xb..xb + L].copy_from_slice(&fit.values(c));
     }
     let done = first + blocks * L;
     for x in (0..first).chain(done..width) {
