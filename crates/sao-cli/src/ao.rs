@@ -13,12 +13,13 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use rayon::prelude::*;
-use sao::quantisation::{condition_depth, detect_step, DepthStep};
+use sao::quantisation::condition_depth;
+use sao_scene::depth_input::{self, CameraSpec, StepChoice};
 use sao_scene::formats::{self, DepthMap, Format, Limits, Mask, PngDepth, WriteOptions};
 
-use crate::args::{BackendArgs, DepthKind, QuietArgs, SettingsArgs};
+use crate::args::{BackendArgs, QuietArgs, SettingsArgs};
 use crate::backend::{Backend, Engine, Factory};
-use crate::camera::{self, CameraArgs, CameraSpec, Resolved};
+use crate::camera::{self, CameraArgs};
 use crate::{usage, UsageError};
 
 /// `sao ao INPUT... -o OUTPUT`.
@@ -49,8 +50,8 @@ pub struct AoArgs {
     /// for continuous data, or the step. Quantised linear, distance or disparity depth is
     /// smoothed within its step before SAO (sao::quantisation), so that its staircase does
     /// not read as occlusion; window depth never is.
-    #[arg(long, value_name = "auto|none|STEP", default_value = "auto", value_parser = parse_depth_step)]
-    pub depth_step: DepthStepArg,
+    #[arg(long, value_name = "auto|none|STEP", default_value = "auto")]
+    pub depth_step: StepChoice,
     #[command(flatten)]
     pub quiet: QuietArgs,
     #[command(flatten)]
@@ -119,65 +120,10 @@ struct Job {
     output: PathBuf,
 }
 
-/// `--depth-step`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum DepthStepArg {
-    /// Find the step in the data.
-    Auto,
-    /// Continuous data.
-    None,
-    /// This step, in the input's own units.
-    Step(f64),
-}
-
-fn parse_depth_step(s: &str) -> Result<DepthStepArg, String> {
-    match s {
-        "auto" => Ok(DepthStepArg::Auto),
-        "none" => Ok(DepthStepArg::None),
-        _ => match s.parse::<f64>() {
-            Ok(v) if v.is_finite() && v > 0.0 => Ok(DepthStepArg::Step(v)),
-            _ => Err(format!("expected auto, none or a step > 0, got {s:?}")),
-        },
-    }
-}
-
-/// The quantisation `--depth-step` gives `map` read as `r` says: the step in the input's
-/// units, whether it was found, and the library's form (None: nothing to condition).
-fn depth_step(
-    arg: DepthStepArg,
-    map: &DepthMap,
-    r: &Resolved,
-) -> anyhow::Result<Option<(f64, bool, DepthStep)>> {
-    let window = matches!(r.depth, DepthKind::Window | DepthKind::WindowReversed);
-    let (raw, found) = match arg {
-        DepthStepArg::None => return Ok(None),
-        DepthStepArg::Auto if window => return Ok(None),
-        DepthStepArg::Step(_) if window => {
-            return Err(usage(
-                "--depth-step applies to linear, distance and disparity depth, not window depth".to_string(),
-            ))
-        }
-        DepthStepArg::Auto => match detect_step(&map.data) {
-            Some(step) => (step as f64, true),
-            None => return Ok(None),
-        },
-        DepthStepArg::Step(step) => (step, false),
-    };
-    let scaled = (raw * r.depth_scale) as f32;
-    let step = match r.disparity {
-        Some((baseline, fx, _)) => DepthStep::Disparity {
-            pixels: scaled,
-            focal_baseline: (baseline * fx) as f32,
-        },
-        None => DepthStep::Linear { metres: scaled },
-    };
-    Ok(Some((raw, found, step)))
-}
-
 /// What every job shares.
 struct Shared {
     settings: sao::Settings,
-    depth_step: DepthStepArg,
+    depth_step: StepChoice,
     /// One input and not --quiet: say what step was used.
     report_step: bool,
     camera_file: CameraSpec,
@@ -295,66 +241,12 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// Scaled, checked values and the depth format `sao` reads them as.
-fn to_sao_depth(
-    map: &DepthMap,
-    r: &Resolved,
-    mask: Option<&Mask>,
-) -> anyhow::Result<(Vec<f32>, sao::DepthFormat)> {
-    let format = match r.depth {
-        DepthKind::Window | DepthKind::WindowReversed => sao::DepthFormat::Window,
-        DepthKind::Linear | DepthKind::Disparity => sao::DepthFormat::Linear,
-        DepthKind::Distance => sao::DepthFormat::Distance,
-    };
-    let background = match format {
-        sao::DepthFormat::Window => r.projection.clear_depth(),
-        _ => 0.0,
-    };
-    let w = map.width;
-    let mut out = Vec::with_capacity(map.data.len());
-    for (i, &raw) in map.data.iter().enumerate() {
-        let (x, y) = (i % w, i / w);
-        if raw.is_nan() {
-            // The library's policy: NaN is "no measurement" for metric depth, and has no
-            // meaning in window depth.
-            if format == sao::DepthFormat::Window {
-                anyhow::bail!("window depth at pixel ({x}, {y}) is NaN");
-            }
-            out.push(background);
-            continue;
-        }
-        let v = raw as f64 * r.depth_scale;
-        let v = match r.disparity {
-            Some((baseline, fx, doffs)) => {
-                if v.is_infinite() && v > 0.0 {
-                    0.0 // unknown disparity: no measurement
-                } else if v < 0.0 {
-                    anyhow::bail!("disparity at pixel ({x}, {y}) is negative: {raw}");
-                } else if v + doffs <= 0.0 {
-                    anyhow::bail!("disparity at pixel ({x}, {y}) is {raw}: disparity + doffs must be > 0");
-                } else {
-                    baseline * fx / (v + doffs)
-                }
-            }
-            None => {
-                if v < 0.0 && format != sao::DepthFormat::Window {
-                    anyhow::bail!("{} depth at pixel ({x}, {y}) is negative: {raw}", r.depth.name());
-                }
-                v
-            }
-        };
-        let keep = mask.is_none_or(|m| m.keep[i]);
-        out.push(if keep { v as f32 } else { background });
-    }
-    Ok((out, format))
-}
-
 fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()> {
     let map = formats::read(&job.input, &shared.limits)
         .with_context(|| format!("reading depth map {}", job.input.display()))?;
     let mut spec = CameraSpec::default();
-    if let Some(side) = camera::sidecar(&job.input) {
-        spec = CameraSpec::from_file(&side)?;
+    if let Some(side) = depth_input::sidecar(&job.input) {
+        spec = camera::read_camera_file(&side)?;
     }
     let spec = spec
         .overridden_by(&shared.camera_file)
@@ -373,26 +265,31 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
             );
         }
     }
-    let (mut values, format) = to_sao_depth(&map, &resolved, shared.mask.as_ref())
+    let mut values = resolved
+        .convert(&map.data, map.width, shared.mask.as_ref().map(|m| &m.keep[..]))
         .with_context(|| format!("depth map {}", job.input.display()))?;
-    if let Some((raw, found, step)) = depth_step(shared.depth_step, &map, &resolved)? {
+    let step = resolved
+        .step(shared.depth_step, &map.data)
+        .map_err(|e| camera::camera_error(&e))?;
+    if let Some(step) = step {
         let mut conditioned = vec![0.0f32; values.len()];
-        condition_depth(&values, map.width, map.height, &step, &mut conditioned)
+        condition_depth(&values, map.width, map.height, &step.step, &mut conditioned)
             .with_context(|| format!("depth map {}", job.input.display()))?;
         values = conditioned;
         if shared.report_step {
-            let how = if found {
+            let how = if step.found {
                 "found in the data"
             } else {
                 "--depth-step"
             };
             eprintln!(
-                "sao: {}: values come in steps of {raw} ({how}); smoothed within the step (--depth-step none to keep them)",
-                job.input.display()
+                "sao: {}: values come in steps of {} ({how}); smoothed within the step (--depth-step none to keep them)",
+                job.input.display(),
+                step.raw
             );
         }
     }
-    let image = sao::DepthImage::new(&values, map.width, map.height, format)
+    let image = sao::DepthImage::new(&values, map.width, map.height, resolved.depth_format())
         .with_context(|| format!("depth map {}", job.input.display()))?;
     let visibility = engine
         .compute(&image, &resolved.projection)
@@ -412,10 +309,10 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
     let factory = Factory::new(backend)?;
     let mut camera_file = CameraSpec::default();
     if let Some(calib) = &a.camera.calib {
-        camera_file = CameraSpec::from_calib(calib)?;
+        camera_file = camera::read_calib(calib)?;
     }
     if let Some(path) = &a.camera.camera {
-        camera_file = camera_file.overridden_by(&CameraSpec::from_file(path)?);
+        camera_file = camera_file.overridden_by(&camera::read_camera_file(path)?);
     }
     let limits = if a.no_limits {
         Limits::no_limits()
@@ -433,7 +330,7 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
         depth_step: a.depth_step,
         report_step: !batch && !a.quiet.quiet,
         camera_file,
-        flags: CameraSpec::from_flags(&a.camera),
+        flags: camera::from_flags(&a.camera),
         mask,
         limits,
         write: WriteOptions {
@@ -556,56 +453,6 @@ mod tests {
         assert!(parse(&["-o", "x.png"]).is_err(), "an input is required");
         assert!(parse(&["a.pfm", "-o", "x.png", "--backend", "tpu"]).is_err());
         assert!(parse(&["a.pfm", "-o", "x.png", "--format", "tiff"]).is_err());
-    }
-
-    fn resolved(depth: DepthKind, scale: f64, disparity: Option<(f64, f64, f64)>) -> Resolved {
-        Resolved {
-            projection: sao::Projection::perspective(1.0, 1.0, 0.1, 10.0).unwrap(),
-            depth,
-            depth_scale: scale,
-            disparity,
-        }
-    }
-
-    #[test]
-    fn values_are_scaled_converted_and_checked() {
-        let map = DepthMap::new(2, 1, vec![1000.0, 0.0]).unwrap();
-        let (v, f) = to_sao_depth(&map, &resolved(DepthKind::Linear, 0.001, None), None).unwrap();
-        assert_eq!((v, f), (vec![1.0, 0.0], sao::DepthFormat::Linear));
-        let map = DepthMap::new(2, 1, vec![10.0, f32::INFINITY]).unwrap();
-        let (v, _) = to_sao_depth(
-            &map,
-            &resolved(DepthKind::Disparity, 1.0, Some((0.5, 100.0, 10.0))),
-            None,
-        )
-        .unwrap();
-        assert_eq!(v, vec![2.5, 0.0]);
-        // NaN: no measurement in metric depth (background, as the library reads it), an
-        // error in window depth.
-        let nan = DepthMap::new(2, 1, vec![1.0, f32::NAN]).unwrap();
-        let (v, _) = to_sao_depth(&nan, &resolved(DepthKind::Linear, 1.0, None), None).unwrap();
-        assert_eq!(v, vec![1.0, 0.0]);
-        let (v, _) = to_sao_depth(
-            &nan,
-            &resolved(DepthKind::Disparity, 1.0, Some((0.5, 100.0, 10.0))),
-            None,
-        )
-        .unwrap();
-        assert_eq!(v[1], 0.0);
-        let nan = DepthMap::new(2, 1, vec![0.5, f32::NAN]).unwrap();
-        let e = to_sao_depth(&nan, &resolved(DepthKind::Window, 1.0, None), None).unwrap_err();
-        assert_eq!(e.to_string(), "window depth at pixel (1, 0) is NaN");
-        let neg = DepthMap::new(1, 1, vec![-2.0]).unwrap();
-        let e = to_sao_depth(&neg, &resolved(DepthKind::Distance, 1.0, None), None).unwrap_err();
-        assert_eq!(e.to_string(), "distance depth at pixel (0, 0) is negative: -2");
-        let mask = Mask {
-            width: 2,
-            height: 1,
-            keep: vec![false, true],
-        };
-        let map = DepthMap::new(2, 1, vec![0.5, 0.5]).unwrap();
-        let (v, _) = to_sao_depth(&map, &resolved(DepthKind::Window, 1.0, None), Some(&mask)).unwrap();
-        assert_eq!(v, vec![1.0, 0.5]);
     }
 }
 

@@ -149,42 +149,7 @@ impl FromStr for Far {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Far, String> {
-        if s.eq_ignore_ascii_case("inf") || s.eq_ignore_ascii_case("infinity") {
-            return Ok(Far(f64::INFINITY));
-        }
-        match s.parse::<f64>() {
-            Ok(v) if v.is_finite() && v > 0.0 => Ok(Far(v)),
-            _ => Err(format!("{s:?} is not a distance > 0 in metres or \"inf\"")),
-        }
-    }
-}
-
-/// What the values of a depth file mean (`--depth`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DepthKind {
-    /// Window depth in [0, 1] of a standard projection (1 = far, the clear value).
-    Window,
-    /// Window depth of a reversed-Z projection (0 = far, the clear value).
-    WindowReversed,
-    /// Metres along the view axis (−z); 0 = no measurement.
-    Linear,
-    /// Metres from the eye along each pixel's ray; 0 = no measurement.
-    Distance,
-    /// Stereo disparity in pixels: depth = baseline·fx / (disparity + doffs); inf = unknown.
-    Disparity,
-}
-
-impl DepthKind {
-    /// The name as `--depth` spells it.
-    pub fn name(self) -> &'static str {
-        match self {
-            DepthKind::Window => "window",
-            DepthKind::WindowReversed => "window-reversed",
-            DepthKind::Linear => "linear",
-            DepthKind::Distance => "distance",
-            DepthKind::Disparity => "disparity",
-        }
+        sao_scene::depth_input::parse_far(s).map(Far)
     }
 }
 

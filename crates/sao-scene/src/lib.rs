@@ -32,6 +32,7 @@
 
 pub mod builtin;
 pub mod camera;
+pub mod depth_input;
 pub mod error;
 pub mod formats;
 pub mod ground_truth;
