@@ -211,9 +211,25 @@ def test_layouts_give_the_same_result():
 
 
 def test_a_c_contiguous_float32_input_is_not_copied_or_changed():
-    depth = plane()
+    import tracemalloc
+
+    depth = plane(1024, 1024)  # 4 MiB
     before = depth.copy()
-    sao.ao(depth, depth_kind="linear", fovy=60)
+    kw = dict(depth_kind="linear", fovy=60, depth_step="none")
+    sao.ao(depth, **kw)  # warm up: numpy's own first-call allocations
+    # numpy reports its array allocations to tracemalloc: float64 input is converted (a
+    # 4 MiB float32 copy shows), float32 C-contiguous input is read where it lies.
+    wide = depth.astype(np.float64)
+    tracemalloc.start()
+    sao.ao(wide, **kw)
+    _, converted_peak = tracemalloc.get_traced_memory()
+    tracemalloc.reset_peak()
+    base, _ = tracemalloc.get_traced_memory()
+    sao.ao(depth, **kw)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert converted_peak > 4 << 20
+    assert peak - base < 1 << 20
     assert np.array_equal(depth, before)
 
 
