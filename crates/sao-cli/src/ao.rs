@@ -282,10 +282,18 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
             } else {
                 "--depth-step"
             };
+            let what = if step.inverse {
+                format!(
+                    "their reciprocals come in steps of {:e} (a sensor that quantises disparity",
+                    step.raw
+                )
+            } else {
+                format!("values come in steps of {} (", step.raw)
+            };
             eprintln!(
-                "sao: {}: values come in steps of {} ({how}); smoothed within the step (--depth-step none to keep them)",
+                "sao: {}: {what}{}{how}); smoothed within the step (--depth-step none to keep them)",
                 job.input.display(),
-                step.raw
+                if step.inverse { ", " } else { "" },
             );
         }
     }

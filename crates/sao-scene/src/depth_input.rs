@@ -42,7 +42,7 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use glam::{DMat4, DVec4};
-use sao::quantisation::{detect_step, DepthStep};
+use sao::quantisation::{detect_inverse_step, detect_step, DepthStep};
 use serde::Deserialize;
 
 /// What the values of a depth file mean.
@@ -665,8 +665,11 @@ impl FromStr for StepChoice {
 /// The quantisation chosen for a file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FileStep {
-    /// The step in the file's own units.
+    /// The step in the file's own units, or with `inverse` in their reciprocal's.
     pub raw: f64,
+    /// The step is one of 1/value: depth from a sensor that quantises disparity
+    /// (`sao::quantisation::detect_inverse_step`).
+    pub inverse: bool,
     /// Whether it was found in the data (rather than given).
     pub found: bool,
     /// The library's form of it, for `sao::quantisation::condition_depth`.
@@ -754,9 +757,26 @@ impl DepthCamera {
     }
 
     /// The quantisation `choice` gives the file values `raw`, or `None` when there is
-    /// nothing to condition (continuous data, window depth under `Auto`). A step given for
-    /// window depth is an error: its precision is the float's, not a step.
+    /// nothing to condition (continuous data, window depth under `Auto`). `Auto` looks for
+    /// a step in the values, then (linear and distance depth) for one in their reciprocals.
+    /// A step given for window depth is an error: its precision is the float's, not a step.
     pub fn step(&self, choice: StepChoice, raw: &[f32]) -> Result<Option<FileStep>, CameraError> {
+        if choice == StepChoice::Auto
+            && matches!(self.depth, DepthKind::Linear | DepthKind::Distance)
+            && detect_step(raw).is_none()
+        {
+            // 1/z = 1/(scale·v): the reciprocal's step in 1/metres, as a disparity step
+            // with f·B = 1.
+            return Ok(detect_inverse_step(raw).map(|step| FileStep {
+                raw: step as f64,
+                inverse: true,
+                found: true,
+                step: DepthStep::Disparity {
+                    pixels: (step as f64 / self.depth_scale) as f32,
+                    focal_baseline: 1.0,
+                },
+            }));
+        }
         let (step, found) = match choice {
             StepChoice::None => return Ok(None),
             StepChoice::Auto if self.depth.is_window() => return Ok(None),
@@ -779,6 +799,7 @@ impl DepthCamera {
         };
         Ok(Some(FileStep {
             raw: step,
+            inverse: false,
             found,
             step: library,
         }))

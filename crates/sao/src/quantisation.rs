@@ -106,6 +106,78 @@ pub fn detect_step(values: &[f32]) -> Option<f32> {
     (whole && coarse).then_some(step as f32)
 }
 
+/// The step of `values` in inverse depth (in 1/their units), for sensors that quantise
+/// disparity but store depth (Kinect v1 and other structured-light cameras: z = 1/(a·d + b)
+/// for integer d), or `None`. Tried where [`detect_step`] finds no step: the reciprocals'
+/// gaps must be whole multiples k of the step within [`INVERSE_STEP_SLACK`]·k (a registered
+/// depth map's step drifts a little with depth) plus what rounding the stored depth to its
+/// own grid moves a reciprocal (TUM's 16-bit files hold 5000·z rounded, most values to a
+/// multiple of 5: a value's grid is the largest of 1, 2, 5, 10 dividing it, in
+/// integer-valued data, else its f32 precision). The step is the median of the gaps of one
+/// step that rounding moves by under 5 %.
+pub fn detect_inverse_step(values: &[f32]) -> Option<f32> {
+    let mut distinct: Vec<f64> = values
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .map(f64::from)
+        .collect();
+    distinct.sort_unstable_by(f64::total_cmp);
+    distinct.dedup();
+    if distinct.len() < MIN_DISTINCT_VALUES {
+        return None;
+    }
+    let integers = distinct.iter().all(|v| v.fract() == 0.0);
+    // Reciprocals in ascending order, each with how far rounding may have moved it.
+    let inverse: Vec<(f64, f64)> = distinct
+        .iter()
+        .rev()
+        .map(|&v| {
+            let grid = if integers {
+                [10.0, 5.0, 2.0, 1.0]
+                    .into_iter()
+                    .find(|g| v % g == 0.0)
+                    .unwrap_or(1.0)
+            } else {
+                0.0
+            };
+            let rounding = 0.5 * f64::max(grid, 4.0 * f32::EPSILON as f64 * v);
+            (1.0 / v, rounding / (v * v))
+        })
+        .collect();
+    let gaps: Vec<(f64, f64)> = inverse
+        .windows(2)
+        .map(|p| (p[1].0 - p[0].0, p[0].1 + p[1].1))
+        .collect();
+    let precise = |&&(g, e): &&(f64, f64)| e < 0.05 * g;
+    let smallest = gaps
+        .iter()
+        .filter(precise)
+        .map(|g| g.0)
+        .fold(f64::INFINITY, f64::min);
+    let mut single: Vec<f64> = gaps
+        .iter()
+        .filter(precise)
+        .map(|g| g.0)
+        .filter(|g| (g / smallest).round() == 1.0)
+        .collect();
+    if single.is_empty() {
+        return None;
+    }
+    single.sort_unstable_by(f64::total_cmp);
+    let step = single[single.len() / 2];
+    let whole = gaps.iter().all(|&(g, e)| {
+        let k = (g / step).round();
+        k >= 1.0 && (g - k * step).abs() <= INVERSE_STEP_SLACK * k * step + e
+    });
+    let coarse = step >= MIN_RELATIVE_STEP * inverse.last().map_or(0.0, |p| p.0);
+    (whole && coarse).then_some(step as f32)
+}
+
+/// How far, as a fraction of each step, the gaps of inverse-quantised depth may stray from
+/// whole steps ([`detect_inverse_step`]).
+pub const INVERSE_STEP_SLACK: f64 = 0.02;
+
 /// The smallest step, relative to the largest value, taken for quantisation (2⁻²⁰: 8 times
 /// finer than 16-bit data, 8 times coarser than f32's precision).
 pub const MIN_RELATIVE_STEP: f64 = 1.0 / (1u32 << 20) as f64;

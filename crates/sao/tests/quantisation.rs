@@ -76,6 +76,17 @@ fn a_rounded_disparity_plane_is_a_plane_again_and_unoccluded() {
         (now - truth).abs() < 0.5 * (today - truth).abs(),
         "{now} vs {today}, clean {truth}"
     );
+    // A plane whose depth varies along one image axis has evenly spaced reciprocals (1/z is
+    // linear in x), so the clean plane passes for quantised too; conditioned with the step
+    // found, it stays the plane.
+    let spacing = sao::quantisation::detect_inverse_step(&clean).expect("1/z linear in x");
+    let step = DepthStep::Disparity {
+        pixels: spacing,
+        focal_baseline: 1.0,
+    };
+    condition_depth(&clean, w, h, &step, &mut conditioned).unwrap();
+    let again = mean(&conditioned);
+    assert!((again - truth).abs() < 0.002, "{again} vs clean {truth}");
 }
 
 #[test]
@@ -108,4 +119,59 @@ fn the_conditioning_kernels_equal_the_reference_on_random_input() {
             assert!(run(isa) == want, "{isa} {w}x{h}");
         }
     }
+}
+
+#[test]
+fn inverse_quantised_depth_is_found_and_conditioned() {
+    // A structured-light sensor: disparity in steps, stored as 16-bit depth 5000·z rounded
+    // to a multiple of 5 (TUM's Kinect files).
+    let (w, h) = (160usize, 120usize);
+    let (clean, _) = tilted_plane(w, h, 1.0, 1.0);
+    let inverse_step = 1.0 / 240.0; // in 1/metres: 4 mm at 1 m, 38 mm at 3 m
+    let stored: Vec<f32> = clean
+        .iter()
+        .map(|&z| {
+            let z = 1.0 / ((1.0 / z / inverse_step).round() * inverse_step);
+            (5000.0 * z / 5.0).round() * 5.0
+        })
+        .collect();
+    assert_eq!(detect_step(&stored), None, "not a linear step");
+    let found = sao::quantisation::detect_inverse_step(&stored).expect("an inverse step");
+    let want = inverse_step / 5000.0;
+    assert!((found / want - 1.0).abs() < 0.01, "{found} vs {want}");
+    // Linearly quantised data is found by detect_step, tried first; noise has no step.
+    let mut rng = Rng(5);
+    let mm: Vec<f32> = (0..w * h)
+        .map(|_| (1000.0 + 3000.0 * rng.next_f32()).round())
+        .collect();
+    assert_eq!(detect_step(&mm), Some(1.0));
+    let noise: Vec<f32> = (0..w * h).map(|_| 1.0 + rng.next_f32()).collect();
+    assert_eq!(sao::quantisation::detect_inverse_step(&noise), None);
+    // Conditioned with that step (as a disparity step of f·B = 1), the plane comes back.
+    let z: Vec<f32> = stored.iter().map(|v| v / 5000.0).collect();
+    let step = DepthStep::Disparity {
+        pixels: found * 5000.0,
+        focal_baseline: 1.0,
+    };
+    let mut conditioned = vec![0.0f32; w * h];
+    condition_depth(&z, w, h, &step, &mut conditioned).unwrap();
+    let p = perspective(w, h);
+    let mean = |z: &[f32]| {
+        let mut sao = Sao::new(Settings {
+            radius: 0.5,
+            ..Settings::pc()
+        })
+        .unwrap();
+        let v = sao
+            .compute(&DepthImage::new(z, w, h, DepthFormat::Linear).unwrap(), &p)
+            .unwrap()
+            .to_vec();
+        v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
+    };
+    let (today, now, truth) = (mean(&z), mean(&conditioned), mean(&clean));
+    eprintln!("inverse-quantised plane: mean visibility {today:.3}, conditioned {now:.3}, clean {truth:.3}");
+    assert!(
+        (now - truth).abs() < 0.5 * (today - truth).abs(),
+        "{now} vs {today}, clean {truth}"
+    );
 }
