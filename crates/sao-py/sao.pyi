@@ -53,6 +53,7 @@ def ao(
     doffs: Optional[float] = None,
     mask: Optional[npt.ArrayLike] = None,
     depth_step: Optional[_Step] = "auto",
+    holes: Optional[Literal["background", "fill"]] = "background",
     preset: Optional[_Preset] = "pc",
     radius: Optional[float] = None,
     samples: Optional[int] = None,
@@ -93,6 +94,10 @@ def ao(
         it in the data (16-bit depth, rounded disparity) and smooths the staircase within
         the step so that it does not read as occlusion; ``"none"`` for continuous data.
         Window depth is never smoothed.
+      holes: what the taps see in holes (no measurement, and masked pixels):
+        ``"background"`` (far, occluding nothing) or ``"fill"`` (the farther of the nearest
+        measurements along the row, then the column, within 32 pixels: a sensor's shadow
+        lies on the background). Holes stay 1 (no data) in the output either way.
 
     Settings (``sao ao``'s flags; ``None`` takes the preset's value):
       preset: ``"console"`` (6 taps), ``"pc"`` (11, default), ``"high"`` (20), ``"future"``
@@ -200,6 +205,7 @@ class Sao:
         doffs: Optional[float] = None,
         mask: Optional[npt.ArrayLike] = None,
         depth_step: Optional[_Step] = "auto",
+        holes: Optional[Literal["background", "fill"]] = "background",
     ) -> npt.NDArray[np.float32]:
         """Visibility of ``depth`` (float32 H×W, a new array); the camera and input keywords
         of ``ao``. After an error the context is still usable."""

@@ -13,8 +13,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use rayon::prelude::*;
-use sao::quantisation::condition_depth;
-use sao_scene::depth_input::{self, CameraSpec, StepChoice};
+use sao_scene::depth_input::{self, CameraSpec, Holes, InputError, StepChoice};
 use sao_scene::formats::{self, DepthMap, Format, Limits, Mask, PngDepth, WriteOptions};
 
 use crate::args::{BackendArgs, QuietArgs, SettingsArgs};
@@ -52,6 +51,13 @@ pub struct AoArgs {
     /// not read as occlusion; window depth never is.
     #[arg(long, value_name = "auto|none|STEP", default_value = "auto")]
     pub depth_step: StepChoice,
+    /// Holes (0, NaN or inf in linear, distance and disparity depth, and masked pixels):
+    /// "background" (far, occluding nothing) or "fill" them from their neighbours for the
+    /// taps only (the farther of the nearest measurements along the row, then the column,
+    /// within 32 px: a sensor's shadow lies on the background); they stay 1 (no data) in
+    /// the output either way.
+    #[arg(long, value_name = "background|fill", default_value = "background")]
+    pub holes: Holes,
     #[command(flatten)]
     pub quiet: QuietArgs,
     #[command(flatten)]
@@ -124,6 +130,7 @@ struct Job {
 struct Shared {
     settings: sao::Settings,
     depth_step: StepChoice,
+    holes: Holes,
     /// One input and not --quiet: say what step was used.
     report_step: bool,
     camera_file: CameraSpec,
@@ -265,18 +272,22 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
             );
         }
     }
-    let mut values = resolved
-        .convert(&map.data, map.width, shared.mask.as_ref().map(|m| &m.keep[..]))
+    let mask = shared.mask.as_ref().map(|m| &m.keep[..]);
+    let prepared = resolved
+        .prepare(
+            &map.data,
+            (map.width, map.height),
+            mask,
+            shared.depth_step,
+            shared.holes,
+        )
+        .map_err(|e| match e {
+            InputError::Camera(e) => camera::camera_error(&e),
+            e => anyhow::Error::new(e),
+        })
         .with_context(|| format!("depth map {}", job.input.display()))?;
-    let step = resolved
-        .step(shared.depth_step, &map.data)
-        .map_err(|e| camera::camera_error(&e))?;
-    if let Some(step) = step {
-        let mut conditioned = vec![0.0f32; values.len()];
-        condition_depth(&values, map.width, map.height, &step.step, &mut conditioned)
-            .with_context(|| format!("depth map {}", job.input.display()))?;
-        values = conditioned;
-        if shared.report_step {
+    if shared.report_step {
+        if let Some(step) = &prepared.step {
             let how = if step.found {
                 "found in the data"
             } else {
@@ -284,25 +295,33 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
             };
             let what = if step.inverse {
                 format!(
-                    "their reciprocals come in steps of {:e} (a sensor that quantises disparity",
+                    "their reciprocals come in steps of {:e} (a sensor that quantises disparity, ",
                     step.raw
                 )
             } else {
                 format!("values come in steps of {} (", step.raw)
             };
             eprintln!(
-                "sao: {}: {what}{}{how}); smoothed within the step (--depth-step none to keep them)",
+                "sao: {}: {what}{how}); smoothed within the step (--depth-step none to keep them)",
                 job.input.display(),
-                if step.inverse { ", " } else { "" },
+            );
+        }
+        if prepared.filled > 0 {
+            eprintln!(
+                "sao: {}: {} holes filled from their neighbours for the taps (shown as no data)",
+                job.input.display(),
+                prepared.filled
             );
         }
     }
-    let image = sao::DepthImage::new(&values, map.width, map.height, resolved.depth_format())
+    let image = sao::DepthImage::new(&prepared.values, map.width, map.height, prepared.format)
         .with_context(|| format!("depth map {}", job.input.display()))?;
-    let visibility = engine
+    let mut visibility = engine
         .compute(&image, &resolved.projection)
-        .with_context(|| format!("depth map {}", job.input.display()))?;
-    let out = DepthMap::new(map.width, map.height, visibility.to_vec())?;
+        .with_context(|| format!("depth map {}", job.input.display()))?
+        .to_vec();
+    prepared.finish(&mut visibility);
+    let out = DepthMap::new(map.width, map.height, visibility)?;
     formats::write(&job.output, &out, &shared.write)
         .with_context(|| format!("writing {}", job.output.display()))?;
     Ok(())
@@ -336,6 +355,7 @@ pub fn run(a: AoArgs) -> anyhow::Result<ExitCode> {
     let shared = Shared {
         settings,
         depth_step: a.depth_step,
+        holes: a.holes,
         report_step: !batch && !a.quiet.quiet,
         camera_file,
         flags: camera::from_flags(&a.camera),

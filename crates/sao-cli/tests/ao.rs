@@ -419,31 +419,48 @@ mod real_data {
         };
         let s = setup("ao-tum");
         let input = data.join("tum_rgbd/TUM_depth.png");
-        s.sao(&[
-            "ao",
-            input.to_str().unwrap(),
-            "-o",
-            "tum.png",
-            "--depth",
-            "linear",
-            "--depth-scale",
-            "0.0002",
-            "--intrinsics",
-            "525,525,319.5,239.5",
-            "--radius",
-            "0.3",
-            // Kinect depth comes in steps of centimetres at a few metres: a larger bias
-            // keeps the steps from occluding themselves.
-            "--bias",
-            "0.05",
-        ])
-        .assert()
-        .success();
-        let v = read_visibility(&s.join("tum.png"), 640, 480);
-        let mean = v.iter().sum::<f32>() / v.len() as f32;
+        let run = |out: &str, extra: &[&str]| {
+            let mut args = vec![
+                "ao",
+                input.to_str().unwrap(),
+                "-o",
+                out,
+                "--depth",
+                "linear",
+                "--depth-scale",
+                "0.0002",
+                "--intrinsics",
+                "525,525,319.5,239.5",
+                "--radius",
+                "0.3",
+            ];
+            args.extend_from_slice(extra);
+            let o = s.sao(&args).output().unwrap();
+            assert!(o.status.success(), "{}", stderr(&o));
+            (read_visibility(&s.join(out), 640, 480), stderr(&o))
+        };
+        let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+        // Kinect depth is quantised in 1/z: found, and smoothed without a hand-set bias.
+        let (v, said) = run("tum.png", &[]);
+        assert!(said.contains("their reciprocals come in steps of"), "{said}");
+        let (raw, _) = run("raw.png", &["--depth-step", "none"]);
+        let (m, m_raw) = (mean(&v), mean(&raw));
+        assert!(
+            m > m_raw + 0.15 && m < 0.95,
+            "mean visibility {m}, unconditioned {m_raw}"
+        );
         let dark = v.iter().filter(|&&x| x < 0.7).count() as f32 / v.len() as f32;
-        assert!(mean > 0.6 && mean < 0.99, "mean visibility {mean}");
         assert!(dark > 0.005, "some creases are occluded: {dark}");
+        // Holes filled for the taps: a different image, holes still no data (1).
+        let (filled, said) = run("filled.png", &["--holes", "fill"]);
+        assert!(said.contains("holes filled"), "{said}");
+        assert_ne!(filled, v);
+        let depth = sao_scene::formats::read(&input, &Default::default()).unwrap();
+        for (i, &z) in depth.data.iter().enumerate() {
+            if z == 0.0 {
+                assert_eq!(filled[i], 1.0, "hole {i}");
+            }
+        }
     }
 
     #[test]
@@ -594,4 +611,25 @@ fn depth_step_values_are_checked() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("not window depth"), "{}", stderr(&o));
+    // Nor holes: its clear value is background.
+    let o = s
+        .sao(&[
+            "ao", "box.pfm", "-o", "v.png", "--fovy", "60", "--near", "0.1", "--far", "100", "--holes",
+            "fill",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--holes fill applies to linear"),
+        "{}",
+        stderr(&o)
+    );
+    let o = s
+        .sao(&[
+            "ao", "box.pfm", "-o", "v.png", "--fovy", "60", "--depth", "linear", "--holes", "some",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }

@@ -18,8 +18,7 @@ use numpy::PyArray2;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sao::quantisation::condition_depth;
-use sao_scene::depth_input::{CameraSpec, DepthCamera, StepChoice};
+use sao_scene::depth_input::{CameraSpec, DepthCamera, Holes, StepChoice};
 use sao_scene::formats::{self, DepthMap, FormatError, Limits, PngDepth, WriteOptions};
 
 use crate::options::{Kwargs, CAMERA_KEYS, INPUT_KEYS, SETTINGS_KEYS};
@@ -44,6 +43,7 @@ fn file_error(what: &str, path: &std::path::Path, e: FormatError) -> PyErr {
 struct Input {
     camera: CameraSpec,
     step: StepChoice,
+    holes: Holes,
     mask: Option<Vec<bool>>,
 }
 
@@ -51,31 +51,46 @@ impl Input {
     fn take(kw: &mut Kwargs<'_>, shape: (usize, usize)) -> PyResult<Input> {
         let camera = options::camera(kw)?;
         let step = options::depth_step(kw)?;
+        let holes = match kw.string("holes")? {
+            None => Holes::Background,
+            Some(h) => h
+                .parse::<Holes>()
+                .map_err(|e| PyValueError::new_err(format!("holes: {e}")))?,
+        };
         let mask = match kw.take("mask") {
             None => None,
             Some(m) => Some(arrays::mask(&m, shape)?),
         };
-        Ok(Input { camera, step, mask })
+        Ok(Input {
+            camera,
+            step,
+            holes,
+            mask,
+        })
     }
 }
 
 /// The visibility of depth `raw` (row-major, `width`×`height`, the file's values) as `sao
-/// ao` computes it: convert, condition quantised depth, run the passes.
+/// ao` computes it: `sao_scene::depth_input`'s preparation, then the passes.
 fn frame(sao: &mut sao::Sao, raw: &[f32], width: usize, height: usize, input: &Input) -> PyResult<Vec<f32>> {
     let camera: DepthCamera = input.camera.resolve(width, height).map_err(value_error)?;
-    let mut values = camera
-        .convert(raw, width, input.mask.as_deref())
+    let prepared = camera
+        .prepare(
+            raw,
+            (width, height),
+            input.mask.as_deref(),
+            input.step,
+            input.holes,
+        )
         .map_err(value_error)?;
-    if let Some(step) = camera.step(input.step, raw).map_err(value_error)? {
-        let mut conditioned = vec![0.0f32; values.len()];
-        condition_depth(&values, width, height, &step.step, &mut conditioned).map_err(value_error)?;
-        values = conditioned;
-    }
-    let image = sao::DepthImage::new(&values, width, height, camera.depth_format()).map_err(value_error)?;
-    Ok(sao
+    let image =
+        sao::DepthImage::new(&prepared.values, width, height, prepared.format).map_err(value_error)?;
+    let mut visibility = sao
         .compute(&image, &camera.projection)
         .map_err(value_error)?
-        .to_vec())
+        .to_vec();
+    prepared.finish(&mut visibility);
+    Ok(visibility)
 }
 
 /// A reusable SAO context: `Sao(**settings)`, then `.compute(depth, **camera)` per frame.

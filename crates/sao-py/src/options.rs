@@ -43,8 +43,8 @@ pub const CAMERA_KEYS: [&str; 11] = [
     "doffs",
 ];
 
-/// Keywords about one input: its mask and its quantisation.
-pub const INPUT_KEYS: [&str; 2] = ["mask", "depth_step"];
+/// Keywords about one input: its mask, its quantisation and its holes.
+pub const INPUT_KEYS: [&str; 3] = ["mask", "depth_step", "holes"];
 
 /// A function's keyword arguments, taken one by one; `None` values count as not given.
 pub struct Kwargs<'py> {

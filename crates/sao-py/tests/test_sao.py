@@ -71,6 +71,17 @@ def test_tum_equals_the_cli(tmp_path):
     assert ours.dtype == np.float32 and ours.shape == (480, 640)
     assert np.array_equal(ours, theirs)
     assert 0.3 < ours.mean() < 1.0
+    # Holes filled for the taps, the same way.
+    filled = sao.ao(depth, depth_kind="linear", depth_scale=0.0002, intrinsics=TUM_INTRINSICS, radius=0.3, holes="fill")
+    theirs = cli(
+        tmp_path,
+        path,
+        "--depth", "linear", "--depth-scale", "0.0002",
+        "--intrinsics", "525,525,319.5,239.5", "--radius", "0.3", "--holes", "fill",
+    )
+    assert np.array_equal(filled, theirs)
+    assert not np.array_equal(filled, ours)
+    assert np.all(filled[depth == 0] == 1.0)
 
 
 def test_middlebury_equals_the_cli(tmp_path):
@@ -262,6 +273,8 @@ def test_a_c_contiguous_float32_input_is_not_copied_or_changed():
         (plane(), dict(fovy=60, depth_kind="linear", depth_step=-2), r"depth_step must be > 0"),
         (plane(), dict(fovy=60, near=0.1, far=10, depth_step=0.5), r"depth_step applies to linear"),
         (plane(), dict(matrix=np.eye(3)), r"matrix must be 4×4"),
+        (plane(), dict(fovy=60, depth_kind="linear", holes="guess"), r"holes: expected background or fill"),
+        (plane(), dict(fovy=60, near=0.1, far=10, holes="fill"), r"holes fill applies to linear"),
     ],
 )
 def test_bad_input_is_a_value_error(depth, kw, message):

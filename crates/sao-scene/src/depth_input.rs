@@ -192,6 +192,7 @@ enum Problem {
     DisparityNotPerspective,
     NoBaseline,
     StepOfWindowDepth,
+    FillWindowDepth,
 }
 
 impl CameraError {
@@ -246,6 +247,10 @@ impl CameraError {
                     "missing camera: disparity input needs --baseline M (or --calib)".to_string()
                 }
             },
+            Problem::FillWindowDepth => format!(
+                "{} fill applies to linear, distance and disparity depth: window depth's clear value is background",
+                n("holes")
+            ),
             Problem::StepOfWindowDepth => format!(
                 "{} applies to linear, distance and disparity depth, not window depth",
                 n("depth_step")
@@ -662,6 +667,67 @@ impl FromStr for StepChoice {
     }
 }
 
+/// What to do with holes (0, NaN or +inf in metric depth, and masked pixels).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Holes {
+    /// Background: infinitely far, occluding nothing (SAO's reading of no measurement).
+    #[default]
+    Background,
+    /// Filled from their neighbours for the taps only (`sao::holes`); the output still
+    /// shows them as no data.
+    Fill,
+}
+
+impl FromStr for Holes {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Holes, String> {
+        match s {
+            "background" => Ok(Holes::Background),
+            "fill" => Ok(Holes::Fill),
+            _ => Err(format!("expected background or fill, got {s:?}")),
+        }
+    }
+}
+
+/// What can go wrong between a file's values and the depth `sao` reads.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputError {
+    /// The description of the input is at fault (the user's to fix).
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    /// A value is at fault (the data's).
+    #[error(transparent)]
+    Value(#[from] DepthValueError),
+    /// The library refused the depth.
+    #[error(transparent)]
+    Depth(#[from] sao::DepthError),
+}
+
+/// A file's values made ready for `sao`: converted, conditioned and filled as asked.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// What `sao` reads, as [`Prepared::format`].
+    pub values: Vec<f32>,
+    /// How to read [`Prepared::values`].
+    pub format: sao::DepthFormat,
+    /// The quantisation used, if any.
+    pub step: Option<FileStep>,
+    /// Holes filled for the taps (with [`Holes::Fill`]).
+    pub filled: usize,
+    /// The converted values before filling, where holes were filled.
+    unfilled: Option<Vec<f32>>,
+}
+
+impl Prepared {
+    /// Shows the filled holes as no data again (visibility 1, as SAO gives background).
+    pub fn finish(&self, visibility: &mut [f32]) {
+        if let Some(before) = &self.unfilled {
+            sao::holes::mark_holes(before, visibility, 1.0);
+        }
+    }
+}
+
 /// The quantisation chosen for a file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FileStep {
@@ -754,6 +820,44 @@ impl DepthCamera {
             out.push(if keep { v as f32 } else { background });
         }
         Ok(out)
+    }
+
+    /// Everything between a file's values `raw` (`width × height`) and `sao`: conversion
+    /// ([`DepthCamera::convert`]), conditioning of quantised depth ([`DepthCamera::step`],
+    /// `sao::quantisation::condition_depth`) and, with [`Holes::Fill`], hole filling
+    /// (`sao::holes::fill_holes`; window depth's clear value is background, not a hole, so
+    /// filling it is an error). What `sao ao` and the Python package run.
+    pub fn prepare(
+        &self,
+        raw: &[f32],
+        (width, height): (usize, usize),
+        mask: Option<&[bool]>,
+        step: StepChoice,
+        holes: Holes,
+    ) -> Result<Prepared, InputError> {
+        let mut values = self.convert(raw, width, mask)?;
+        let step = self.step(step, raw)?;
+        if let Some(s) = &step {
+            let mut conditioned = vec![0.0f32; values.len()];
+            sao::quantisation::condition_depth(&values, width, height, &s.step, &mut conditioned)?;
+            values = conditioned;
+        }
+        let (mut filled, mut unfilled) = (0, None);
+        if holes == Holes::Fill {
+            if self.depth.is_window() {
+                return Err(CameraError(Problem::FillWindowDepth).into());
+            }
+            let mut out = vec![0.0f32; values.len()];
+            filled = sao::holes::fill_holes(&values, width, height, &mut out)?;
+            unfilled = Some(std::mem::replace(&mut values, out));
+        }
+        Ok(Prepared {
+            values,
+            format: self.depth_format(),
+            step,
+            filled,
+            unfilled,
+        })
     }
 
     /// The quantisation `choice` gives the file values `raw`, or `None` when there is

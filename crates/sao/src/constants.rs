@@ -67,6 +67,18 @@ pub const CONDITION_RADIUS: usize = 4;
 /// are left out of its fit (a real depth edge, not a step).
 pub const CONDITION_RANGE: f32 = 1.5;
 
+/// How far, in pixels along a row or a column, [`crate::holes::fill_holes`] looks for the
+/// measurements a hole is filled from: sensor holes (a structured-light camera's shadows
+/// beside every foreground edge, dark or shiny surfaces) are a few to a few tens of pixels
+/// wide; wider gaps (out of range, sky) stay background.
+pub const HOLE_FILL_RADIUS: usize = 32;
+
+/// Measurements on either side of a hole whose depths differ by at most this fraction of
+/// the farther are one surface, and the hole is filled by the line between them
+/// ([`crate::holes::fill_holes`]); farther apart, it is an edge, and the hole takes the
+/// farther side's depth.
+pub const HOLE_SAME_SURFACE: f32 = 0.1;
+
 /// Taylor coefficients of sin on [−π/4, π/4] used for the per-pixel rotation
 /// (`sao::pixel::obscurance::cos_sin_turns`): a³, a⁵, a⁷, a⁹ terms.
 pub const ROTATION_SIN_COEFFICIENTS: [f32; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0];

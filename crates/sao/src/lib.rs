@@ -39,6 +39,7 @@ mod context;
 pub mod csz;
 pub mod depth;
 mod error;
+pub mod holes;
 mod isa;
 mod kernels;
 pub mod key;

@@ -9,6 +9,7 @@ mod depth_precision;
 mod fast_path;
 mod formulas;
 mod half_res;
+mod holes;
 mod passes;
 mod properties;
 mod quantisation;
