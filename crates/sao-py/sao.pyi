@@ -211,7 +211,8 @@ class Sao:
         of ``ao``. After an error the context is still usable."""
     def timings(self) -> dict[str, float]:
         """Wall-clock milliseconds of each pass of the last frame: csz, pyramid, obscurance,
-        blur_h, blur_v, upsample, temporal and total."""
+        blur_h, blur_v, upsample, temporal, condition (the context's own conditioning of
+        quantised depth, zero here: ``compute`` conditions before it) and total."""
     def csz(self) -> npt.NDArray[np.float32]:
         """Camera-space z of the last frame (metres, negative in front), H×W."""
     def raw_visibility(self) -> npt.NDArray[np.uint8]:

@@ -151,6 +151,7 @@ impl PySao {
             ("blur_v", t.blur_v),
             ("upsample", t.upsample),
             ("temporal", t.temporal),
+            ("condition", t.condition),
             ("total", t.total()),
         ] {
             d.set_item(name, time.as_secs_f64() * 1e3)?;

@@ -851,6 +851,12 @@ pub struct SaoPass {
 /// (with half resolution, where it is ⌈g/2⌉) at half size: the CPU reference's checks and
 /// errors.
 fn check_size(settings: &Settings, width: u32, height: u32) -> Result<()> {
+    if settings.depth_step != sao::quantisation::DepthStep::None {
+        return Err(Error::UnsupportedSetting(
+            "condition quantised depth (Settings::depth_step): it reads depth from a texture; \
+             condition it on the CPU (sao::quantisation::condition_depth) or use GpuSao",
+        ));
+    }
     if width == 0 || height == 0 {
         return Err(sao::DepthError::ZeroSize {
             width: width as usize,

@@ -1809,3 +1809,39 @@ fn sao_pass_compiles_through_a_pipeline_cache() {
         cache.get_data().map_or(0, |d| d.len())
     );
 }
+
+/// `Settings::depth_step`: GpuSao conditions the depth on the CPU as `sao::Sao` does, so
+/// every pass matches; `SaoPass`, which reads a texture, refuses it.
+#[test]
+fn quantised_depth_is_conditioned_as_the_cpu_does() {
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (64, 48);
+    let p = standard(w, h);
+    let depth: Vec<f32> = scene_image(&boxes(), &p, w, h, DepthFormat::Linear)
+        .iter()
+        .map(|z| (z / 0.25).round() * 0.25)
+        .collect();
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+    let settings = Settings {
+        depth_step: sao::quantisation::DepthStep::Linear { metres: 0.25 },
+        ..Settings::pc()
+    };
+    check(&mut g, "depth step 5 cm", &image, &p, &settings);
+    let plain = g.compute(&image, &p, &Settings::pc()).unwrap();
+    let conditioned = g.compute(&image, &p, &settings).unwrap();
+    assert_ne!(
+        plain.visibility, conditioned.visibility,
+        "the step changed something"
+    );
+    let refused = SaoPass::with_pipelines(
+        g.device(),
+        g.queue(),
+        g.pipelines().clone(),
+        SaoPassDescriptor::new(w as u32, h as u32, settings),
+    );
+    let Err(e) = refused else {
+        panic!("SaoPass refuses a depth step")
+    };
+    assert!(matches!(e, Error::UnsupportedSetting(_)), "{e}");
+    assert!(e.to_string().contains("condition quantised depth"), "{e}");
+}

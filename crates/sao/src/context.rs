@@ -8,11 +8,12 @@ use glam::DMat4;
 use crate::blur::{blur_f32_with, blur_u8_with, Axis};
 use crate::camera::Projection;
 use crate::csz;
-use crate::depth::DepthImage;
+use crate::depth::{DepthFormat, DepthImage};
 use crate::error::{DepthError, Error, SettingsError};
 use crate::isa::Isa;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
+use crate::quantisation::{condition_depth_with, DepthStep};
 use crate::settings::Settings;
 use crate::temporal::{accumulate_with, frame_view, Frame, HistoryTexel, TemporalUniforms};
 use crate::uniforms::SaoUniforms;
@@ -35,12 +36,22 @@ pub struct PassTimings {
     pub upsample: Duration,
     /// Temporal accumulation (zero without it).
     pub temporal: Duration,
+    /// Conditioning of quantised depth before pass 1 ([`Settings::depth_step`]; zero
+    /// without it).
+    pub condition: Duration,
 }
 
 impl PassTimings {
     /// Sum of the passes.
     pub fn total(&self) -> Duration {
-        self.csz + self.pyramid + self.obscurance + self.blur_h + self.blur_v + self.upsample + self.temporal
+        self.csz
+            + self.pyramid
+            + self.obscurance
+            + self.blur_h
+            + self.blur_v
+            + self.upsample
+            + self.temporal
+            + self.condition
     }
 }
 
@@ -91,6 +102,8 @@ pub struct Sao {
     visibility_u8: Vec<u8>,
     /// Half resolution: the full-size z, and the half-size blur's f32 and 8-bit output.
     full_z: Vec<f32>,
+    /// The conditioned depth of [`Settings::depth_step`].
+    conditioned: Vec<f32>,
     half_visibility: Vec<f32>,
     half_visibility_u8: Vec<u8>,
     history: History,
@@ -117,6 +130,7 @@ impl Sao {
             visibility: Vec::new(),
             visibility_u8: Vec::new(),
             full_z: Vec::new(),
+            conditioned: Vec::new(),
             half_visibility: Vec::new(),
             half_visibility_u8: Vec::new(),
             history: History::default(),
@@ -223,7 +237,46 @@ impl Sao {
         self.run(depth, projection, Some(frame))
     }
 
+    /// Conditions quantised depth first ([`Settings::depth_step`]), then the passes.
     fn run(
+        &mut self,
+        depth: &DepthImage<'_>,
+        projection: &Projection,
+        frame: Option<&Frame<'_>>,
+    ) -> Result<&[f32], Error> {
+        let step = self.settings.depth_step;
+        if step == DepthStep::None || depth.format == DepthFormat::Window {
+            return self.run_passes(depth, projection, frame);
+        }
+        depth.check_size()?;
+        let t = Instant::now();
+        let mut conditioned = std::mem::take(&mut self.conditioned);
+        conditioned.resize(depth.data.len(), 0.0);
+        let result = condition_depth_with(
+            self.isa,
+            depth.data,
+            depth.width,
+            depth.height,
+            &step,
+            &mut conditioned,
+        )
+        .map_err(Error::from)
+        .and_then(|()| {
+            let condition = t.elapsed();
+            let image = DepthImage {
+                data: &conditioned,
+                ..*depth
+            };
+            self.run_passes(&image, projection, frame)?;
+            self.timings.condition = condition;
+            Ok(())
+        });
+        self.conditioned = conditioned;
+        result?;
+        Ok(&self.visibility)
+    }
+
+    fn run_passes(
         &mut self,
         depth: &DepthImage<'_>,
         projection: &Projection,
@@ -380,6 +433,7 @@ impl Sao {
                 Duration::ZERO
             },
             temporal: if temporal { t7 - t6 } else { Duration::ZERO },
+            condition: Duration::ZERO,
         };
         Ok(&self.visibility)
     }
@@ -498,6 +552,7 @@ impl Sao {
             + self.visibility.capacity() * 4
             + self.visibility_u8.capacity()
             + self.full_z.capacity() * 4
+            + self.conditioned.capacity() * 4
             + self.half_visibility.capacity() * 4
             + self.half_visibility_u8.capacity()
             + (self.history.texels.capacity() + self.history.next.capacity()) * 8

@@ -55,7 +55,8 @@ impl DepthStep {
         }
     }
 
-    fn validate(&self) -> Result<(), DepthError> {
+    /// Checks that the step and the focal length × baseline are > 0 and finite.
+    pub fn check(&self) -> Result<(), DepthError> {
         let positive = |name: &'static str, v: f32| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -224,7 +225,7 @@ pub fn condition_depth_with(
             });
         }
     }
-    step.validate()?;
+    step.check()?;
     if *step == DepthStep::None {
         out.copy_from_slice(depth);
         return Ok(());

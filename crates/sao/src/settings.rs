@@ -5,6 +5,7 @@ use crate::constants::{
     TEMPORAL_FLOOR,
 };
 use crate::error::SettingsError;
+use crate::quantisation::DepthStep;
 
 /// The falloff kernel that weights each tap (the slides' "Falloff Kernel" A–D, DESIGN §3.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -148,6 +149,12 @@ pub struct Settings {
     /// Obscurance and blur at half width and height, then a depth-aware upsample
     /// (`crate::upsample`). Default off.
     pub half_resolution: bool,
+    /// The step linear or distance depth comes in (a sensor's 16-bit depth, rounded
+    /// disparity), which [`crate::Sao::compute`] smooths the staircase of before the passes
+    /// ([`crate::quantisation::condition_depth`]); window depth is never conditioned.
+    /// Default [`DepthStep::None`] (continuous depth). `sao ao` and `sao_scene::depth_input`
+    /// find it in the data.
+    pub depth_step: DepthStep,
 }
 
 impl Default for Settings {
@@ -182,6 +189,7 @@ impl Settings {
             temporal_floor: TEMPORAL_FLOOR,
             temporal_depth_tolerance: TEMPORAL_DEPTH_TOLERANCE,
             half_resolution: false,
+            depth_step: DepthStep::None,
         };
         match preset {
             // Fitted on the built-in scene and Sponza (crates/sao-scene/examples/fit_accurate.rs,
@@ -319,6 +327,13 @@ impl Settings {
                 "temporal_depth_tolerance",
                 "> 0 and finite",
                 self.temporal_depth_tolerance,
+            ));
+        }
+        if self.depth_step.check().is_err() {
+            return Err(bad(
+                "depth_step",
+                "a step > 0 and finite",
+                format!("{:?}", self.depth_step),
             ));
         }
         Ok(())

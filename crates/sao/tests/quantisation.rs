@@ -175,3 +175,57 @@ fn inverse_quantised_depth_is_found_and_conditioned() {
         "{now} vs {today}, clean {truth}"
     );
 }
+
+#[test]
+fn the_depth_step_setting_conditions_inside_the_context() {
+    let (w, h) = (160usize, 120usize);
+    let fb = 60.0;
+    let (_, rounded) = tilted_plane(w, h, 0.25, fb);
+    let step = DepthStep::Disparity {
+        pixels: 0.25,
+        focal_baseline: fb,
+    };
+    let p = perspective(w, h);
+    let plain = Settings {
+        radius: 0.5,
+        ..Settings::pc()
+    };
+    let mut conditioned = vec![0.0f32; w * h];
+    condition_depth(&rounded, w, h, &step, &mut conditioned).unwrap();
+    let image = |z| DepthImage::new(z, w, h, DepthFormat::Linear).unwrap();
+    let want = Sao::new(plain)
+        .unwrap()
+        .compute(&image(&conditioned), &p)
+        .unwrap()
+        .to_vec();
+    let mut sao = Sao::new(Settings {
+        depth_step: step,
+        ..plain
+    })
+    .unwrap();
+    for _ in 0..2 {
+        assert_eq!(sao.compute(&image(&rounded), &p).unwrap(), &want[..]);
+        assert!(sao.timings().condition > std::time::Duration::ZERO);
+    }
+    let unconditioned = Sao::new(plain)
+        .unwrap()
+        .compute(&image(&rounded), &p)
+        .unwrap()
+        .to_vec();
+    assert_ne!(unconditioned, want);
+    // Window depth is never conditioned; a bad step is a settings error.
+    let window: Vec<f32> = rounded
+        .iter()
+        .map(|&z| p.depth_from_z(-z as f64) as f32)
+        .collect();
+    let win = DepthImage::new(&window, w, h, DepthFormat::Window).unwrap();
+    let a = Sao::new(plain).unwrap().compute(&win, &p).unwrap().to_vec();
+    assert_eq!(sao.compute(&win, &p).unwrap(), &a[..]);
+    assert_eq!(sao.timings().condition, std::time::Duration::ZERO);
+    let e = Sao::new(Settings {
+        depth_step: DepthStep::Linear { metres: -1.0 },
+        ..plain
+    })
+    .unwrap_err();
+    assert_eq!(e.name, "depth_step");
+}
