@@ -13,7 +13,7 @@ use crate::error::{DepthError, Error, SettingsError};
 use crate::isa::Isa;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
-use crate::quantisation::{condition_depth_with, DepthStep};
+use crate::quantisation::{condition_checked, DepthStep};
 use crate::settings::Settings;
 use crate::temporal::{accumulate_with, frame_view, Frame, HistoryTexel, TemporalUniforms};
 use crate::uniforms::SaoUniforms;
@@ -102,8 +102,9 @@ pub struct Sao {
     visibility_u8: Vec<u8>,
     /// Half resolution: the full-size z, and the half-size blur's f32 and 8-bit output.
     full_z: Vec<f32>,
-    /// The conditioned depth of [`Settings::depth_step`].
+    /// The conditioned depth of [`Settings::depth_step`], and its row pass.
     conditioned: Vec<f32>,
+    condition_rows: Vec<f32>,
     half_visibility: Vec<f32>,
     half_visibility_u8: Vec<u8>,
     history: History,
@@ -131,6 +132,7 @@ impl Sao {
             visibility_u8: Vec::new(),
             full_z: Vec::new(),
             conditioned: Vec::new(),
+            condition_rows: Vec::new(),
             half_visibility: Vec::new(),
             half_visibility_u8: Vec::new(),
             history: History::default(),
@@ -249,30 +251,27 @@ impl Sao {
             return self.run_passes(depth, projection, frame);
         }
         depth.check_size()?;
+        step.check()?;
         let t = Instant::now();
         let mut conditioned = std::mem::take(&mut self.conditioned);
         conditioned.resize(depth.data.len(), 0.0);
-        let result = condition_depth_with(
+        condition_checked(
             self.isa,
             depth.data,
             depth.width,
-            depth.height,
             &step,
+            &mut self.condition_rows,
             &mut conditioned,
-        )
-        .map_err(Error::from)
-        .and_then(|()| {
-            let condition = t.elapsed();
-            let image = DepthImage {
-                data: &conditioned,
-                ..*depth
-            };
-            self.run_passes(&image, projection, frame)?;
-            self.timings.condition = condition;
-            Ok(())
-        });
+        );
+        let condition = t.elapsed();
+        let image = DepthImage {
+            data: &conditioned,
+            ..*depth
+        };
+        let result = self.run_passes(&image, projection, frame).map(|_| ());
         self.conditioned = conditioned;
         result?;
+        self.timings.condition = condition;
         Ok(&self.visibility)
     }
 
@@ -553,6 +552,7 @@ impl Sao {
             + self.visibility_u8.capacity()
             + self.full_z.capacity() * 4
             + self.conditioned.capacity() * 4
+            + self.condition_rows.capacity() * 4
             + self.half_visibility.capacity() * 4
             + self.half_visibility_u8.capacity()
             + (self.history.texels.capacity() + self.history.next.capacity()) * 8

@@ -226,13 +226,27 @@ pub fn condition_depth_with(
         }
     }
     step.check()?;
+    condition_checked(isa, depth, width, step, &mut Vec::new(), out);
+    Ok(())
+}
+
+/// [`condition_depth_with`] on checked sizes and step, with the row pass's result in
+/// `along_rows` (grown as needed; a context keeps it between frames).
+pub(crate) fn condition_checked(
+    isa: Isa,
+    depth: &[f32],
+    width: usize,
+    step: &DepthStep,
+    along_rows: &mut Vec<f32>,
+    out: &mut [f32],
+) {
     if *step == DepthStep::None {
         out.copy_from_slice(depth);
-        return Ok(());
+        return;
     }
-    let mut along_rows = vec![0.0f32; n];
-    fit_rows(isa, depth, width, step, &mut along_rows, false);
-    fit_rows(isa, &along_rows, width, step, out, true);
+    along_rows.resize(depth.len(), 0.0);
+    fit_rows(isa, depth, width, step, along_rows, false);
+    fit_rows(isa, along_rows, width, step, out, true);
     // The surface lies within half a step of each measurement.
     out.par_iter_mut().zip(depth).for_each(|(o, &z)| {
         if measured(z) {
@@ -240,7 +254,6 @@ pub fn condition_depth_with(
             *o = o.clamp(z - half, z + half);
         }
     });
-    Ok(())
 }
 
 /// One separable pass of the fit, rows in parallel (`column`: along the columns).

@@ -86,5 +86,29 @@ fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel()
             );
             eprintln!("half {half_resolution} temporal {temporal}: {per_pixel:.1} B/px");
         }
+
+        // Conditioning quantised depth (Settings::depth_step) neither: its two buffers are
+        // 8 bytes per pixel.
+        let linear: Vec<f32> = (0..w * h)
+            .map(|i| (300.0 + ((i % w) + (i / w)) as f32).round() * 0.01)
+            .collect();
+        let image = DepthImage::new(&linear, w, h, DepthFormat::Linear).unwrap();
+        let mut sao = Sao::new(Settings {
+            depth_step: sao::quantisation::DepthStep::Linear { metres: 0.01 },
+            ..Settings::pc()
+        })
+        .unwrap();
+        sao.compute(&image, &p).unwrap();
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for _ in 0..3 {
+            sao.compute(&image, &p).unwrap();
+        }
+        assert_eq!(
+            ALLOCATIONS.load(Ordering::SeqCst) - before,
+            0,
+            "allocations, depth step"
+        );
+        let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
+        assert!(per_pixel <= 24.0, "depth step: {per_pixel} B/px");
     });
 }
