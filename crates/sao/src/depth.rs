@@ -91,3 +91,21 @@ impl<'a> DepthImage<'a> {
         Ok(())
     }
 }
+
+/// Checks that a `width × height` image is not empty and that every buffer of `lens` holds
+/// one value per pixel: the pre-passes' check of their input and output.
+pub(crate) fn check_buffers(width: usize, height: usize, lens: &[usize]) -> Result<(), DepthError> {
+    if width == 0 || height == 0 {
+        return Err(DepthError::ZeroSize { width, height });
+    }
+    let expected = width * height;
+    match lens.iter().find(|&&len| len != expected) {
+        Some(&actual) => Err(DepthError::LengthMismatch {
+            width,
+            height,
+            expected,
+            actual,
+        }),
+        None => Ok(()),
+    }
+}

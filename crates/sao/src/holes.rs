@@ -14,6 +14,7 @@
 //! its neighbours' taps see there.
 
 use crate::constants::{HOLE_FILL_RADIUS, HOLE_SAME_SURFACE};
+use crate::depth::check_buffers;
 use crate::error::DepthError;
 use crate::quantisation::measured;
 
@@ -21,20 +22,7 @@ use crate::quantisation::measured;
 /// +inf for no measurement) into `out` (see the module docs); measurements are copied as
 /// they are. Returns how many holes were filled.
 pub fn fill_holes(depth: &[f32], width: usize, height: usize, out: &mut [f32]) -> Result<usize, DepthError> {
-    let n = width * height;
-    if width == 0 || height == 0 {
-        return Err(DepthError::ZeroSize { width, height });
-    }
-    for len in [depth.len(), out.len()] {
-        if len != n {
-            return Err(DepthError::LengthMismatch {
-                width,
-                height,
-                expected: n,
-                actual: len,
-            });
-        }
-    }
+    check_buffers(width, height, &[depth.len(), out.len()])?;
     out.copy_from_slice(depth);
     let mut filled = 0;
     // Along the rows from the measurements, then along the columns from those and the rows'

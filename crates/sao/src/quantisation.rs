@@ -17,6 +17,7 @@
 use rayon::prelude::*;
 
 use crate::constants::{CONDITION_RADIUS, CONDITION_RANGE};
+use crate::depth::check_buffers;
 use crate::error::DepthError;
 use crate::isa::Isa;
 use crate::kernels::fit_row_fast;
@@ -211,20 +212,7 @@ pub fn condition_depth_with(
     step: &DepthStep,
     out: &mut [f32],
 ) -> Result<(), DepthError> {
-    let n = width * height;
-    if width == 0 || height == 0 {
-        return Err(DepthError::ZeroSize { width, height });
-    }
-    for len in [depth.len(), out.len()] {
-        if len != n {
-            return Err(DepthError::LengthMismatch {
-                width,
-                height,
-                expected: n,
-                actual: len,
-            });
-        }
-    }
+    check_buffers(width, height, &[depth.len(), out.len()])?;
     step.check()?;
     condition_checked(isa, depth, width, step, &mut Vec::new(), out);
     Ok(())

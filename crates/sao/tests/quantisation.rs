@@ -30,6 +30,23 @@ fn tilted_plane(w: usize, h: usize, step: f32, focal_baseline: f32) -> (Vec<f32>
     (clean, rounded)
 }
 
+/// Mean visibility of linear depth `z` seen by `perspective(w, h)`, pc at r = 0.5 m.
+fn mean_visibility(z: &[f32], w: usize, h: usize) -> f64 {
+    let settings = Settings {
+        radius: 0.5,
+        ..Settings::pc()
+    };
+    let v = Sao::new(settings)
+        .unwrap()
+        .compute(
+            &DepthImage::new(z, w, h, DepthFormat::Linear).unwrap(),
+            &perspective(w, h),
+        )
+        .unwrap()
+        .to_vec();
+    v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
+}
+
 #[test]
 fn a_rounded_disparity_plane_is_a_plane_again_and_unoccluded() {
     let (w, h) = (160usize, 120usize);
@@ -55,19 +72,7 @@ fn a_rounded_disparity_plane_is_a_plane_again_and_unoccluded() {
     eprintln!("rounded plane: mean relative depth error {before:.5}, conditioned {after:.5}");
     assert!(after < 0.8 * before, "{after} vs {before}");
     // SAO sees a plane: (nearly) unoccluded, where the staircase was dark.
-    let p = perspective(w, h);
-    let settings = Settings {
-        radius: 0.5,
-        ..Settings::pc()
-    };
-    let mean = |z: &[f32]| {
-        let mut sao = Sao::new(settings).unwrap();
-        let v = sao
-            .compute(&DepthImage::new(z, w, h, DepthFormat::Linear).unwrap(), &p)
-            .unwrap()
-            .to_vec();
-        v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
-    };
+    let mean = |z: &[f32]| mean_visibility(z, w, h);
     let (today, now, truth) = (mean(&rounded), mean(&conditioned), mean(&clean));
     eprintln!("rounded plane: mean visibility {today:.3}, conditioned {now:.3}, clean {truth:.3}");
     // (2.5× closer here; the fit cannot follow a slope steeper than its range within its
@@ -155,19 +160,7 @@ fn inverse_quantised_depth_is_found_and_conditioned() {
     };
     let mut conditioned = vec![0.0f32; w * h];
     condition_depth(&z, w, h, &step, &mut conditioned).unwrap();
-    let p = perspective(w, h);
-    let mean = |z: &[f32]| {
-        let mut sao = Sao::new(Settings {
-            radius: 0.5,
-            ..Settings::pc()
-        })
-        .unwrap();
-        let v = sao
-            .compute(&DepthImage::new(z, w, h, DepthFormat::Linear).unwrap(), &p)
-            .unwrap()
-            .to_vec();
-        v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64
-    };
+    let mean = |z: &[f32]| mean_visibility(z, w, h);
     let (today, now, truth) = (mean(&z), mean(&conditioned), mean(&clean));
     eprintln!("inverse-quantised plane: mean visibility {today:.3}, conditioned {now:.3}, clean {truth:.3}");
     assert!(
