@@ -78,57 +78,85 @@ impl DepthStep {
 
 /// The step of quantised `values` (in their own units: raw 16-bit depth, disparity in
 /// pixels), or `None` for continuous data. Non-finite and non-positive values (holes) are
-/// ignored. The step is the smallest gap between distinct values, accepted only if every
-/// gap is a whole multiple of it (within 1 % of it), there are at least
-/// [`MIN_DISTINCT_VALUES`] distinct values and it is at least [`MIN_RELATIVE_STEP`] of the
-/// largest.
+/// ignored. The step is the smallest gap between the distinct values of an even sample of
+/// the map ([`STEP_SAMPLE`] values), accepted only if every gap is a whole multiple of it
+/// (within 1 % of it), there are at least [`MIN_DISTINCT_VALUES`] distinct values, it is at
+/// least [`MIN_RELATIVE_STEP`] of the largest and every value of the map lies on the lattice
+/// it makes (a sample nearly all distinct is continuous data, and not looked at further).
 pub fn detect_step(values: &[f32]) -> Option<f32> {
-    let mut distinct: Vec<f32> = values
-        .iter()
-        .copied()
-        .filter(|v| v.is_finite() && *v > 0.0)
-        .collect();
-    distinct.sort_unstable_by(f32::total_cmp);
-    distinct.dedup();
-    if distinct.len() < MIN_DISTINCT_VALUES {
-        return None;
-    }
+    let distinct: Vec<f32> = sample_distinct(values)?.into_iter().map(|v| v as f32).collect();
     let gaps: Vec<f64> = distinct.windows(2).map(|p| p[1] as f64 - p[0] as f64).collect();
     let step = gaps.iter().copied().fold(f64::INFINITY, f64::min);
     // Gaps rounded from values far above the step (16-bit depth scaled to metres) carry
     // their values' rounding: allow for it beside the 1 %.
-    let slack = 0.01 * step + 4.0 * f32::EPSILON as f64 * *distinct.last().unwrap() as f64;
+    let largest = *distinct.last()? as f64;
+    let slack = 0.01 * step + 4.0 * f32::EPSILON as f64 * largest;
     let whole = gaps.iter().all(|&g| {
         let k = (g / step).round();
         (g - k * step).abs() <= slack
     });
     // A step near the values' own f32 precision is the float format, not a quantiser
     // (16-bit data has steps ≥ 2⁻¹⁶ of its largest value).
-    let coarse = step >= MIN_RELATIVE_STEP * *distinct.last().unwrap() as f64;
-    (whole && coarse).then_some(step as f32)
+    let coarse = step >= MIN_RELATIVE_STEP * largest;
+    if !(whole && coarse) {
+        return None;
+    }
+    // The sample found a lattice; every value must lie on it, or on one of its divisions (a
+    // sample can miss every other level). Its spacing from the span of the sample, which
+    // holds many steps, so that the rounding of two neighbours does not grow with the
+    // distance from the origin.
+    let origin = distinct[0] as f64;
+    let span = largest - origin;
+    let coarse_step = span / (span / step).round().max(1.0);
+    (1..=16).map(|m| coarse_step / m as f64).find_map(|step| {
+        let slack = 0.01 * step + 4.0 * f32::EPSILON as f64 * largest;
+        let on_lattice = values.par_iter().all(|&v| {
+            !(v.is_finite() && v > 0.0) || {
+                let k = ((v as f64 - origin) / step).round();
+                (v as f64 - origin - k * step).abs() <= slack
+            }
+        });
+        (on_lattice && step >= MIN_RELATIVE_STEP * largest).then_some(step as f32)
+    })
+}
+
+/// At most this many of a map's values are looked at to find its step (evenly spaced
+/// through the map): enough to meet nearly every level of 16-bit or rounded data.
+pub const STEP_SAMPLE: usize = 1 << 14;
+
+/// The distinct measured values (positive, finite) of an even sample of `values`, sorted, or
+/// `None` where there are too few to be evidence of a step ([`MIN_DISTINCT_VALUES`]) or the
+/// sample is nearly all distinct: continuous data, whose values a quantiser would repeat
+/// (16-bit data has at most 65,536 levels; a sample of [`STEP_SAMPLE`] drawn from them is
+/// under 65 % distinct).
+fn sample_distinct(values: &[f32]) -> Option<Vec<f64>> {
+    // An odd stride, so that the sample does not keep to every other column of an even width.
+    let stride = values.len().div_ceil(STEP_SAMPLE).max(1) | 1;
+    let mut sample: Vec<f64> = values
+        .iter()
+        .step_by(stride)
+        .copied()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .map(f64::from)
+        .collect();
+    let taken = sample.len();
+    sample.sort_unstable_by(f64::total_cmp);
+    sample.dedup();
+    let continuous = taken >= 4 * MIN_DISTINCT_VALUES && sample.len() as f64 > 0.9 * taken as f64;
+    (sample.len() >= MIN_DISTINCT_VALUES && !continuous).then_some(sample)
 }
 
 /// The step of `values` in inverse depth (in 1/their units), for sensors that quantise
 /// disparity but store depth (Kinect v1 and other structured-light cameras: z = 1/(a·d + b)
-/// for integer d), or `None`. Tried where [`detect_step`] finds no step: the reciprocals'
-/// gaps must be whole multiples k of the step within [`INVERSE_STEP_SLACK`]·k (a registered
+/// for integer d), or `None`. Tried where [`detect_step`] finds no step, on the same sample
+/// of the map: the reciprocals' gaps must be whole multiples k of the step within [`INVERSE_STEP_SLACK`]·k (a registered
 /// depth map's step drifts a little with depth) plus what rounding the stored depth to its
 /// own grid moves a reciprocal (TUM's 16-bit files hold 5000·z rounded, most values to a
 /// multiple of 5: a value's grid is the largest of 1, 2, 5, 10 dividing it, in
 /// integer-valued data, else its f32 precision). The step is the median of the gaps of one
 /// step that rounding moves by under 5 %.
 pub fn detect_inverse_step(values: &[f32]) -> Option<f32> {
-    let mut distinct: Vec<f64> = values
-        .iter()
-        .copied()
-        .filter(|v| v.is_finite() && *v > 0.0)
-        .map(f64::from)
-        .collect();
-    distinct.sort_unstable_by(f64::total_cmp);
-    distinct.dedup();
-    if distinct.len() < MIN_DISTINCT_VALUES {
-        return None;
-    }
+    let distinct = sample_distinct(values)?;
     let integers = distinct.iter().all(|v| v.fract() == 0.0);
     // Reciprocals in ascending order, each with how far rounding may have moved it.
     let inverse: Vec<(f64, f64)> = distinct
@@ -372,6 +400,16 @@ mod tests {
         assert!((s - 1.0 / 5000.0).abs() < 1e-7, "{s}");
         let float: Vec<f32> = (0..1000).map(|i| 10.0 + (i as f32 * 0.618).sin() * 3.0).collect();
         assert_eq!(detect_step(&float), None);
+        // A large map is sampled, then checked whole: values off the sample's lattice, even
+        // only between the samples, mean no step.
+        let n = 4 * STEP_SAMPLE;
+        let mut big: Vec<f32> = (0..n).map(|i| 1000.0 + (i % 700) as f32).collect();
+        assert_eq!(detect_step(&big), Some(1.0));
+        big[1] += 0.37;
+        assert_eq!(detect_step(&big), None);
+        let continuous: Vec<f32> = (0..n).map(|i| 1.0 + (i as f32 * 0.618).sin().abs()).collect();
+        assert_eq!(detect_step(&continuous), None);
+        assert_eq!(detect_inverse_step(&continuous), None);
         // Holes are ignored; too few distinct values are no evidence.
         assert_eq!(detect_step(&[0.0, f32::NAN, 1.0, 2.0, 3.0]), None);
     }
