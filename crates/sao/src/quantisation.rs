@@ -82,7 +82,7 @@ impl DepthStep {
 /// the map ([`STEP_SAMPLE`] values), accepted only if every gap is a whole multiple of it
 /// (within 1 % of it), there are at least [`MIN_DISTINCT_VALUES`] distinct values, it is at
 /// least [`MIN_RELATIVE_STEP`] of the largest and every value of the map lies on the lattice
-/// it makes (a sample nearly all distinct is continuous data, and not looked at further).
+/// it makes.
 pub fn detect_step(values: &[f32]) -> Option<f32> {
     let distinct: Vec<f32> = sample_distinct(values)?.into_iter().map(|v| v as f32).collect();
     let gaps: Vec<f64> = distinct.windows(2).map(|p| p[1] as f64 - p[0] as f64).collect();
@@ -125,10 +125,7 @@ pub fn detect_step(values: &[f32]) -> Option<f32> {
 pub const STEP_SAMPLE: usize = 1 << 14;
 
 /// The distinct measured values (positive, finite) of an even sample of `values`, sorted, or
-/// `None` where there are too few to be evidence of a step ([`MIN_DISTINCT_VALUES`]) or the
-/// sample is nearly all distinct: continuous data, whose values a quantiser would repeat
-/// (16-bit data has at most 65,536 levels; a sample of [`STEP_SAMPLE`] drawn from them is
-/// under 65 % distinct).
+/// `None` where there are too few to be evidence of a step ([`MIN_DISTINCT_VALUES`]).
 fn sample_distinct(values: &[f32]) -> Option<Vec<f64>> {
     // An odd stride, so that the sample does not keep to every other column of an even width.
     let stride = values.len().div_ceil(STEP_SAMPLE).max(1) | 1;
@@ -139,11 +136,9 @@ fn sample_distinct(values: &[f32]) -> Option<Vec<f64>> {
         .filter(|v| v.is_finite() && *v > 0.0)
         .map(f64::from)
         .collect();
-    let taken = sample.len();
     sample.sort_unstable_by(f64::total_cmp);
     sample.dedup();
-    let continuous = taken >= 4 * MIN_DISTINCT_VALUES && sample.len() as f64 > 0.9 * taken as f64;
-    (sample.len() >= MIN_DISTINCT_VALUES && !continuous).then_some(sample)
+    (sample.len() >= MIN_DISTINCT_VALUES).then_some(sample)
 }
 
 /// The step of `values` in inverse depth (in 1/their units), for sensors that quantise
