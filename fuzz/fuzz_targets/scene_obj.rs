@@ -1,0 +1,16 @@
+//! OBJ scene loading from bytes (`Scene::load_obj_reader`, no base directory, so no file is
+//! read): a scene of finite triangles or a typed error, never a panic.
+#![no_main]
+
+use std::path::Path;
+
+use libfuzzer_sys::fuzz_target;
+use sao_scene::{LoadOptions, Scene};
+
+fuzz_target!(|data: &[u8]| {
+    let options = LoadOptions::default().excluding("skip");
+    if let Ok(scene) = Scene::load_obj_reader(data, None, Path::new("fuzz.obj"), &options) {
+        assert!(scene.triangle_count() > 0);
+        assert!(scene.triangles().iter().flatten().all(|v| v.is_finite()));
+    }
+});
