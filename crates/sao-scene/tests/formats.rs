@@ -2,6 +2,8 @@
 //! crates, hand-built `.npy` bytes): each claim of `formats`' docs is read back value by
 //! value, and bad files give the typed error whose message names the problem.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::io::Cursor;
 
 use exr::prelude::{
@@ -9,6 +11,52 @@ use exr::prelude::{
     IntegerBounds, Layer, LayerAttributes, LineOrder, SmallVec, WritableImage,
 };
 use sao_scene::formats::{self, DepthMap, Format, FormatError, Limits};
+
+/// Counts the largest single allocation of each thread, so that a test can show that a
+/// decoder allocated no more than its input holds (`largest_allocation`).
+struct Largest;
+
+thread_local! {
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note(size: usize) {
+    // `try_with`: nothing to note once the thread's locals are gone.
+    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
+}
+
+// SAFETY: forwards to the system allocator, only noting sizes.
+unsafe impl GlobalAlloc for Largest {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note(layout.size());
+        // SAFETY: same contract as ours.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note(layout.size());
+        // SAFETY: same contract as ours.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as ours.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note(new_size);
+        // SAFETY: same contract as ours.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Largest = Largest;
+
+/// Runs `f`; returns its result and the largest allocation this thread made meanwhile.
+fn largest_allocation<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    LARGEST.with(|l| l.set(0));
+    let out = f();
+    (out, LARGEST.with(Cell::get))
+}
 
 fn decode(format: Format, bytes: &[u8]) -> Result<DepthMap, FormatError> {
     formats::decode(format, &mut Cursor::new(bytes), &Limits::default())
@@ -510,6 +558,30 @@ fn truncated_and_garbage_npy_files_name_the_part_missing() {
     let mut wrong = bytes.clone();
     wrong[1] = b'n';
     assert_error(decode(Format::Npy, &wrong), "Invalid", "magic is not \\x93NUMPY");
+}
+
+/// Issue 17, found by `fuzz/decode_exr`: a 1,280-byte file whose header claims about 100
+/// million pixels (within the 512 MiB limit) made the decoder allocate all 402 MB before it
+/// read a pixel. Pixel storage now grows with the pixels decoded.
+#[test]
+fn issue_17_exr_that_claims_more_pixels_than_it_holds_allocates_little() {
+    let bytes = include_bytes!("data/fuzz/exr-claims-400mb.exr");
+    let (result, largest) = largest_allocation(|| decode(Format::Exr, bytes));
+    assert!(
+        result.is_err(),
+        "decoded {:?}",
+        result.map(|m| (m.width, m.height))
+    );
+    assert!(largest < 16 << 20, "largest allocation {largest} bytes");
+    // A valid file still reads whole, in either line order and across several blocks.
+    let (w, h) = (1031, 300);
+    let values: Vec<f32> = (0..w * h).map(|i| i as f32).collect();
+    for encoding in [Encoding::UNCOMPRESSED, Encoding::SMALL_LOSSLESS] {
+        let bytes = one_channel_exr((w, h), "Z", FlatSamples::F32(values.clone()), encoding);
+        let img = decode(Format::Exr, &bytes).unwrap();
+        assert_eq!((img.width, img.height), (w, h));
+        assert!(img.data == values, "{encoding:?}");
+    }
 }
 
 // ---------------------------------------------------------------------------------------

@@ -8,7 +8,7 @@ use exr::prelude::{
     ReadSpecificChannel, SmallVec, WritableImage,
 };
 
-use super::{DepthMap, Format, FormatError, Limits};
+use super::{DepthMap, Format, FormatError, Limits, CHUNK_BYTES};
 
 /// Channels tried, in order of preference.
 const CHANNELS: [&str; 3] = ["Z", "R", "Y"];
@@ -51,6 +51,43 @@ fn from_exr(e: exr::error::Error) -> FormatError {
     }
 }
 
+/// Decoded samples, kept in blocks of [`CHUNK_BYTES`] that exist only once a pixel in them
+/// has been decoded: memory follows the pixel data the file holds, not the size its header
+/// claims (a short file that claims 512 MiB costs its pixels and a table of 8 bytes per MiB
+/// claimed, not 512 MiB).
+struct Blocks {
+    width: usize,
+    blocks: Vec<Option<Box<[f32]>>>,
+}
+
+impl Blocks {
+    /// Pixels per block.
+    const LEN: usize = CHUNK_BYTES / 4;
+
+    fn set(&mut self, x: usize, y: usize, v: f32) {
+        let i = y * self.width + x;
+        let (b, k) = (i / Blocks::LEN, i % Blocks::LEN);
+        if b >= self.blocks.len() {
+            self.blocks.resize_with(b + 1, || None);
+        }
+        self.blocks[b].get_or_insert_with(|| vec![0.0; Blocks::LEN].into_boxed_slice())[k] = v;
+    }
+
+    /// The `n` samples, row-major; `None` if the decoder left a block without any pixel.
+    fn into_samples(self, n: usize) -> Option<Vec<f32>> {
+        if self.blocks.len() != n.div_ceil(Blocks::LEN) {
+            return None;
+        }
+        let mut out = Vec::with_capacity(n);
+        for block in self.blocks {
+            // Each block is freed as soon as it is copied, so the peak stays near one image.
+            out.extend_from_slice(&block?);
+        }
+        out.truncate(n);
+        Some(out)
+    }
+}
+
 pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Result<DepthMap, FormatError> {
     let start = reader.stream_position()?;
     // Header first: pick the channel and check the size before any pixel is decoded.
@@ -81,9 +118,12 @@ pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Resu
             .specific_channels()
             .required(name)
             .collect_pixels(
-                |size: exr::math::Vec2<usize>, _| (size.width(), vec![0f32; size.area()]),
-                |(w, data): &mut (usize, Vec<f32>), pos: exr::math::Vec2<usize>, (v,): (f32,)| {
-                    data[pos.y() * *w + pos.x()] = v;
+                |size: exr::math::Vec2<usize>, _| Blocks {
+                    width: size.width(),
+                    blocks: Vec::new(),
+                },
+                |blocks: &mut Blocks, pos: exr::math::Vec2<usize>, (v,): (f32,)| {
+                    blocks.set(pos.x(), pos.y(), v)
                 },
             )
             .first_valid_layer()
@@ -100,7 +140,14 @@ pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Resu
         .map_err(from_exr)?;
     let layer = image.layer_data;
     let (w, h) = (layer.size.width(), layer.size.height());
-    let (_, data) = layer.channel_data.pixels;
+    let data = layer
+        .channel_data
+        .pixels
+        .into_samples(w * h)
+        .ok_or_else(|| FormatError::Truncated {
+            format: Format::Exr,
+            detail: format!("the file holds pixels for only part of its {w}x{h} image"),
+        })?;
     DepthMap::new(w, h, data)
 }
 
