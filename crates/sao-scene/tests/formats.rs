@@ -671,6 +671,40 @@ fn masks_read_8_and_16_bit_grey_and_the_first_channel_of_colour() {
     }
 }
 
+/// The CRC-32 of PNG chunks (ISO 3309), bit by bit.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xedb8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// Issue 17: a valid 16-bit PNG whose header is rewritten to claim 8000×8000 pixels
+/// (within the 512 MiB limit) made the decoder allocate the 128 MB pixel buffer before it
+/// found that the file holds one row. It is refused from its length alone now: deflate
+/// expands at most 1032:1.
+#[test]
+fn issue_17_png_that_claims_more_pixels_than_it_holds_allocates_little() {
+    let mut bytes = png_bytes(1, 1, png::ColorType::Grayscale, png::BitDepth::Sixteen, &[1, 2]);
+    // Signature (8), then IHDR: length (4), "IHDR" (4), width, height, ..., CRC.
+    assert_eq!(&bytes[12..16], b"IHDR");
+    bytes[16..20].copy_from_slice(&8000u32.to_be_bytes());
+    bytes[20..24].copy_from_slice(&8000u32.to_be_bytes());
+    let crc = crc32(&bytes[12..29]);
+    bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+    let (result, largest) = largest_allocation(|| decode(Format::Png, &bytes));
+    assert_error(result, "Truncated", "cannot hold the 8000x8000 image");
+    assert!(largest < 16 << 20, "largest allocation {largest} bytes");
+}
+
 #[test]
 fn truncated_and_garbage_pngs_are_typed_errors() {
     let values: Vec<u8> = (0..64 * 64u32)

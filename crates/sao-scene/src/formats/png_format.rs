@@ -1,7 +1,7 @@
 //! PNG: 16-bit greyscale depth in (raw values, e.g. TUM's value/5000 metres); 8- or 16-bit
 //! greyscale out for values in [0, 1]. Masks may be any 8/16-bit PNG.
 
-use std::io::{BufRead, Seek, Write};
+use std::io::{BufRead, Seek, SeekFrom, Write};
 
 use image::codecs::png::{PngDecoder, PngEncoder};
 use image::{ColorType, ExtendedColorType, ImageDecoder, ImageEncoder, ImageError};
@@ -37,8 +37,16 @@ fn from_image(e: ImageError) -> FormatError {
     }
 }
 
-/// Opens a decoder and checks the claimed size before any pixel buffer exists.
-fn open<R: BufRead + Seek>(reader: R, limits: &Limits) -> Result<PngDecoder<R>, FormatError> {
+/// Deflate's largest expansion, output bytes per input byte (the zlib FAQ's 1032:1).
+const DEFLATE_MAX_RATIO: u64 = 1032;
+
+/// Opens a decoder and checks the claimed size before any pixel buffer exists: against the
+/// limits, and against what the rest of the stream could decompress to, so that a header
+/// that claims more than the file holds allocates nothing.
+fn open<R: BufRead + Seek>(mut reader: R, limits: &Limits) -> Result<PngDecoder<R>, FormatError> {
+    let start = reader.stream_position()?;
+    let len = reader.seek(SeekFrom::End(0))?.saturating_sub(start);
+    reader.seek(SeekFrom::Start(start))?;
     let mut il = image::Limits::default();
     // The pixel buffer is ours; the decoder's own working memory stays bounded too.
     il.max_alloc = limits.max_bytes.map(|b| b.max(64 << 20));
@@ -51,6 +59,15 @@ fn open<R: BufRead + Seek>(reader: R, limits: &Limits) -> Result<PngDecoder<R>, 
     })?;
     let (w, h) = decoder.dimensions();
     limits.check(w as u64, h as u64)?;
+    if decoder.total_bytes() > len.saturating_mul(DEFLATE_MAX_RATIO) {
+        return Err(FormatError::Truncated {
+            format: Format::Png,
+            detail: format!(
+                "{len} bytes cannot hold the {w}x{h} image the header claims ({} bytes of pixels)",
+                decoder.total_bytes()
+            ),
+        });
+    }
     Ok(decoder)
 }
 
