@@ -7,7 +7,7 @@
 //! since ambient obscurance depends on geometry alone. Triangles are double-sided.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Mat4, Vec3};
 use serde::{Deserialize, Serialize};
@@ -139,7 +139,9 @@ impl Scene {
     }
 
     /// Loads a glTF 2.0 document (JSON or binary) from memory. External buffers are read
-    /// relative to `base_dir`; `path` is only used in messages.
+    /// relative to `base_dir`; without one no file is read, and a buffer that names a file
+    /// is [`SceneError::GltfUnsupported`] (GLB chunks and `data:` URIs still load). `path` is
+    /// only used in messages.
     pub fn load_gltf_slice(
         bytes: &[u8],
         base_dir: Option<&Path>,
@@ -150,7 +152,8 @@ impl Scene {
     }
 
     /// Loads an OBJ file from memory. `mtllib` files are looked up relative to `base_dir`
-    /// (and ignored when missing); `path` is only used in messages.
+    /// (and ignored when missing); without one no file is read, and objects keep no
+    /// material names. `path` is only used in messages.
     pub fn load_obj_reader(
         reader: impl Read,
         base_dir: Option<&Path>,
@@ -282,9 +285,16 @@ fn gltf_buffers(
                         what: format!("buffer {}: URI {uri:?} is not a relative path", buffer.index()),
                     });
                 } else {
-                    let file = base_dir
-                        .map(|d| d.join(uri))
-                        .unwrap_or_else(|| PathBuf::from(uri));
+                    let Some(dir) = base_dir else {
+                        return Err(SceneError::GltfUnsupported {
+                            path: path.to_owned(),
+                            what: format!(
+                                "buffer {}: file {uri:?}, but the document was loaded from memory without a base directory",
+                                buffer.index()
+                            ),
+                        });
+                    };
+                    let file = dir.join(uri);
                     std::fs::read(&file).map_err(|e| io_error(&file, e))?
                 }
             }
@@ -600,12 +610,9 @@ fn obj_from_reader(
         ignore_lines: true,
     };
     let base = base_dir.map(Path::to_owned);
-    let result = tobj::load_obj_buf(&mut counter, &load_options, |mtl| {
-        let full = base
-            .as_ref()
-            .map(|b| b.join(mtl))
-            .unwrap_or_else(|| mtl.to_owned());
-        tobj::load_mtl(full)
+    let result = tobj::load_obj_buf(&mut counter, &load_options, |mtl| match &base {
+        Some(b) => tobj::load_mtl(b.join(mtl)),
+        None => Err(tobj::LoadError::OpenFileFailed),
     });
     let (models, materials) = result.map_err(|source| SceneError::Obj {
         path: path.to_owned(),

@@ -173,6 +173,21 @@ fn bad_obj_is_a_typed_error_with_a_line() {
         Scene::load(Path::new("x.fbx"), &LoadOptions::default()),
         Err(SceneError::UnknownFormat { .. })
     ));
+    // From memory without a base directory no `mtllib` is read (issue 17), even one that
+    // exists; with the directory it is.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let mtl = dir.path().join("m.mtl");
+    let obj = format!(
+        "mtllib {}\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        mtl.display()
+    );
+    let material = |base: Option<&Path>| {
+        let scene = Scene::load_obj_reader(obj.as_bytes(), base, Path::new("m.obj"), &LoadOptions::default());
+        scene.unwrap().objects()[0].material.clone()
+    };
+    assert_eq!(material(Some(dir.path())).as_deref(), Some("red"));
+    assert_eq!(material(None), None);
     // Every truncation of a valid file loads or fails cleanly.
     let good = OBJ;
     for cut in 0..good.len() {
@@ -313,6 +328,14 @@ fn bad_gltf_is_a_typed_error_never_a_panic() {
     .unwrap_err();
     assert!(
         matches!(e, SceneError::Io { .. }) && e.to_string().contains("missing.bin"),
+        "{e}"
+    );
+    // From memory without a base directory nothing is read from disk (issue 17: the fuzz
+    // targets load from bytes), not even a file that exists.
+    let here = json.replace(" URI", r#", "uri": "/proc/self/status""#);
+    let e = Scene::load_gltf_slice(here.as_bytes(), None, Path::new("x.gltf"), &opts).unwrap_err();
+    assert!(
+        matches!(e, SceneError::GltfUnsupported { .. }) && e.to_string().contains("without a base directory"),
         "{e}"
     );
     // Truncated JSON text at every length.
