@@ -113,7 +113,8 @@ pub(crate) fn upsample_pixel(
         total += weight;
     }
     if total > 0.0 {
-        sum / (total * 255.0)
+        // Σw·v / (255·Σw) rounds to one ulp above 1 where every tap is 255.
+        (sum / (total * 255.0)).min(1.0)
     } else {
         unpack_visibility(nearest)
     }

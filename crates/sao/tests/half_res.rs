@@ -276,3 +276,44 @@ fn the_upsample_kernels_equal_the_reference_on_random_input() {
         }
     }
 }
+
+/// Issue 17, found by `fuzz/frame`: the upsample's Σw·v / (255·Σw) rounded to 1.0000001
+/// where every tap read 255, a visibility outside [0, 1] (here at pixel (1, 5); on every
+/// kernel set, which give the same bits).
+#[test]
+fn issue_17_upsampled_visibility_never_exceeds_one() {
+    let s = Settings {
+        radius: 3.922_738_8,
+        bias: 0.098_048_374,
+        intensity: 3.970_031_3,
+        samples: 93,
+        falloff: sao::Falloff::A,
+        blur_radius: 6,
+        blur_stride: 1,
+        sharpness: 1.765_163_7,
+        key_far_z: -266.559_88,
+        guard_band: 1,
+        use_mip: false,
+        ..half()
+    };
+    let (w, h) = (32, 32);
+    let depth: Vec<f32> = (0..w * h).map(|i| 0.9 + 0.002 * (i / w) as f32).collect();
+    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+    let p = Projection::perspective(1.0, 1.0, 0.1, 100.0).unwrap();
+    for isa in isas_under_test() {
+        let mut sao = Sao::new(s).unwrap();
+        sao.set_isa(isa);
+        let v = sao.compute(&image, &p).unwrap();
+        let (i, max) = v
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, 0.0f32), |m, (i, v)| if v > m.1 { (i, v) } else { m });
+        assert!(
+            max <= 1.0,
+            "{isa:?}: visibility {max} at pixel ({}, {})",
+            i % w,
+            i / w
+        );
+    }
+}

@@ -127,7 +127,7 @@ fn upsample_lanes<const L: usize>(p: &UpsampleLanes<L>, edge: f32) -> [f32; L] {
     let mut v = [0.0f32; L];
     for l in 0..L {
         v[l] = if total[l] > 0.0 {
-            sum[l] / (total[l] * 255.0)
+            (sum[l] / (total[l] * 255.0)).min(1.0)
         } else {
             nearest[l] / 255.0
         };
@@ -205,7 +205,7 @@ unsafe fn upsample_row_avx2(
             sum = _mm256_fmadd_ps(weight, v, sum);
             total = _mm256_add_ps(total, weight);
         }
-        let blended = _mm256_div_ps(sum, _mm256_mul_ps(total, scale));
+        let blended = _mm256_min_ps(_mm256_div_ps(sum, _mm256_mul_ps(total, scale)), one);
         let fallback = _mm256_div_ps(nearest, scale);
         let v = _mm256_blendv_ps(fallback, blended, _mm256_cmp_ps::<_CMP_GT_OQ>(total, zero));
         // Background and the guard band's columns read 1.
