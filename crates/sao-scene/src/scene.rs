@@ -383,7 +383,23 @@ fn gltf_from_slice(
     path: &Path,
     options: &LoadOptions,
 ) -> Result<Scene> {
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(bytes).map_err(|source| SceneError::Gltf {
+    // gltf 1.4 subtracts the 12-byte GLB header from the length the header declares
+    // without checking it: a length under 12 overflows, a panic where overflow checks are on.
+    if let [b'g', b'l', b'T', b'F', _, _, _, _, a, b, c, d, ..] = *bytes {
+        let length = u32::from_le_bytes([a, b, c, d]);
+        if length < 12 {
+            return Err(gltf_data(
+                path,
+                format!("GLB header declares {length} bytes, less than the 12-byte header itself"),
+            ));
+        }
+    }
+    // The gltf crate's validation indexes arrays with the file's indices unchecked (a
+    // POSITION accessor index past the accessors panics): a parser bug must not take the
+    // process down.
+    let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes))
+        .map_err(|_| gltf_data(path, "the glTF parser failed on this file".into()))?;
+    let gltf::Gltf { document, blob } = parsed.map_err(|source| SceneError::Gltf {
         path: path.to_owned(),
         source,
     })?;
@@ -610,10 +626,15 @@ fn obj_from_reader(
         ignore_lines: true,
     };
     let base = base_dir.map(Path::to_owned);
-    let result = tobj::load_obj_buf(&mut counter, &load_options, |mtl| match &base {
-        Some(b) => tobj::load_mtl(b.join(mtl)),
-        None => Err(tobj::LoadError::OpenFileFailed),
-    });
+    // tobj multiplies a face's indices by 3 unchecked (a huge `vn` index overflows, a panic
+    // where overflow checks are on): a parser bug must not take the process down.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        tobj::load_obj_buf(&mut counter, &load_options, |mtl| match &base {
+            Some(b) => tobj::load_mtl(b.join(mtl)),
+            None => Err(tobj::LoadError::OpenFileFailed),
+        })
+    }))
+    .unwrap_or(Err(tobj::LoadError::GenericFailure));
     let (models, materials) = result.map_err(|source| SceneError::Obj {
         path: path.to_owned(),
         line: match source {

@@ -351,6 +351,55 @@ fn bad_gltf_is_a_typed_error_never_a_panic() {
     }
 }
 
+/// Issue 17, found by `fuzz/scene_gltf`: a GLB header that declares fewer than its own 12
+/// bytes overflowed a subtraction in the gltf crate (a panic with overflow checks on, as in
+/// tests and debug builds).
+#[test]
+fn issue_17_glb_declaring_less_than_its_header_is_an_error() {
+    for length in [0u32, 1, 11] {
+        let mut glb = b"glTF".to_vec();
+        glb.extend_from_slice(&2u32.to_le_bytes());
+        glb.extend_from_slice(&length.to_le_bytes());
+        glb.extend_from_slice(b"\0\0\0\0JSON{}");
+        let e =
+            Scene::load_gltf_slice(&glb, None, Path::new("short.glb"), &LoadOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, SceneError::GltfData { .. })
+                && e.to_string().contains("less than the 12-byte header"),
+            "{e}"
+        );
+    }
+}
+
+/// Issue 17, found by `fuzz/scene_gltf`: the gltf crate's validation indexed the accessors
+/// with a primitive's POSITION index unchecked, a panic in release builds too.
+#[test]
+fn issue_17_gltf_position_accessor_out_of_range_is_an_error() {
+    let json = r#"{"asset": {"version": "2.0"}, "accessors": [],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 5}}]}]}"#;
+    let e = Scene::load_gltf_slice(
+        json.as_bytes(),
+        None,
+        Path::new("x.gltf"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, SceneError::GltfData { .. }) && e.to_string().contains("parser failed"),
+        "{e}"
+    );
+}
+
+/// Issue 17, found by `fuzz/scene_obj`: tobj multiplied a face's normal index by 3
+/// unchecked, a panic where overflow checks are on (tests, debug builds).
+#[test]
+fn issue_17_obj_huge_normal_index_is_an_error() {
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//7000000000000000000\n";
+    let e = Scene::load_obj_reader(obj.as_bytes(), None, Path::new("n.obj"), &LoadOptions::default())
+        .unwrap_err();
+    assert!(matches!(e, SceneError::Obj { .. }), "{e}");
+}
+
 #[test]
 fn truncated_shared_files_fail_cleanly() {
     let Some(dir) = shared::data_dir_for_test("truncated_shared_files_fail_cleanly") else {
