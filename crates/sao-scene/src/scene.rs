@@ -10,6 +10,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 use glam::{Mat4, Vec3};
+use gltf::accessor::{DataType, Dimensions};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SceneError};
@@ -368,6 +369,29 @@ fn check_accessor(accessor: &gltf::Accessor<'_>, buffers: &[Vec<u8>], path: &Pat
     Ok(())
 }
 
+/// Checks that `accessor` holds what the reader will read from it (the gltf crate's readers
+/// only `debug_assert` that element sizes match, then index with the file's sizes).
+fn check_accessor_type(
+    accessor: &gltf::Accessor<'_>,
+    path: &Path,
+    what: &str,
+    types: &[DataType],
+    dimensions: Dimensions,
+) -> Result<()> {
+    if !types.contains(&accessor.data_type()) || accessor.dimensions() != dimensions {
+        return Err(gltf_data(
+            path,
+            format!(
+                "accessor {} ({what}) holds {:?} {:?}, not {dimensions:?} of {types:?}",
+                accessor.index(),
+                accessor.dimensions(),
+                accessor.data_type()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 struct GltfCtx<'a> {
     buffers: &'a [Vec<u8>],
     path: &'a Path,
@@ -509,8 +533,17 @@ fn gltf_primitive(
         return Ok(Vec::new());
     };
     check_accessor(&pos_accessor, ctx.buffers, path, "POSITION")?;
+    check_accessor_type(
+        &pos_accessor,
+        path,
+        "POSITION",
+        &[DataType::F32],
+        Dimensions::Vec3,
+    )?;
     if let Some(ix) = primitive.indices() {
         check_accessor(&ix, ctx.buffers, path, "indices")?;
+        let unsigned = [DataType::U8, DataType::U16, DataType::U32];
+        check_accessor_type(&ix, path, "indices", &unsigned, Dimensions::Scalar)?;
     }
     let reader = primitive.reader(|b| ctx.buffers.get(b.index()).map(|v| &v[..]));
     let positions: Vec<Vec3> = match reader.read_positions() {

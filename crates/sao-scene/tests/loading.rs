@@ -390,6 +390,40 @@ fn issue_17_gltf_position_accessor_out_of_range_is_an_error() {
     );
 }
 
+/// Issue 17, found by `fuzz/scene_gltf`: a POSITION accessor of VEC2 (or indices that are
+/// not unsigned scalars) reached the gltf crate's reader, which only `debug_assert`s that
+/// the element size is what it reads.
+#[test]
+fn issue_17_gltf_accessors_of_the_wrong_type_are_errors() {
+    let bin = base64::engine::general_purpose::STANDARD.encode([0u8; 36]);
+    for (positions, indices) in [
+        ("VEC2", "SCALAR\", \"componentType\": 5123"),
+        ("VEC3", "VEC2\", \"componentType\": 5123"),
+        ("VEC3", "SCALAR\", \"componentType\": 5126"),
+    ] {
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "buffers": [{{"byteLength": 36, "uri": "data:application/octet-stream;base64,{bin}"}}],
+            "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+            "accessors": [
+                {{"bufferView": 0, "componentType": 5126, "count": 3, "type": "{positions}", "min": [0, 0, 0], "max": [0, 0, 0]}},
+                {{"bufferView": 0, "count": 3, "type": "{indices}}}],
+            "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+            "nodes": [{{"mesh": 0}}]}}"#
+        );
+        let e = Scene::load_gltf_slice(
+            json.as_bytes(),
+            None,
+            Path::new("t.gltf"),
+            &LoadOptions::default(),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, SceneError::GltfData { .. }) && e.to_string().contains("holds"),
+            "{positions} {indices}: {e}"
+        );
+    }
+}
+
 /// Issue 17, found by `fuzz/scene_obj`: tobj multiplied a face's normal index by 3
 /// unchecked, a panic where overflow checks are on (tests, debug builds).
 #[test]
