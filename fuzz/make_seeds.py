@@ -183,6 +183,22 @@ def gltf_seeds():
     put("scene_gltf", "hierarchy.glb", b"glTF" + struct.pack("<II", 2, 12 + len(glb)) + glb)
 
 
+def camera_seeds():
+    cams = {
+        "fovy-linear.json": {"fovy": 60, "near": 0.1, "far": "inf", "depth": "linear", "depth_scale": 0.0002},
+        "intrinsics-tum.json": {"intrinsics": [525, 525, 319.5, 239.5], "depth": "linear", "depth_scale": 0.0002},
+        "matrix-window.json": {"matrix": [[1.3, 0, 0, 0], [0, 1.7, 0, 0], [0, 0, -1, -0.1], [0, 0, -1, 0]], "clip": "zero-to-one", "depth": "window"},
+        "ortho-distance.json": {"ortho_height": 10, "near": 0.1, "far": 100, "depth": "distance"},
+        "disparity-middlebury.json": {"intrinsics": [1038.018, 1038.018, 322.037, 243.393], "depth": "disparity", "baseline": 0.176252, "doffs": 53.271},
+        "scene-camera.json": {"eye": [0, 1.5, 5.6], "target": [0, 1, 0], "fov_y_degrees": 65, "depth": "window-reversed", "near": 0.1, "far": 100},
+    }
+    for name, cam in cams.items():
+        put("camera_json", name, json.dumps(cam).encode())
+    for scene in ["Adirondack", "Motorcycle"]:
+        with open(os.path.join(DATA, "middlebury2014_Q", scene, "calib.txt"), "rb") as f:
+            put("calib_txt", scene.lower() + "-calib.txt", f.read())
+
+
 def main():
     mb = read_pfm(os.path.join(DATA, "middlebury2014_Q/Adirondack/disp0GT.pfm"))
     tum = read_png16(os.path.join(DATA, "tum_rgbd/TUM_depth.png"))
@@ -204,6 +220,7 @@ def main():
     put("decode_exr", "tum-f16-R.exr", exr([[v / 5000 for v in r] for r in crop(kinect, 0, 0, 8, 6)], "R", half=True))
     obj_seeds()
     gltf_seeds()
+    camera_seeds()
 
 
 if __name__ == "__main__":

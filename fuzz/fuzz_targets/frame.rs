@@ -114,6 +114,7 @@ fn view_matrix(u: &mut Unstructured<'_>) -> Result<Mat4> {
 
 /// One frame's input: a depth image (its length may disagree with its size), a projection
 /// and, for `compute_frame`, a frame with optional motion vectors.
+#[derive(Debug)]
 struct Call {
     width: usize,
     height: usize,
@@ -247,6 +248,10 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let Ok(calls) = calls else { return };
+    if std::env::var_os("SAO_FUZZ_DEBUG").is_some() {
+        // To turn a crash into a test: `SAO_FUZZ_DEBUG=1 …/frame ARTIFACT` prints the input.
+        eprintln!("{settings:?}\n{kind:?}\n{calls:#?}");
+    }
     let Ok(mut sao) = Sao::new(settings) else { return };
     if let Some(isa) = Isa::new(*kind) {
         sao.set_isa(isa);
