@@ -847,9 +847,9 @@ pub struct SaoPass {
     timestamps: Option<Timestamps>,
 }
 
-/// The frame must not be empty, and the guard band must leave an interior, at full size and
-/// (with half resolution, where it is ⌈g/2⌉) at half size: the CPU reference's checks and
-/// errors.
+/// The frame must not be empty, each side must be below `sao::depth::MAX_SIDE`, and the
+/// guard band must leave an interior, at full size and (with half resolution, where it is
+/// ⌈g/2⌉) at half size: the CPU reference's checks and errors, in its order.
 fn check_size(settings: &Settings, width: u32, height: u32) -> Result<()> {
     if settings.depth_step != sao::quantisation::DepthStep::None {
         return Err(Error::UnsupportedSetting(
@@ -859,6 +859,13 @@ fn check_size(settings: &Settings, width: u32, height: u32) -> Result<()> {
     }
     if width == 0 || height == 0 {
         return Err(sao::DepthError::ZeroSize {
+            width: width as usize,
+            height: height as usize,
+        }
+        .into());
+    }
+    if width as usize >= sao::depth::MAX_SIDE || height as usize >= sao::depth::MAX_SIDE {
+        return Err(sao::DepthError::TooLarge {
             width: width as usize,
             height: height as usize,
         }

@@ -1845,3 +1845,148 @@ fn quantised_depth_is_conditioned_as_the_cpu_does() {
     assert!(matches!(e, Error::UnsupportedSetting(_)), "{e}");
     assert!(e.to_string().contains("condition quantised depth"), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Validation: what the CPU rejects, the GPU rejects (issue 17).
+
+/// Settings that `Settings::validate` refuses, one field each, and some it accepts.
+fn validation_settings() -> Vec<(&'static str, Settings, bool)> {
+    let pc = Settings::pc();
+    let horizon = Settings::accurate();
+    let s = |f: &dyn Fn(&mut Settings)| {
+        let mut s = pc;
+        f(&mut s);
+        s
+    };
+    let hz = |f: &dyn Fn(&mut Settings)| {
+        let mut s = horizon;
+        f(&mut s);
+        s
+    };
+    vec![
+        ("pc", pc, true),
+        ("accurate", horizon, true),
+        ("radius 0", s(&|s| s.radius = 0.0), false),
+        ("radius NaN", s(&|s| s.radius = f32::NAN), false),
+        ("radius inf", s(&|s| s.radius = f32::INFINITY), false),
+        ("bias -1", s(&|s| s.bias = -1.0), false),
+        ("intensity NaN", s(&|s| s.intensity = f32::NAN), false),
+        ("samples 0", s(&|s| s.samples = 0), false),
+        ("samples 100", s(&|s| s.samples = 100), false),
+        ("spiral_turns 0", s(&|s| s.spiral_turns = Some(0)), false),
+        ("slices 0", hz(&|s| s.slices = 0), false),
+        ("slices 5", hz(&|s| s.slices = 5), false),
+        ("samples 13 horizon", hz(&|s| s.samples = 13), false),
+        ("horizon_falloff 1", hz(&|s| s.horizon_falloff = 1.0), false),
+        ("horizon_reach 0.5", hz(&|s| s.horizon_reach = 0.5), false),
+        ("blur_radius 7", s(&|s| s.blur_radius = 7), false),
+        ("blur_stride 0", s(&|s| s.blur_stride = 0), false),
+        ("blur_stride 9", s(&|s| s.blur_stride = 9), false),
+        ("sharpness -1", s(&|s| s.sharpness = -1.0), false),
+        ("key_far_z 0", s(&|s| s.key_far_z = 0.0), false),
+        ("temporal_floor 0", s(&|s| s.temporal_floor = 0.0), false),
+        ("temporal_floor 1.5", s(&|s| s.temporal_floor = 1.5), false),
+        (
+            "temporal_depth_tolerance 0",
+            s(&|s| s.temporal_depth_tolerance = 0.0),
+            false,
+        ),
+        (
+            "blur 0, temporal, half",
+            s(&|s| {
+                s.blur_radius = 0;
+                s.temporal = true;
+                s.half_resolution = true;
+            }),
+            true,
+        ),
+    ]
+}
+
+/// The CPU's verdict on a `w`×`h` frame with `s`: `Ok` or the error's message.
+fn cpu_verdict(s: &Settings, w: usize, h: usize) -> Result<(), String> {
+    let mut sao = Sao::new(*s).map_err(|e| e.to_string())?;
+    let depth = vec![0.5f32; w * h];
+    let image = DepthImage {
+        data: &depth,
+        width: w,
+        height: h,
+        format: DepthFormat::Window,
+    };
+    let p = Projection::perspective(1.0, 1.0, 0.1, 100.0).unwrap();
+    sao.compute(&image, &p).map(|_| ()).map_err(|e| e.to_string())
+}
+
+/// Issue 17: `SaoPass` (new, set_settings, resize) and `GpuSao::compute` refuse exactly the
+/// settings and sizes the CPU's `Sao` refuses, with the CPU's message where the reason is
+/// the CPU's (a size beyond the device's texture limit may instead be the device's
+/// `Unsupported`, which the CPU has no notion of).
+#[test]
+fn issue_17_gpu_validation_rejects_what_the_cpu_rejects() {
+    let Some(mut g) = gpu() else { return };
+    let (device, queue) = (g.device().clone(), g.queue().clone());
+    let pipelines = g.pipelines().clone();
+    let same = |what: &str, cpu: &Result<(), String>, gpu: Result<(), Error>| match (cpu, gpu) {
+        (Ok(()), Ok(())) => {}
+        (Err(c), Err(Error::Sao(e))) => assert_eq!(&e.to_string(), c, "{what}"),
+        (Err(_), Err(Error::Unsupported { limit, .. })) if limit == "max_texture_dimension_2d" => {}
+        (c, gpu) => panic!("{what}: CPU {c:?}, GPU {gpu:?}"),
+    };
+    let mut checked = 0;
+    for (name, s, valid) in validation_settings() {
+        assert_eq!(s.validate().is_ok(), valid, "{name}");
+        let mut sizes = vec![(1, 1), (2, 2), (3, 5), (9, 4), (16, 16)];
+        if valid {
+            sizes.extend([(0, 8), (8, 0), (1 << 16, 1)]);
+        }
+        for guard_band in [0, 1, 2, 4] {
+            for half_resolution in [false, true] {
+                let s = Settings {
+                    guard_band,
+                    half_resolution,
+                    ..s
+                };
+                for &(w, h) in &sizes {
+                    let what = format!("{name}, guard band {guard_band}, half {half_resolution}, {w}x{h}");
+                    let cpu = cpu_verdict(&s, w, h);
+                    let desc = SaoPassDescriptor::new(w as u32, h as u32, s);
+                    same(
+                        &what,
+                        &cpu,
+                        SaoPass::with_pipelines(&device, &queue, pipelines.clone(), desc).map(|_| ()),
+                    );
+                    // The same verdict from a working pass asked to change.
+                    let mut pass = SaoPass::with_pipelines(
+                        &device,
+                        &queue,
+                        pipelines.clone(),
+                        SaoPassDescriptor::new(16, 16, Settings::pc()),
+                    )
+                    .unwrap();
+                    let changed = pass
+                        .set_settings(s)
+                        .and_then(|()| pass.resize(w as u32, h as u32));
+                    same(&format!("{what} (set_settings, resize)"), &cpu, changed);
+                    checked += 1;
+                }
+                // GpuSao::compute, which reads the image itself, on the small sizes.
+                for &(w, h) in &sizes[..3] {
+                    let depth = vec![0.5f32; w * h];
+                    let image = DepthImage::new(&depth, w, h, DepthFormat::Window).unwrap();
+                    let p = Projection::perspective(1.0, 1.0, 0.1, 100.0).unwrap();
+                    let gpu = g.compute(&image, &p, &s).map(|_| ());
+                    same(
+                        &format!("{name} {w}x{h} GpuSao::compute"),
+                        &cpu_verdict(&s, w, h),
+                        gpu,
+                    );
+                }
+            }
+        }
+    }
+    assert!(checked > 500, "{checked}");
+    // The context still works afterwards.
+    let depth = vec![0.5f32; 64];
+    let image = DepthImage::new(&depth, 8, 8, DepthFormat::Window).unwrap();
+    g.compute(&image, &standard(8, 8), &Settings::pc()).unwrap();
+}
