@@ -1929,7 +1929,13 @@ fn issue_17_gpu_validation_rejects_what_the_cpu_rejects() {
     let same = |what: &str, cpu: &Result<(), String>, gpu: Result<(), Error>| match (cpu, gpu) {
         (Ok(()), Ok(())) => {}
         (Err(c), Err(Error::Sao(e))) => assert_eq!(&e.to_string(), c, "{what}"),
-        (Err(_), Err(Error::Unsupported { limit, .. })) if limit == "max_texture_dimension_2d" => {}
+        (
+            Err(_),
+            Err(Error::Unsupported {
+                limit: "max_texture_dimension_2d",
+                ..
+            }),
+        ) => {}
         (c, gpu) => panic!("{what}: CPU {c:?}, GPU {gpu:?}"),
     };
     let mut checked = 0;
