@@ -7,9 +7,10 @@
 //! since ambient obscurance depends on geometry alone. Triangles are double-sided.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Mat4, Vec3};
+use gltf::accessor::{DataType, Dimensions};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SceneError};
@@ -139,7 +140,9 @@ impl Scene {
     }
 
     /// Loads a glTF 2.0 document (JSON or binary) from memory. External buffers are read
-    /// relative to `base_dir`; `path` is only used in messages.
+    /// relative to `base_dir`; without one no file is read, and a buffer that names a file
+    /// is [`SceneError::GltfUnsupported`] (GLB chunks and `data:` URIs still load). `path` is
+    /// only used in messages.
     pub fn load_gltf_slice(
         bytes: &[u8],
         base_dir: Option<&Path>,
@@ -150,7 +153,8 @@ impl Scene {
     }
 
     /// Loads an OBJ file from memory. `mtllib` files are looked up relative to `base_dir`
-    /// (and ignored when missing); `path` is only used in messages.
+    /// (and ignored when missing); without one no file is read, and objects keep no
+    /// material names. `path` is only used in messages.
     pub fn load_obj_reader(
         reader: impl Read,
         base_dir: Option<&Path>,
@@ -282,9 +286,16 @@ fn gltf_buffers(
                         what: format!("buffer {}: URI {uri:?} is not a relative path", buffer.index()),
                     });
                 } else {
-                    let file = base_dir
-                        .map(|d| d.join(uri))
-                        .unwrap_or_else(|| PathBuf::from(uri));
+                    let Some(dir) = base_dir else {
+                        return Err(SceneError::GltfUnsupported {
+                            path: path.to_owned(),
+                            what: format!(
+                                "buffer {}: file {uri:?}, but the document was loaded from memory without a base directory",
+                                buffer.index()
+                            ),
+                        });
+                    };
+                    let file = dir.join(uri);
                     std::fs::read(&file).map_err(|e| io_error(&file, e))?
                 }
             }
@@ -358,6 +369,29 @@ fn check_accessor(accessor: &gltf::Accessor<'_>, buffers: &[Vec<u8>], path: &Pat
     Ok(())
 }
 
+/// Checks that `accessor` holds what the reader will read from it (the gltf crate's readers
+/// only `debug_assert` that element sizes match, then index with the file's sizes).
+fn check_accessor_type(
+    accessor: &gltf::Accessor<'_>,
+    path: &Path,
+    what: &str,
+    types: &[DataType],
+    dimensions: Dimensions,
+) -> Result<()> {
+    if !types.contains(&accessor.data_type()) || accessor.dimensions() != dimensions {
+        return Err(gltf_data(
+            path,
+            format!(
+                "accessor {} ({what}) holds {:?} {:?}, not {dimensions:?} of {types:?}",
+                accessor.index(),
+                accessor.dimensions(),
+                accessor.data_type()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 struct GltfCtx<'a> {
     buffers: &'a [Vec<u8>],
     path: &'a Path,
@@ -373,7 +407,23 @@ fn gltf_from_slice(
     path: &Path,
     options: &LoadOptions,
 ) -> Result<Scene> {
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(bytes).map_err(|source| SceneError::Gltf {
+    // gltf 1.4 subtracts the 12-byte GLB header from the length the header declares
+    // without checking it: a length under 12 overflows, a panic where overflow checks are on.
+    if let [b'g', b'l', b'T', b'F', _, _, _, _, a, b, c, d, ..] = *bytes {
+        let length = u32::from_le_bytes([a, b, c, d]);
+        if length < 12 {
+            return Err(gltf_data(
+                path,
+                format!("GLB header declares {length} bytes, less than the 12-byte header itself"),
+            ));
+        }
+    }
+    // The gltf crate's validation indexes arrays with the file's indices unchecked (a
+    // POSITION accessor index past the accessors panics): a parser bug must not take the
+    // process down.
+    let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes))
+        .map_err(|_| gltf_data(path, "the glTF parser failed on this file".into()))?;
+    let gltf::Gltf { document, blob } = parsed.map_err(|source| SceneError::Gltf {
         path: path.to_owned(),
         source,
     })?;
@@ -483,8 +533,17 @@ fn gltf_primitive(
         return Ok(Vec::new());
     };
     check_accessor(&pos_accessor, ctx.buffers, path, "POSITION")?;
+    check_accessor_type(
+        &pos_accessor,
+        path,
+        "POSITION",
+        &[DataType::F32],
+        Dimensions::Vec3,
+    )?;
     if let Some(ix) = primitive.indices() {
         check_accessor(&ix, ctx.buffers, path, "indices")?;
+        let unsigned = [DataType::U8, DataType::U16, DataType::U32];
+        check_accessor_type(&ix, path, "indices", &unsigned, Dimensions::Scalar)?;
     }
     let reader = primitive.reader(|b| ctx.buffers.get(b.index()).map(|v| &v[..]));
     let positions: Vec<Vec3> = match reader.read_positions() {
@@ -600,13 +659,15 @@ fn obj_from_reader(
         ignore_lines: true,
     };
     let base = base_dir.map(Path::to_owned);
-    let result = tobj::load_obj_buf(&mut counter, &load_options, |mtl| {
-        let full = base
-            .as_ref()
-            .map(|b| b.join(mtl))
-            .unwrap_or_else(|| mtl.to_owned());
-        tobj::load_mtl(full)
-    });
+    // tobj multiplies a face's indices by 3 unchecked (a huge `vn` index overflows, a panic
+    // where overflow checks are on): a parser bug must not take the process down.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        tobj::load_obj_buf(&mut counter, &load_options, |mtl| match &base {
+            Some(b) => tobj::load_mtl(b.join(mtl)),
+            None => Err(tobj::LoadError::OpenFileFailed),
+        })
+    }))
+    .unwrap_or(Err(tobj::LoadError::GenericFailure));
     let (models, materials) = result.map_err(|source| SceneError::Obj {
         path: path.to_owned(),
         line: match source {

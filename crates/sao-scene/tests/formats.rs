@@ -2,6 +2,8 @@
 //! crates, hand-built `.npy` bytes): each claim of `formats`' docs is read back value by
 //! value, and bad files give the typed error whose message names the problem.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::io::Cursor;
 
 use exr::prelude::{
@@ -9,6 +11,52 @@ use exr::prelude::{
     IntegerBounds, Layer, LayerAttributes, LineOrder, SmallVec, WritableImage,
 };
 use sao_scene::formats::{self, DepthMap, Format, FormatError, Limits};
+
+/// Counts the largest single allocation of each thread, so that a test can show that a
+/// decoder allocated no more than its input holds (`largest_allocation`).
+struct Largest;
+
+thread_local! {
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note(size: usize) {
+    // `try_with`: nothing to note once the thread's locals are gone.
+    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
+}
+
+// SAFETY: forwards to the system allocator, only noting sizes.
+unsafe impl GlobalAlloc for Largest {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note(layout.size());
+        // SAFETY: same contract as ours.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note(layout.size());
+        // SAFETY: same contract as ours.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as ours.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note(new_size);
+        // SAFETY: same contract as ours.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Largest = Largest;
+
+/// Runs `f`; returns its result and the largest allocation this thread made meanwhile.
+fn largest_allocation<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    LARGEST.with(|l| l.set(0));
+    let out = f();
+    (out, LARGEST.with(Cell::get))
+}
 
 fn decode(format: Format, bytes: &[u8]) -> Result<DepthMap, FormatError> {
     formats::decode(format, &mut Cursor::new(bytes), &Limits::default())
@@ -512,6 +560,30 @@ fn truncated_and_garbage_npy_files_name_the_part_missing() {
     assert_error(decode(Format::Npy, &wrong), "Invalid", "magic is not \\x93NUMPY");
 }
 
+/// Issue 17, found by `fuzz/decode_exr`: a 1,280-byte file whose header claims about 100
+/// million pixels (within the 512 MiB limit) made the decoder allocate all 402 MB before it
+/// read a pixel. Pixel storage now grows with the pixels decoded.
+#[test]
+fn issue_17_exr_that_claims_more_pixels_than_it_holds_allocates_little() {
+    let bytes = include_bytes!("data/fuzz/exr-claims-400mb.exr");
+    let (result, largest) = largest_allocation(|| decode(Format::Exr, bytes));
+    assert!(
+        result.is_err(),
+        "decoded {:?}",
+        result.map(|m| (m.width, m.height))
+    );
+    assert!(largest < 16 << 20, "largest allocation {largest} bytes");
+    // A valid file still reads whole, in either line order and across several blocks.
+    let (w, h) = (1031, 300);
+    let values: Vec<f32> = (0..w * h).map(|i| i as f32).collect();
+    for encoding in [Encoding::UNCOMPRESSED, Encoding::SMALL_LOSSLESS] {
+        let bytes = one_channel_exr((w, h), "Z", FlatSamples::F32(values.clone()), encoding);
+        let img = decode(Format::Exr, &bytes).unwrap();
+        assert_eq!((img.width, img.height), (w, h));
+        assert!(img.data == values, "{encoding:?}");
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // PNG
 
@@ -597,6 +669,40 @@ fn masks_read_8_and_16_bit_grey_and_the_first_channel_of_colour() {
         assert_eq!((mask.width, mask.height), (4, 1));
         assert_eq!(mask.keep, [false, true, false, true], "{color:?} {depth:?}");
     }
+}
+
+/// The CRC-32 of PNG chunks (ISO 3309), bit by bit.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xedb8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// Issue 17: a valid 16-bit PNG whose header is rewritten to claim 8000×8000 pixels
+/// (within the 512 MiB limit) made the decoder allocate the 128 MB pixel buffer before it
+/// found that the file holds one row. It is refused from its length alone now: deflate
+/// expands at most 1032:1.
+#[test]
+fn issue_17_png_that_claims_more_pixels_than_it_holds_allocates_little() {
+    let mut bytes = png_bytes(1, 1, png::ColorType::Grayscale, png::BitDepth::Sixteen, &[1, 2]);
+    // Signature (8), then IHDR: length (4), "IHDR" (4), width, height, ..., CRC.
+    assert_eq!(&bytes[12..16], b"IHDR");
+    bytes[16..20].copy_from_slice(&8000u32.to_be_bytes());
+    bytes[20..24].copy_from_slice(&8000u32.to_be_bytes());
+    let crc = crc32(&bytes[12..29]);
+    bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+    let (result, largest) = largest_allocation(|| decode(Format::Png, &bytes));
+    assert_error(result, "Truncated", "cannot hold the 8000x8000 image");
+    assert!(largest < 16 << 20, "largest allocation {largest} bytes");
 }
 
 #[test]

@@ -173,6 +173,21 @@ fn bad_obj_is_a_typed_error_with_a_line() {
         Scene::load(Path::new("x.fbx"), &LoadOptions::default()),
         Err(SceneError::UnknownFormat { .. })
     ));
+    // From memory without a base directory no `mtllib` is read (issue 17), even one that
+    // exists; with the directory it is.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let mtl = dir.path().join("m.mtl");
+    let obj = format!(
+        "mtllib {}\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        mtl.display()
+    );
+    let material = |base: Option<&Path>| {
+        let scene = Scene::load_obj_reader(obj.as_bytes(), base, Path::new("m.obj"), &LoadOptions::default());
+        scene.unwrap().objects()[0].material.clone()
+    };
+    assert_eq!(material(Some(dir.path())).as_deref(), Some("red"));
+    assert_eq!(material(None), None);
     // Every truncation of a valid file loads or fails cleanly.
     let good = OBJ;
     for cut in 0..good.len() {
@@ -315,6 +330,14 @@ fn bad_gltf_is_a_typed_error_never_a_panic() {
         matches!(e, SceneError::Io { .. }) && e.to_string().contains("missing.bin"),
         "{e}"
     );
+    // From memory without a base directory nothing is read from disk (issue 17: the fuzz
+    // targets load from bytes), not even a file that exists.
+    let here = json.replace(" URI", r#", "uri": "/proc/self/status""#);
+    let e = Scene::load_gltf_slice(here.as_bytes(), None, Path::new("x.gltf"), &opts).unwrap_err();
+    assert!(
+        matches!(e, SceneError::GltfUnsupported { .. }) && e.to_string().contains("without a base directory"),
+        "{e}"
+    );
     // Truncated JSON text at every length.
     let inline = json.replace(
         " URI",
@@ -326,6 +349,89 @@ fn bad_gltf_is_a_typed_error_never_a_panic() {
     for cut in 0..inline.len() {
         assert!(Scene::load_gltf_slice(&inline.as_bytes()[..cut], None, Path::new("x.gltf"), &opts).is_err());
     }
+}
+
+/// Issue 17, found by `fuzz/scene_gltf`: a GLB header that declares fewer than its own 12
+/// bytes overflowed a subtraction in the gltf crate (a panic with overflow checks on, as in
+/// tests and debug builds).
+#[test]
+fn issue_17_glb_declaring_less_than_its_header_is_an_error() {
+    for length in [0u32, 1, 11] {
+        let mut glb = b"glTF".to_vec();
+        glb.extend_from_slice(&2u32.to_le_bytes());
+        glb.extend_from_slice(&length.to_le_bytes());
+        glb.extend_from_slice(b"\0\0\0\0JSON{}");
+        let e =
+            Scene::load_gltf_slice(&glb, None, Path::new("short.glb"), &LoadOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, SceneError::GltfData { .. })
+                && e.to_string().contains("less than the 12-byte header"),
+            "{e}"
+        );
+    }
+}
+
+/// Issue 17, found by `fuzz/scene_gltf`: the gltf crate's validation indexed the accessors
+/// with a primitive's POSITION index unchecked, a panic in release builds too.
+#[test]
+fn issue_17_gltf_position_accessor_out_of_range_is_an_error() {
+    let json = r#"{"asset": {"version": "2.0"}, "accessors": [],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 5}}]}]}"#;
+    let e = Scene::load_gltf_slice(
+        json.as_bytes(),
+        None,
+        Path::new("x.gltf"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, SceneError::GltfData { .. }) && e.to_string().contains("parser failed"),
+        "{e}"
+    );
+}
+
+/// Issue 17, found by `fuzz/scene_gltf`: a POSITION accessor of VEC2 (or indices that are
+/// not unsigned scalars) reached the gltf crate's reader, which only `debug_assert`s that
+/// the element size is what it reads.
+#[test]
+fn issue_17_gltf_accessors_of_the_wrong_type_are_errors() {
+    let bin = base64::engine::general_purpose::STANDARD.encode([0u8; 36]);
+    for (positions, indices) in [
+        ("VEC2", "SCALAR\", \"componentType\": 5123"),
+        ("VEC3", "VEC2\", \"componentType\": 5123"),
+        ("VEC3", "SCALAR\", \"componentType\": 5126"),
+    ] {
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "buffers": [{{"byteLength": 36, "uri": "data:application/octet-stream;base64,{bin}"}}],
+            "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+            "accessors": [
+                {{"bufferView": 0, "componentType": 5126, "count": 3, "type": "{positions}", "min": [0, 0, 0], "max": [0, 0, 0]}},
+                {{"bufferView": 0, "count": 3, "type": "{indices}}}],
+            "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+            "nodes": [{{"mesh": 0}}]}}"#
+        );
+        let e = Scene::load_gltf_slice(
+            json.as_bytes(),
+            None,
+            Path::new("t.gltf"),
+            &LoadOptions::default(),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, SceneError::GltfData { .. }) && e.to_string().contains("holds"),
+            "{positions} {indices}: {e}"
+        );
+    }
+}
+
+/// Issue 17, found by `fuzz/scene_obj`: tobj multiplied a face's normal index by 3
+/// unchecked, a panic where overflow checks are on (tests, debug builds).
+#[test]
+fn issue_17_obj_huge_normal_index_is_an_error() {
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//7000000000000000000\n";
+    let e = Scene::load_obj_reader(obj.as_bytes(), None, Path::new("n.obj"), &LoadOptions::default())
+        .unwrap_err();
+    assert!(matches!(e, SceneError::Obj { .. }), "{e}");
 }
 
 #[test]
