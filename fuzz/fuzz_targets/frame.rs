@@ -9,7 +9,8 @@ use arbitrary::{Arbitrary, Result, Unstructured};
 use glam::Mat4;
 use libfuzzer_sys::fuzz_target;
 use sao::{
-    ClipDepth, DepthFormat, DepthImage, Estimator, Falloff, Frame, Isa, IsaKind, Projection, Sao, Settings,
+    quantisation::DepthStep, ClipDepth, DepthFormat, DepthImage, Estimator, Falloff, Frame, Isa, IsaKind,
+    Projection, Sao, Settings,
 };
 
 /// Values that validation and the passes treat specially, mixed with raw bit patterns.
@@ -72,6 +73,16 @@ fn settings(u: &mut Unstructured<'_>) -> Result<Settings> {
     s.temporal_floor = float(u, 0.0, 1.0)?;
     s.temporal_depth_tolerance = float(u, 0.0, 0.5)?;
     s.half_resolution = u.arbitrary()?;
+    s.depth_step = match u.int_in_range(0..=3)? {
+        0 | 1 => DepthStep::None,
+        2 => DepthStep::Linear {
+            metres: float(u, -0.01, 0.5)?,
+        },
+        _ => DepthStep::Disparity {
+            pixels: float(u, -0.1, 2.0)?,
+            focal_baseline: float(u, -1.0, 200.0)?,
+        },
+    };
     Ok(s)
 }
 
