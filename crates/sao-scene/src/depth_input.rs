@@ -865,22 +865,6 @@ impl DepthCamera {
     /// a step in the values, then (linear and distance depth) for one in their reciprocals.
     /// A step given for window depth is an error: its precision is the float's, not a step.
     pub fn step(&self, choice: StepChoice, raw: &[f32]) -> Result<Option<FileStep>, CameraError> {
-        if choice == StepChoice::Auto
-            && matches!(self.depth, DepthKind::Linear | DepthKind::Distance)
-            && detect_step(raw).is_none()
-        {
-            // 1/z = 1/(scale·v): the reciprocal's step in 1/metres, as a disparity step
-            // with f·B = 1.
-            return Ok(detect_inverse_step(raw).map(|step| FileStep {
-                raw: step as f64,
-                inverse: true,
-                found: true,
-                step: DepthStep::Disparity {
-                    pixels: (step as f64 / self.depth_scale) as f32,
-                    focal_baseline: 1.0,
-                },
-            }));
-        }
         let (step, found) = match choice {
             StepChoice::None => return Ok(None),
             StepChoice::Auto if self.depth.is_window() => return Ok(None),
@@ -889,7 +873,20 @@ impl DepthCamera {
             }
             StepChoice::Auto => match detect_step(raw) {
                 Some(step) => (step as f64, true),
-                None => return Ok(None),
+                None if self.depth == DepthKind::Disparity => return Ok(None),
+                // 1/z = 1/(scale·v): the reciprocal's step in 1/metres, as a disparity step
+                // with f·B = 1.
+                None => {
+                    return Ok(detect_inverse_step(raw).map(|step| FileStep {
+                        raw: step as f64,
+                        inverse: true,
+                        found: true,
+                        step: DepthStep::Disparity {
+                            pixels: (step as f64 / self.depth_scale) as f32,
+                            focal_baseline: 1.0,
+                        },
+                    }))
+                }
             },
             StepChoice::Step(step) => (step, false),
         };
