@@ -251,7 +251,6 @@ impl Sao {
             return self.run_passes(depth, projection, frame);
         }
         depth.check_size()?;
-        step.check()?;
         let t = Instant::now();
         let mut conditioned = std::mem::take(&mut self.conditioned);
         conditioned.resize(depth.data.len(), 0.0);
