@@ -241,15 +241,20 @@ fn ao<'py>(
     arrays::image(py, visibility, width, height)
 }
 
+/// The decoders' size limits, or none (`no_limits=True`).
+fn limits(no_limits: bool) -> Limits {
+    if no_limits {
+        Limits::no_limits()
+    } else {
+        Limits::default()
+    }
+}
+
 /// Reads a depth map (.exr, .pfm, 16-bit .png, .npy) as float32 H×W, the file's values.
 #[pyfunction]
 #[pyo3(signature = (path, *, no_limits = false))]
 fn read_depth<'py>(py: Python<'py>, path: PathBuf, no_limits: bool) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let limits = if no_limits {
-        Limits::no_limits()
-    } else {
-        Limits::default()
-    };
+    let limits = limits(no_limits);
     let map = py
         .detach(|| formats::read(&path, &limits))
         .map_err(|e| file_error("reading depth map", &path, e))?;
@@ -260,11 +265,7 @@ fn read_depth<'py>(py: Python<'py>, path: PathBuf, no_limits: bool) -> PyResult<
 #[pyfunction]
 #[pyo3(signature = (path, *, no_limits = false))]
 fn read_mask<'py>(py: Python<'py>, path: PathBuf, no_limits: bool) -> PyResult<Bound<'py, PyArray2<bool>>> {
-    let limits = if no_limits {
-        Limits::no_limits()
-    } else {
-        Limits::default()
-    };
+    let limits = limits(no_limits);
     let mask = py
         .detach(|| formats::read_mask(&path, &limits))
         .map_err(|e| file_error("reading mask", &path, e))?;
