@@ -31,6 +31,15 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Allocations made by `frames` calls of `frame`.
+fn allocations_in(frames: usize, mut frame: impl FnMut()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for _ in 0..frames {
+        frame();
+    }
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
 #[test]
 fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel() {
     let (w, h) = (320, 200);
@@ -48,12 +57,10 @@ fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel()
         .unwrap();
         sao.compute(&image, &p).unwrap();
         sao.compute(&image, &p).unwrap();
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
-        for _ in 0..5 {
+        let allocations = allocations_in(5, || {
             sao.compute(&image, &p).unwrap();
-        }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
-        assert_eq!(after - before, 0, "allocations in 5 frames");
+        });
+        assert_eq!(allocations, 0, "allocations in 5 frames");
         let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
         assert!(per_pixel <= 16.0, "{per_pixel} bytes of scratch per pixel");
 
@@ -69,14 +76,11 @@ fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel()
             })
             .unwrap();
             sao.compute(&image, &p).unwrap();
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
-            for _ in 0..3 {
+            let allocations = allocations_in(3, || {
                 sao.compute(&image, &p).unwrap();
-            }
-            let after = ALLOCATIONS.load(Ordering::SeqCst);
+            });
             assert_eq!(
-                after - before,
-                0,
+                allocations, 0,
                 "allocations, half {half_resolution} temporal {temporal}"
             );
             let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
@@ -99,15 +103,10 @@ fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel()
         })
         .unwrap();
         sao.compute(&image, &p).unwrap();
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
-        for _ in 0..3 {
+        let allocations = allocations_in(3, || {
             sao.compute(&image, &p).unwrap();
-        }
-        assert_eq!(
-            ALLOCATIONS.load(Ordering::SeqCst) - before,
-            0,
-            "allocations, depth step"
-        );
+        });
+        assert_eq!(allocations, 0, "allocations, depth step");
         let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
         assert!(per_pixel <= 24.0, "depth step: {per_pixel} B/px");
     });
