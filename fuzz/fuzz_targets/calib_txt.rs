@@ -1,14 +1,13 @@
-//! Middlebury `calib.txt` parsing (`sao ao --calib`, the Python package) on arbitrary text,
-//! then what `sao ao` does with it: resolve the disparity camera for two image sizes (alone
-//! and under a JSON camera's settings), convert raw disparities (including NaN, infinities
-//! and negatives) and run SAO on them. Every step is `Ok` or a typed error, never a panic.
+//! Middlebury `calib.txt` parsing (`sao ao --calib`, the Python package's `read_calib`) on
+//! arbitrary text, then what `sao ao` does with it ([`sao_fuzz::run_depth_camera`]): resolve
+//! the disparity camera, alone and with a JSON camera's settings, prepare raw disparities
+//! (including NaN, infinities and negatives) and run SAO on them. Every step is `Ok` or a
+//! typed error, never a panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use sao_scene::depth_input::{CameraSpec, Spelling, StepChoice};
-
-/// Raw disparities that the conversion treats differently.
-const RAW: [f32; 8] = [0.0, 1.0, 2.5, f32::INFINITY, f32::NAN, 1e30, -1.0, 40.0];
+use sao_fuzz::run_depth_camera;
+use sao_scene::depth_input::{CameraSpec, Spelling};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -24,27 +23,5 @@ fuzz_target!(|data: &[u8]| {
     let json = CameraSpec::from_json_with_warnings(r#"{"depth_scale": 0.5, "near": 0.2}"#)
         .unwrap()
         .0;
-    for spec in [calib.clone(), calib.overridden_by(&json)] {
-        for (w, h) in [(8, 6), (1, 1)] {
-            let camera = match spec.resolve(w, h) {
-                Ok(camera) => camera,
-                Err(e) => {
-                    let _ = e.message(Spelling::Flags);
-                    continue;
-                }
-            };
-            let raw: Vec<f32> = (0..w * h).map(|i| RAW[i % RAW.len()]).collect();
-            let _ = camera.step(StepChoice::Auto, &raw);
-            let Ok(values) = camera.convert(&raw, w, None) else {
-                continue;
-            };
-            assert_eq!(values.len(), w * h);
-            let Ok(image) = sao::DepthImage::new(&values, w, h, camera.depth_format()) else {
-                continue;
-            };
-            if let Ok(v) = sao::compute(&image, &camera.projection, &sao::Settings::pc()) {
-                assert!(v.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
-            }
-        }
-    }
+    run_depth_camera(&calib, &json);
 });

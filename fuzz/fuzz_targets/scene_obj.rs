@@ -5,15 +5,8 @@
 use std::path::Path;
 
 use libfuzzer_sys::fuzz_target;
+use sao_fuzz::print_panics_only;
 use sao_scene::{LoadOptions, Scene};
-
-/// The library catches panics of the parser it wraps (tobj) and returns an error; libFuzzer's own
-/// hook would abort on those too. This one only prints, so that a panic counts as a crash
-/// only when it escapes the library.
-fn print_panics_only() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| std::panic::set_hook(Box::new(|info| eprintln!("{info}"))));
-}
 
 fuzz_target!(|data: &[u8]| {
     print_panics_only();
