@@ -435,12 +435,16 @@ fn the_accumulation_kernels_equal_the_reference_on_random_input() {
     let mut rng = crate::common::Rng(0x7e3b_0a1c_55d2_u64);
     let orthographic = Projection::orthographic(2.4, 4.0 / 2.4, 0.1, 50.0, false).unwrap();
     // Widths that leave a tail past the vectors; a perspective and an orthographic camera;
-    // reprojected or by motion vectors; with and without a history.
-    for (w, h, ortho, motion, with_history) in [
-        (67usize, 35usize, false, false, true),
-        (130, 41, false, true, true),
-        (45, 23, true, false, true),
-        (40, 16, false, false, false),
+    // reprojected or by motion vectors; with and without a history; a camera that moved
+    // (taps between texels, some off the image) or stood still (taps on texel centres up to
+    // rounding, so that neighbouring lanes' x0 and y0 differ by one now and then).
+    for (w, h, ortho, motion, with_history, still) in [
+        (67usize, 35usize, false, false, true, false),
+        (130, 41, false, true, true, false),
+        (45, 23, true, false, true, false),
+        (40, 16, false, false, false, false),
+        (99, 37, false, false, true, true),
+        (53, 29, true, false, true, true),
     ] {
         let p = if ortho { orthographic } else { perspective(w, h) };
         let s = temporal();
@@ -449,7 +453,11 @@ fn the_accumulation_kernels_equal_the_reference_on_random_input() {
         let view = Camera::look_at(eye, DVec3::ZERO, p).view;
         // The previous camera a little aside, so that the taps fall between texels, some off
         // the image.
-        let previous = Camera::look_at(eye + DVec3::new(0.15, -0.05, 0.1), DVec3::ZERO, p).view;
+        let previous = if still {
+            view
+        } else {
+            Camera::look_at(eye + DVec3::new(0.15, -0.05, 0.1), DVec3::ZERO, p).view
+        };
         let t = TemporalUniforms::new(&s, view, previous, &p, w as u32, h as u32, with_history, motion);
         let z: Vec<f32> = (0..w * h)
             .map(|_| {
@@ -496,7 +504,7 @@ fn the_accumulation_kernels_equal_the_reference_on_random_input() {
         for isa in isas_under_test() {
             assert!(
                 run(isa) == want,
-                "{isa} {w}x{h}, orthographic {ortho}, motion {motion}"
+                "{isa} {w}x{h}, orthographic {ortho}, motion {motion}, still {still}"
             );
         }
     }
