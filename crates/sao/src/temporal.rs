@@ -302,7 +302,9 @@ pub(crate) fn accumulate_pixel(
     };
     let frames = (frames + 1).min(TEMPORAL_MAX_FRAMES);
     let alpha = (1.0 / frames as f32).max(t.floor);
-    let v = previous + (current - previous) * alpha;
+    // Σ w·v / (Σ w·65535) rounds a ulp over 1 at some positions between texels of a history
+    // that is all 1: the result stays a visibility.
+    let v = (previous + (current - previous) * alpha).min(1.0);
     (v, HistoryTexel::new(v, frames, z))
 }
 

@@ -96,6 +96,39 @@ fn the_blend_weight_starts_at_one_over_n_and_floors() {
 }
 
 #[test]
+fn unoccluded_history_seen_between_texels_stays_at_one() {
+    // A fully lit surface (visibility 1 now and in every history texel) reprojected between
+    // texels: the bilinear blend's Σ w·65535 / (Σ w·65535) rounds a ulp over 1 at about one
+    // position in five, and the result must still be a visibility.
+    let (w, h) = (64usize, 48usize);
+    let p = perspective(w, h);
+    let s = temporal();
+    let u = SaoUniforms::new(&s, &p, w as u32, h as u32, DepthFormat::Linear);
+    let z = vec![-2.0f32; w * h];
+    let history = vec![HistoryTexel::new(1.0, 5, -2.0); w * h];
+    for step in 1..8 {
+        // The camera slid sideways by a fraction of a pixel between the frames.
+        let previous = DMat4::from_translation(DVec3::new(0.0013 * step as f64, 0.0007, 0.0));
+        let t = TemporalUniforms::new(&s, DMat4::IDENTITY, previous, &p, w as u32, h as u32, true, false);
+        for isa in isas_under_test() {
+            let (mut out, mut next) = (vec![0.0; w * h], vec![HistoryTexel::default(); w * h]);
+            let mut v = vec![255u8; w * h];
+            sao::temporal::accumulate_with(isa, &u, &t, &z, None, &history, &mut out, &mut v, &mut next);
+            let blended = next.iter().filter(|t| t.frames() == 6).count();
+            assert!(blended > w * h / 2, "{isa} step {step}: {blended} pixels blended");
+            if let Some(i) = out.iter().position(|&o| o > 1.0) {
+                panic!(
+                    "{isa} step {step}: pixel ({}, {}) has visibility {}",
+                    i % w,
+                    i / w,
+                    out[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn a_still_camera_converges_toward_the_many_tap_image() {
     let (w, h) = (240usize, 135usize);
     let p = perspective(w, h);

@@ -121,6 +121,7 @@ fn temporal(@builtin(position) frag: vec4<f32>) -> Accumulated {
     }
     let n = min(kept + 1u, TEMPORAL_MAX_FRAMES);
     let alpha = max(1.0 / f32(n), t.floor);
-    let v = previous + (current - previous) * alpha;
+    // Σ w·v / (Σ w·65535) can round a ulp over 1: keep it a visibility, as the CPU does.
+    let v = min(previous + (current - previous) * alpha, 1.0);
     return accumulated(v, history_texel(v, n, z));
 }

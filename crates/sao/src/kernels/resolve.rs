@@ -588,7 +588,10 @@ unsafe fn accumulate_row_avx2(
         let frames = _mm256_and_si256(frames, _mm256_castps_si256(enough));
         let frames = _mm256_min_epi32(_mm256_add_epi32(frames, _mm256_set1_epi32(1)), max_frames);
         let alpha = _mm256_max_ps(_mm256_div_ps(one, _mm256_cvtepi32_ps(frames)), splat(t.floor));
-        let v = _mm256_add_ps(previous, _mm256_mul_ps(_mm256_sub_ps(current, previous), alpha));
+        let v = _mm256_min_ps(
+            _mm256_add_ps(previous, _mm256_mul_ps(_mm256_sub_ps(current, previous), alpha)),
+            one,
+        );
         // A background pixel keeps this frame's visibility and no history.
         let v = _mm256_blendv_ps(v, current, background);
         let frames = _mm256_andnot_si256(_mm256_castps_si256(background), frames);
