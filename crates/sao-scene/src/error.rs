@@ -65,6 +65,19 @@ pub enum SceneError {
         #[source]
         source: tobj::LoadError,
     },
+    /// A file the scene names (a glTF buffer, an OBJ `mtllib`) is not one the loader reads: an
+    /// absolute path or one that leaves the scene's directory, or not a regular file.
+    #[error("{path}: {what} {reference:?} {reason}")]
+    Reference {
+        /// The scene file.
+        path: PathBuf,
+        /// What named it ("buffer 0", "mtllib").
+        what: String,
+        /// The name as the scene file gives it.
+        reference: String,
+        /// Why it is refused.
+        reason: String,
+    },
     /// A vertex position is NaN or infinite.
     #[error("{path}: non-finite vertex position in {object}")]
     NonFinite {

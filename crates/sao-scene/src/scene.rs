@@ -7,7 +7,7 @@
 //! since ambient obscurance depends on geometry alone. Triangles are double-sided.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 use gltf::accessor::{DataType, Dimensions};
@@ -224,6 +224,44 @@ fn io_error(path: &Path, source: std::io::Error) -> SceneError {
     }
 }
 
+/// The file that `reference` names relative to the scene's directory `base`: only a relative
+/// path to a regular file that stays inside `base` once links are followed, so that a scene
+/// cannot make the loader read elsewhere on the machine or a device that never ends
+/// (`/dev/zero`). `what` says who named it, for the error.
+fn referenced_file(base: &Path, reference: &str, what: &str, path: &Path) -> Result<PathBuf> {
+    let refuse = |reason: String| SceneError::Reference {
+        path: path.to_owned(),
+        what: what.to_owned(),
+        reference: reference.to_owned(),
+        reason,
+    };
+    // A scene file named without a directory lies in the current one.
+    let base = if base.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        base
+    };
+    let relative = Path::new(reference);
+    if relative.is_absolute() || relative.has_root() {
+        return Err(refuse(
+            "is an absolute path; scene files may only name files beside them".into(),
+        ));
+    }
+    let file = base.join(relative);
+    let inside = |p: &Path| p.canonicalize().map_err(|e| io_error(p, e));
+    // The file first, so that a missing one is named in the error.
+    let real = inside(&file)?;
+    let dir = inside(base)?;
+    if !real.starts_with(&dir) {
+        return Err(refuse(format!("leaves the scene's directory {}", dir.display())));
+    }
+    let meta = std::fs::metadata(&real).map_err(|e| io_error(&file, e))?;
+    if !meta.is_file() {
+        return Err(refuse("is not a regular file".into()));
+    }
+    Ok(real)
+}
+
 fn finish(scene: Scene, path: &Path, excluded: usize) -> Result<Scene> {
     if scene.triangles.is_empty() {
         return Err(SceneError::Empty {
@@ -295,8 +333,13 @@ fn gltf_buffers(
                             ),
                         });
                     };
-                    let file = dir.join(uri);
-                    std::fs::read(&file).map_err(|e| io_error(&file, e))?
+                    let file = referenced_file(dir, uri, &format!("buffer {}", buffer.index()), path)?;
+                    // No more than the buffer declares: the rest of a longer file is unused.
+                    let mut data = Vec::new();
+                    std::fs::File::open(&file)
+                        .and_then(|f| f.take(buffer.length() as u64).read_to_end(&mut data))
+                        .map_err(|e| io_error(&file, e))?;
+                    data
                 }
             }
         };
@@ -659,15 +702,29 @@ fn obj_from_reader(
         ignore_lines: true,
     };
     let base = base_dir.map(Path::to_owned);
+    // A refused `mtllib` is an error (tobj would take it as a missing file, which only costs
+    // the material names).
+    let refused = std::cell::RefCell::new(None);
     // tobj multiplies a face's indices by 3 unchecked (a huge `vn` index overflows, a panic
     // where overflow checks are on): a parser bug must not take the process down.
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         tobj::load_obj_buf(&mut counter, &load_options, |mtl| match &base {
-            Some(b) => tobj::load_mtl(b.join(mtl)),
+            Some(b) => match referenced_file(b, &mtl.to_string_lossy(), "mtllib", path) {
+                Ok(file) => tobj::load_mtl(file),
+                Err(e @ SceneError::Reference { .. }) => {
+                    refused.borrow_mut().get_or_insert(e);
+                    Err(tobj::LoadError::OpenFileFailed)
+                }
+                // Missing or unreadable: tobj's own outcome.
+                Err(_) => Err(tobj::LoadError::OpenFileFailed),
+            },
             None => Err(tobj::LoadError::OpenFileFailed),
         })
     }))
     .unwrap_or(Err(tobj::LoadError::GenericFailure));
+    if let Some(e) = refused.into_inner() {
+        return Err(e);
+    }
     let (models, materials) = result.map_err(|source| SceneError::Obj {
         path: path.to_owned(),
         line: match source {

@@ -177,11 +177,7 @@ fn bad_obj_is_a_typed_error_with_a_line() {
     // exists; with the directory it is.
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
-    let mtl = dir.path().join("m.mtl");
-    let obj = format!(
-        "mtllib {}\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-        mtl.display()
-    );
+    let obj = "mtllib m.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
     let material = |base: Option<&Path>| {
         let scene = Scene::load_obj_reader(obj.as_bytes(), base, Path::new("m.obj"), &LoadOptions::default());
         scene.unwrap().objects()[0].material.clone()
@@ -354,6 +350,77 @@ fn bad_gltf_is_a_typed_error_never_a_panic() {
 /// Issue 17, found by `fuzz/scene_gltf`: a GLB header that declares fewer than its own 12
 /// bytes overflowed a subtraction in the gltf crate (a panic with overflow checks on, as in
 /// tests and debug builds).
+#[test]
+fn scene_files_name_only_regular_files_inside_their_directory() {
+    let opts = LoadOptions::default();
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("scene");
+    std::fs::create_dir_all(dir.join("sub/deeper")).unwrap();
+    let (json, bin) = gltf_parts();
+    // The buffer file may be longer than declared: only the declared bytes are read.
+    let mut long = bin.clone();
+    long.extend([0u8; 100]);
+    std::fs::write(dir.join("tri.bin"), &long).unwrap();
+    std::fs::write(dir.join("sub/tri.bin"), &bin).unwrap();
+    std::fs::write(root.path().join("outside.bin"), &bin).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.bin")).unwrap();
+    std::os::unix::fs::symlink("../outside.bin", dir.join("link.bin")).unwrap();
+    let load = |uri: &str| {
+        let doc = json.replace(" URI", &format!(r#", "uri": "{uri}""#));
+        Scene::load_gltf_slice(doc.as_bytes(), Some(&dir), Path::new("x.gltf"), &opts)
+    };
+    for good in [
+        "tri.bin",
+        "sub/tri.bin",
+        "./sub/../tri.bin",
+        "sub/deeper/../tri.bin",
+    ] {
+        assert_eq!(
+            load(good)
+                .unwrap_or_else(|e| panic!("{good}: {e}"))
+                .triangle_count(),
+            3
+        );
+    }
+    for (bad, why) in [
+        ("../outside.bin", "leaves the scene's directory"),
+        ("sub/../../outside.bin", "leaves the scene's directory"),
+        ("link.bin", "leaves the scene's directory"),
+        ("zero.bin", "leaves the scene's directory"),
+        ("/dev/zero", "absolute path"),
+        ("sub", "not a regular file"),
+    ] {
+        let e = load(bad).unwrap_err();
+        assert!(
+            matches!(e, SceneError::Reference { .. })
+                && e.to_string().contains(why)
+                && e.to_string().contains(bad),
+            "{bad}: {e}"
+        );
+    }
+    // An OBJ's mtllib likewise; a missing one still only costs the material names.
+    std::fs::write(root.path().join("m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let obj = |mtl: &str| {
+        let text = format!("mtllib {mtl}\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        Scene::load_obj_reader(text.as_bytes(), Some(&dir), Path::new("x.obj"), &opts)
+    };
+    for bad in ["../m.mtl", "/etc/passwd", "zero.bin"] {
+        let e = obj(bad).unwrap_err();
+        assert!(
+            matches!(e, SceneError::Reference { .. }) && e.to_string().contains("mtllib"),
+            "{bad}: {e}"
+        );
+    }
+    assert_eq!(obj("missing.mtl").unwrap().objects()[0].material, None);
+    // From a file the same: the scene's directory is its parent.
+    let file = dir.join("x.gltf");
+    std::fs::write(&file, json.replace(" URI", r#", "uri": "../outside.bin""#)).unwrap();
+    assert!(matches!(
+        Scene::load(&file, &opts),
+        Err(SceneError::Reference { .. })
+    ));
+}
+
 #[test]
 fn issue_17_glb_declaring_less_than_its_header_is_an_error() {
     for length in [0u32, 1, 11] {
