@@ -256,28 +256,64 @@ pub(crate) fn condition_checked(
         return;
     }
     along_rows.resize(depth.len(), 0.0);
-    fit_rows(isa, depth, width, step, along_rows, false);
-    fit_rows(isa, along_rows, width, step, out, true);
-    // The surface lies within half a step of each measurement.
-    out.par_iter_mut().zip(depth).for_each(|(o, &z)| {
-        if measured(z) {
-            let half = 0.5 * step.uncertainty(z);
-            *o = o.clamp(z - half, z + half);
+    fit_rows(isa, depth, width, step, along_rows, None);
+    fit_rows(isa, along_rows, width, step, out, Some(depth));
+}
+
+/// One separable pass of the fit, rows in parallel: along the rows, or along the columns and
+/// then clamped to the measurements `depth` (the last pass; in its row loop rather than one
+/// more pass over the image, where it cost a quarter of the conditioning).
+fn fit_rows(isa: Isa, src: &[f32], width: usize, step: &DepthStep, out: &mut [f32], depth: Option<&[f32]>) {
+    let column = depth.is_some();
+    out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        let measurements = depth.map(|d| &d[y * width..(y + 1) * width]);
+        if isa == Isa::REFERENCE {
+            for (x, o) in row.iter_mut().enumerate() {
+                let mut v = [fit_pixel(src, width, (x, y), column, step)];
+                if let Some(m) = measurements {
+                    within_step(step, &mut v, &[m[x]]);
+                }
+                *o = v[0];
+            }
+        } else {
+            fit_row_fast(isa, src, width, y, step, row, measurements);
         }
     });
 }
 
-/// One separable pass of the fit, rows in parallel (`column`: along the columns).
-fn fit_rows(isa: Isa, src: &[f32], width: usize, step: &DepthStep, out: &mut [f32], column: bool) {
-    out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        if isa == Isa::REFERENCE {
-            for (x, o) in row.iter_mut().enumerate() {
-                *o = fit_pixel(src, width, (x, y), column, step);
+/// `v` clamped to within half a step of the measurements `z` (the surface lies there), per
+/// lane; left alone where `z` is no measurement. The reference runs one lane, the kernels
+/// sixteen.
+#[inline(always)]
+pub(crate) fn within_step<const L: usize>(step: &DepthStep, v: &mut [f32; L], z: &[f32; L]) {
+    let u = uncertainties(step, z);
+    for l in 0..L {
+        let half = 0.5 * u[l];
+        // `v` is finite (a fit through its own centre), so this is `clamp` without its
+        // assertion, which kept the loop from vectorising.
+        let clamped = v[l].max(z[l] - half).min(z[l] + half);
+        v[l] = if measured(z[l]) { clamped } else { v[l] };
+    }
+}
+
+/// [`DepthStep::uncertainty`] of each lane's depth, the step's kind matched once for all
+/// lanes so that the loop vectorises.
+#[inline(always)]
+pub(crate) fn uncertainties<const L: usize>(step: &DepthStep, z: &[f32; L]) -> [f32; L] {
+    let mut u = [0.0; L];
+    match *step {
+        DepthStep::None => {}
+        DepthStep::Linear { metres } => u = [metres; L],
+        DepthStep::Disparity {
+            pixels,
+            focal_baseline,
+        } => {
+            for l in 0..L {
+                u[l] = z[l] * z[l] * pixels / focal_baseline;
             }
-        } else {
-            fit_row_fast(isa, src, width, y, column, step, row);
         }
-    });
+    }
+    u
 }
 
 /// A depth that is a measurement: positive and finite (NaN fails both tests).
@@ -289,7 +325,11 @@ pub(crate) fn measured(z: f32) -> bool {
 /// How far from their centres' depths `c` neighbours may lie and still join the fits.
 #[inline(always)]
 pub(crate) fn fit_limits<const L: usize>(step: &DepthStep, c: &[f32; L]) -> [f32; L] {
-    std::array::from_fn(|l| CONDITION_RANGE * step.uncertainty(c[l]))
+    let mut limits = uncertainties(step, c);
+    for limit in &mut limits {
+        *limit *= CONDITION_RANGE;
+    }
+    limits
 }
 
 /// The sums of L line fits, one per lane: Σ1, Σd, Σd², Σ(v − c), Σ(v − c)·d over the kept
@@ -304,9 +344,13 @@ pub(crate) struct LineFits<const L: usize> {
 }
 
 impl<const L: usize> LineFits<L> {
+    /// The sums of the centres alone: a measured centre is always kept and adds 1 to Σ1 and
+    /// exactly 0 to the others (d = 0, v − c = +0, and no sum here is ever −0), so the
+    /// passes start from it and skip offset 0. (A centre that is no measurement is returned
+    /// as it is, whatever its sums.)
     pub(crate) fn new() -> LineFits<L> {
         LineFits {
-            n: [0.0; L],
+            n: [1.0; L],
             sd: [0.0; L],
             sdd: [0.0; L],
             sv: [0.0; L],
@@ -337,17 +381,17 @@ impl<const L: usize> LineFits<L> {
     /// selects).
     #[inline(always)]
     pub(crate) fn values(&self, c: &[f32; L]) -> [f32; L] {
-        std::array::from_fn(|l| {
+        // A plain lane loop: `array::from_fn`'s closure was not always inlined into the
+        // kernels, and then nothing vectorised.
+        let mut v = [0.0; L];
+        for l in 0..L {
             let det = self.n[l] * self.sdd[l] - self.sd[l] * self.sd[l];
             let line = (self.sv[l] * self.sdd[l] - self.sd[l] * self.svd[l]) / det;
             let mean = self.sv[l] / self.n[l];
             let at_centre = if det > 0.5 { line } else { mean };
-            if measured(c[l]) {
-                c[l] + at_centre
-            } else {
-                c[l]
-            }
-        })
+            v[l] = if measured(c[l]) { c[l] + at_centre } else { c[l] };
+        }
+        v
     }
 }
 
@@ -365,7 +409,7 @@ pub(crate) fn fit_pixel(
     let limit = fit_limits(step, &c);
     let r = CONDITION_RADIUS as isize;
     let mut fit = LineFits::<1>::new();
-    for d in -r..=r {
+    for d in (-r..=r).filter(|&d| d != 0) {
         let (xx, yy) = if column {
             (x as isize, y as isize + d)
         } else {

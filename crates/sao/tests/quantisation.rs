@@ -112,16 +112,25 @@ fn the_conditioning_kernels_equal_the_reference_on_random_input() {
                 }
             })
             .collect();
-        let step = DepthStep::Linear { metres: 0.01 };
-        let run = |isa: Isa| {
-            let mut out = vec![0.0f32; w * h];
-            condition_depth_with(isa, &depth, w, h, &step, &mut out).unwrap();
-            out.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-        };
-        let want = run(Isa::REFERENCE);
-        assert!(want.iter().zip(&depth).any(|(&a, &b)| f32::from_bits(a) != b));
-        for isa in isas_under_test() {
-            assert!(run(isa) == want, "{isa} {w}x{h}");
+        // A linear step, and a disparity step whose uncertainty grows with z² (each lane its
+        // own limit and clamp).
+        for step in [
+            DepthStep::Linear { metres: 0.01 },
+            DepthStep::Disparity {
+                pixels: 0.25,
+                focal_baseline: 40.0,
+            },
+        ] {
+            let run = |isa: Isa| {
+                let mut out = vec![0.0f32; w * h];
+                condition_depth_with(isa, &depth, w, h, &step, &mut out).unwrap();
+                out.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            };
+            let want = run(Isa::REFERENCE);
+            assert!(want.iter().zip(&depth).any(|(&a, &b)| f32::from_bits(a) != b));
+            for isa in isas_under_test() {
+                assert!(run(isa) == want, "{isa} {w}x{h} {step:?}");
+            }
         }
     }
 }

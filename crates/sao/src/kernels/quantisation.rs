@@ -5,20 +5,23 @@
 //! window leaves the image along a row go through [`fit_pixel`] itself.
 
 use crate::constants::CONDITION_RADIUS;
-use crate::quantisation::{fit_limits, fit_pixel, DepthStep, LineFits};
+use crate::quantisation::{fit_limits, fit_pixel, within_step, DepthStep, LineFits};
 
 fn fit_row<const V: usize, const K: u8>(
     src: &[f32],
     width: usize,
     y: usize,
-    column: bool,
     step: &DepthStep,
     row: &mut [f32],
+    measurements: Option<&[f32]>,
 ) {
+    // The column pass is the last: it clamps to the row's measurements.
+    let column = measurements.is_some();
     // Sixteen pixels a block whatever the vector width V: each offset's turn of the loop
     // costs a few scalar instructions, paid once for more lanes (a quarter fewer
     // instructions than eight on AVX2).
     const L: usize = 16;
+    const WINDOW: usize = L + 2 * CONDITION_RADIUS;
     let height = src.len() / width;
     let r = CONDITION_RADIUS;
     let centre = &src[y * width..(y + 1) * width];
@@ -35,28 +38,44 @@ fn fit_row<const V: usize, const K: u8>(
         let c: &[f32; L] = centre[xb..xb + L].try_into().unwrap();
         let limit = fit_limits(step, c);
         let mut fit = LineFits::<L>::new();
-        for d in -(r as isize)..=r as isize {
-            let run = if column {
+        // Along a row the block's window, sliced once, so that the offsets' runs need no
+        // bounds checks of their own.
+        let window: &[f32; WINDOW] = if column {
+            &[0.0; WINDOW]
+        } else {
+            centre[xb - r..xb + L + r].try_into().unwrap()
+        };
+        for d in (-(r as isize)..=r as isize).filter(|&d| d != 0) {
+            let run: &[f32; L] = if column {
                 let yy = y as isize + d;
                 if yy < 0 || yy >= height as isize {
                     continue;
                 }
-                &src[yy as usize * width + xb..][..L]
+                src[yy as usize * width + xb..][..L].try_into().unwrap()
             } else {
-                &centre[(xb as isize + d) as usize..][..L]
+                window[(d + r as isize) as usize..][..L].try_into().unwrap()
             };
-            fit.add(run.try_into().unwrap(), c, &limit, d as f32);
+            fit.add(run, c, &limit, d as f32);
         }
-        row[xb..xb + L].copy_from_slice(&fit.values(c));
+        let mut v = fit.values(c);
+        if let Some(m) = measurements {
+            within_step(step, &mut v, m[xb..xb + L].try_into().unwrap());
+        }
+        row[xb..xb + L].copy_from_slice(&v);
     }
     let done = first + blocks * L;
     for x in (0..first).chain(done..width) {
-        row[x] = fit_pixel(src, width, (x, y), column, step);
+        let mut v = [fit_pixel(src, width, (x, y), column, step)];
+        if let Some(m) = measurements {
+            within_step(step, &mut v, &[m[x]]);
+        }
+        row[x] = v[0];
     }
 }
 
 dispatch! {
     /// One row `y` of a line-fit pass of quantised depth's conditioning with the kernels of
-    /// `isa` (`column`: the fit runs along the columns).
-    fit_row_fast => fit_row(src: &[f32], width: usize, y: usize, column: bool, step: &DepthStep, row: &mut [f32])
+    /// `isa`: along the row, or with the row's `measurements` along the columns, clamped to
+    /// within half a step of them.
+    fit_row_fast => fit_row(src: &[f32], width: usize, y: usize, step: &DepthStep, row: &mut [f32], measurements: Option<&[f32]>)
 }
