@@ -403,7 +403,14 @@ impl SaoTargets {
         let working = layout.working_size();
         let mips = pyramid_mips(working.0, working.1);
         let pyramid = texture("sao.z_pyramid", working, Z_FORMAT, mips, intermediate);
-        let raw = texture("sao.ao_key.raw", working, AO_KEY_FORMAT, 1, intermediate);
+        // The obscurance pass renders the raw AO + key.
+        let raw = texture(
+            "sao.ao_key.raw",
+            working,
+            AO_KEY_FORMAT,
+            1,
+            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC,
+        );
         let blurred = texture("sao.ao_key.blurred_h", working, AO_KEY_FORMAT, 1, intermediate);
         let half = layout.half_resolution;
         let full_z = half.then(|| image("sao.z_full", size, Z_FORMAT, intermediate));
@@ -435,13 +442,10 @@ impl SaoTargets {
             .windows(2)
             .map(|pair| pipelines.minify.bind_group(device, &pair[0], &pair[1]))
             .collect();
-        let obscurance_group = pipelines.obscurance.bind_group(
-            device,
-            working_uniforms,
-            &buffers.taps,
-            &pyramid_view,
-            &raw_view,
-        );
+        let obscurance_group =
+            pipelines
+                .obscurance
+                .bind_group(device, working_uniforms, &buffers.taps, &pyramid_view);
         let blur_h_group = pipelines
             .blur
             .h_bind_group(device, working_uniforms, &raw_view, &blurred_view);
@@ -1438,21 +1442,6 @@ impl SaoPass {
                 p.minify.record(ctx, &mut pass, group, size);
             }
         }
-        {
-            let mut pass = compute(encoder, "sao.obscurance", TimedPass::Obscurance);
-            p.obscurance.record(
-                ctx,
-                &mut pass,
-                (self.settings.estimator, self.settings.falloff),
-                (&t.obscurance_group, u_offset),
-                working,
-            );
-        }
-        {
-            let mut pass = compute(encoder, "sao.blur_h", TimedPass::BlurH);
-            p.blur
-                .record_h(ctx, &mut pass, (&t.blur_h_group, u_offset), working);
-        }
         let render = |encoder: &'_ mut wgpu::CommandEncoder,
                       label,
                       pass,
@@ -1468,6 +1457,25 @@ impl SaoPass {
                 })
                 .forget_lifetime()
         };
+        {
+            let mut pass = render(
+                encoder,
+                "sao.obscurance",
+                TimedPass::Obscurance,
+                &[attachment(&t.raw_view, wgpu::Color::WHITE)],
+            );
+            p.obscurance.record(
+                ctx,
+                &mut pass,
+                (self.settings.estimator, self.settings.falloff),
+                (&t.obscurance_group, u_offset),
+            );
+        }
+        {
+            let mut pass = compute(encoder, "sao.blur_h", TimedPass::BlurH);
+            p.blur
+                .record_h(ctx, &mut pass, (&t.blur_h_group, u_offset), working);
+        }
         {
             let mut pass = render(
                 encoder,

@@ -74,6 +74,7 @@ impl BlurPass {
                 &[&self.v_layout],
                 self.module(ctx),
                 "blur_v",
+                &[],
                 &[color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED)],
             )
         })

@@ -48,14 +48,15 @@ pub(crate) fn fullscreen_shader(device: &wgpu::Device, label: &str, source: &str
 }
 
 /// A render pipeline that draws the full-screen triangle of `module` (built by
-/// [`fullscreen_shader`]) with fragment entry point `entry_point` into `targets`, no blending,
-/// with explicit bind-group `layouts`.
+/// [`fullscreen_shader`]) with fragment entry point `entry_point` (override `constants`) into
+/// `targets`, no blending, with explicit bind-group `layouts`.
 pub(crate) fn fullscreen_pipeline(
     ctx: &Ctx,
     label: &str,
     layouts: &[&wgpu::BindGroupLayout],
     module: &wgpu::ShaderModule,
     entry_point: &str,
+    constants: &[(&str, f64)],
     targets: &[Option<wgpu::ColorTargetState>],
 ) -> wgpu::RenderPipeline {
     let device = &ctx.device;
@@ -80,7 +81,10 @@ pub(crate) fn fullscreen_pipeline(
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some(entry_point),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
             targets,
         }),
         multiview_mask: None,

@@ -1,5 +1,6 @@
-//! Pass 3, raw obscurance (DESIGN.md §3.3), driving `obscurance.wgsl`: one invocation per
-//! 2×2 quad. The falloff kernel is an override constant, so there is one pipeline per
+//! Pass 3, raw obscurance (DESIGN.md §3.3), driving `obscurance.wgsl`: a full-screen
+//! triangle into the RGBA8 AO + key target, one fragment per pixel, the 2×2 quad's
+//! differences from fine derivatives. The falloff kernel is an override constant, so there is one pipeline per
 //! kernel (and one for the horizon estimator), each compiled the first time a setting needs
 //! it: the key of [`ObscurancePass::pipeline`], as Bevy's `SsaoPipelineKey`.
 
@@ -11,9 +12,10 @@ use sao::obscurance::SpiralTap;
 use sao::{Estimator, Falloff, SaoUniforms};
 
 use super::{
-    bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry, uniform_slot,
-    Ctx,
+    bind_group, color_target, fullscreen_pipeline, fullscreen_shader, texture_entry, uniform_entry,
+    uniform_slot, Ctx,
 };
+use crate::pass::AO_KEY_FORMAT;
 
 /// The pass's WGSL, without the prelude that [`shader`] puts in front.
 const SOURCE: &str = include_str!("obscurance.wgsl");
@@ -35,7 +37,7 @@ const LABELS: [&str; 5] = [
 pub(crate) struct ObscurancePass {
     layout: wgpu::BindGroupLayout,
     module: OnceLock<wgpu::ShaderModule>,
-    pipelines: [OnceLock<wgpu::ComputePipeline>; 5],
+    pipelines: [OnceLock<wgpu::RenderPipeline>; 5],
 }
 
 impl ObscurancePass {
@@ -45,17 +47,16 @@ impl ObscurancePass {
             entries: &[
                 uniform_entry(
                     0,
-                    wgpu::ShaderStages::COMPUTE,
+                    wgpu::ShaderStages::FRAGMENT,
                     size_of::<SaoUniforms>() as u64,
                     true,
                 ),
-                uniform_entry(1, wgpu::ShaderStages::COMPUTE, TAPS_BYTES, false),
+                uniform_entry(1, wgpu::ShaderStages::FRAGMENT, TAPS_BYTES, false),
                 texture_entry(
                     2,
-                    wgpu::ShaderStages::COMPUTE,
+                    wgpu::ShaderStages::FRAGMENT,
                     wgpu::TextureSampleType::Float { filterable: false },
                 ),
-                storage_entry(3, wgpu::TextureFormat::Rgba8Unorm),
             ],
         });
         ObscurancePass {
@@ -72,7 +73,7 @@ impl ObscurancePass {
         ctx: &Ctx,
         estimator: Estimator,
         falloff: Falloff,
-    ) -> &wgpu::ComputePipeline {
+    ) -> &wgpu::RenderPipeline {
         let kernel = match estimator {
             Estimator::Sum => falloff.index(),
             Estimator::Horizon => HORIZON_KERNEL,
@@ -80,14 +81,15 @@ impl ObscurancePass {
         self.pipelines[kernel].get_or_init(|| {
             let module = self
                 .module
-                .get_or_init(|| shader(&ctx.device, "sao.obscurance", SOURCE));
-            compute_pipeline(
+                .get_or_init(|| fullscreen_shader(&ctx.device, "sao.obscurance", SOURCE));
+            fullscreen_pipeline(
                 ctx,
                 LABELS[kernel],
-                &self.layout,
+                &[&self.layout],
                 module,
                 "obscurance",
                 &[("FALLOFF", kernel as f64)],
+                &[color_target(AO_KEY_FORMAT, wgpu::ColorWrites::ALL)],
             )
         })
     }
@@ -107,7 +109,6 @@ impl ObscurancePass {
         uniforms: &wgpu::Buffer,
         taps: &wgpu::Buffer,
         pyramid: &wgpu::TextureView,
-        ao_key: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
         bind_group(
             device,
@@ -117,24 +118,22 @@ impl ObscurancePass {
                 uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
                 taps.as_entire_binding(),
                 wgpu::BindingResource::TextureView(pyramid),
-                wgpu::BindingResource::TextureView(ao_key),
             ],
         )
     }
 
-    /// Records the pass over a `size` image: one invocation per quad; `offset` picks the
-    /// view's uniforms.
+    /// Records the pass into a render pass whose target is the AO + key texture: one
+    /// fragment per pixel; `offset` picks the view's uniforms.
     pub(crate) fn record(
         &self,
         ctx: &Ctx,
-        pass: &mut wgpu::ComputePass<'_>,
+        pass: &mut wgpu::RenderPass<'_>,
         (estimator, falloff): (Estimator, Falloff),
         (bind_group, offset): (&wgpu::BindGroup, u32),
-        size: (u32, u32),
     ) {
         pass.set_pipeline(self.pipeline(ctx, estimator, falloff));
         pass.set_bind_group(0, bind_group, &[offset]);
-        pass.dispatch_workgroups(groups(size.0.div_ceil(2)), groups(size.1.div_ceil(2)), 1);
+        pass.draw(0..3, 0..1);
     }
 }
 

@@ -5,14 +5,18 @@
 //   0  u          SaoUniforms                         uniform
 //   1  taps       array<SpiralTap, MAX_SAMPLES>       uniform (the first u.samples are used)
 //   2  z_pyramid  texture_2d<f32>                     all levels of the z pyramid
-//   3  ao_key     texture_storage_2d<rgba8unorm>      R = visibility, G/B = key hi/lo bytes
+// Output: location 0, the rgba8unorm target: R = visibility, G/B = key hi/lo bytes.
 //
-// One invocation owns a 2×2 quad (quads start at even x and y), as a fragment shader's quad
-// does: the normal comes from the quad's fine derivatives and the quad filter averages the
-// quad's pairs, with exactly the differences the CPU reference uses. A workgroup of
-// WORKGROUP_SIZE² invocations covers a 16×16 pixel tile. No shared memory: the spiral's taps
-// land up to hundreds of pixels away, and the z pyramid exists precisely to keep those
-// fetches cache-local, so the texture cache serves them better than any tile we could stage.
+// A fragment pass over a full-screen triangle, one invocation per pixel, as the reference
+// shader. The normal and the quad filter need the 2×2 quad's values (quads start at even x
+// and y), and a fragment quad is exactly that quad: the fine derivatives dpdxFine/dpdyFine
+// are C(x|1) − C(x&!1) and C(y|1) − C(y&!1), the differences the CPU reference takes, and
+// every GPU computes them with a quad shuffle and no memory. One pixel per invocation (not a
+// quad per invocation) keeps four times the threads in flight to hide the taps' latency,
+// with a quarter of the registers each, and no per-pixel arrays; the render target write
+// replaces a storage-texture store. No shared memory: the spiral's taps land up to hundreds
+// of pixels away, and the z pyramid exists precisely to keep those fetches cache-local, so
+// the texture cache serves them better than any tile we could stage.
 //
 // The falloff kernel is an override constant (one pipeline per kernel), so the tap loop
 // carries no kernel switch; FALLOFF = HORIZON_KERNEL is the accurate preset's horizon
@@ -23,7 +27,6 @@ override FALLOFF: u32 = FALLOFF_B;
 @group(0) @binding(0) var<uniform> u: SaoUniforms;
 @group(0) @binding(1) var<uniform> taps: array<SpiralTap, MAX_SAMPLES>;
 @group(0) @binding(2) var z_pyramid: texture_2d<f32>;
-@group(0) @binding(3) var ao_key: texture_storage_2d<rgba8unorm, write>;
 
 // Size of pyramid level m: max(1, size >> m) per axis, as sao::pyramid sizes its levels.
 fn level_size(m: u32) -> vec2<i32> {
@@ -335,10 +338,10 @@ fn pixel_visibility(x: i32, y: i32, c: vec3<f32>, n: vec3<f32>, last_level: u32)
     return max(1.0 - sum * u.obscurance_scale, 0.0);
 }
 
-fn store(p: vec2<i32>, visibility: u32, key: u32) {
-    // Each channel holds an exact k/255, so the unorm store keeps the byte exactly.
-    let texel = vec4<f32>(f32(visibility), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
-    textureStore(ao_key, p, texel);
+// The rgba8unorm texel of a visibility byte and a 16-bit key: each channel holds an exact
+// k/255, so the unorm conversion keeps the byte exactly.
+fn texel(visibility: u32, key: u32) -> vec4<f32> {
+    return vec4<f32>(f32(visibility), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
 }
 
 fn in_interior(p: vec2<i32>) -> bool {
@@ -347,89 +350,64 @@ fn in_interior(p: vec2<i32>) -> bool {
     return p.x >= g && p.y >= g && p.x < size.x - g && p.y < size.y - g;
 }
 
-@compute @workgroup_size(WORKGROUP_SIZE, WORKGROUP_SIZE)
-fn obscurance(@builtin(global_invocation_id) gid: vec3<u32>) {
+// The position of pixel p's centre at its (clamped) z: what the quad partner at p holds.
+fn pixel_position(p: vec2<i32>) -> vec3<f32> {
+    return position(f32(p.x) + 0.5, f32(p.y) + 0.5, fetch_z0(p));
+}
+
+// No early return before the derivatives: they need every pixel of the quad (WGSL's
+// uniformity rule), so the branches below only select.
+@fragment
+fn obscurance(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let w = i32(u.size.x);
     let h = i32(u.size.y);
-    let x0 = 2 * i32(gid.x);
-    let y0 = 2 * i32(gid.y);
-    if x0 >= w || y0 >= h {
-        return;
-    }
-    var pix = array<vec2<i32>, 4>(
-        vec2<i32>(x0, y0),
-        vec2<i32>(x0 + 1, y0),
-        vec2<i32>(x0, y0 + 1),
-        vec2<i32>(x0 + 1, y0 + 1),
-    );
+    let pixel = vec2<i32>(frag.xy);
+    let quad = pixel & vec2<i32>(~1);
+    // The CPU computes a whole quad when any of its pixels inside the image is interior:
+    // guard-band pixels of such a quad feed the quad filter.
     var any_interior = false;
     for (var i = 0; i < 4; i++) {
-        if pix[i].x < w && pix[i].y < h && in_interior(pix[i]) {
+        let q = quad + vec2<i32>(i & 1, i >> 1u);
+        if q.x < w && q.y < h && in_interior(q) {
             any_interior = true;
         }
     }
-    if !any_interior {
-        // Guard band: unoccluded, background key, so the blur never draws from it.
-        for (var i = 0; i < 4; i++) {
-            if pix[i].x < w && pix[i].y < h {
-                store(pix[i], 255u, KEY_MAX);
-            }
-        }
-        return;
+    // Positions of the pixel centres; z reads clamp, positions do not.
+    let c = pixel_position(pixel);
+    var dx = dpdxFine(c); // C(x|1, y) − C(x&!1, y)
+    var dy = dpdyFine(c); // C(x, y|1) − C(x, y&!1)
+    // A partner past the image's right or bottom edge (odd sizes) is rebuilt here, as the
+    // CPU does, rather than trusting a helper invocation outside the target.
+    let partner = pixel | vec2<i32>(1);
+    if partner.x >= w {
+        dx = pixel_position(vec2<i32>(partner.x, pixel.y)) - c;
     }
-    let last_level = textureNumLevels(z_pyramid) - 1u;
-    // Positions of the quad's pixel centres; z reads clamp, positions do not.
-    var p: array<vec3<f32>, 4>;
-    for (var i = 0; i < 4; i++) {
-        let z = fetch_z0(pix[i]);
-        p[i] = position(f32(pix[i].x) + 0.5, f32(pix[i].y) + 0.5, z);
+    if partner.y >= h {
+        dy = pixel_position(vec2<i32>(pixel.x, partner.y)) - c;
     }
-    let dx = array<vec3<f32>, 2>(p[1] - p[0], p[3] - p[2]); // per quad row
-    let dy = array<vec3<f32>, 2>(p[2] - p[0], p[3] - p[1]); // per quad column
-    var a = array<f32, 4>(1.0, 1.0, 1.0, 1.0);
-    for (var i = 0; i < 4; i++) {
-        let qx = i & 1;
-        let qy = i >> 1u;
-        if pix[i].x >= w || pix[i].y >= h || p[i].z <= BACKGROUND_Z {
-            continue;
-        }
-        let n = normal_from_derivatives(dy[qx], dx[qy]);
-        a[i] = pixel_visibility(pix[i].x, pix[i].y, p[i], n, last_level);
+    let inside = pixel.x < w && pixel.y < h;
+    var a = 1.0;
+    if any_interior && inside && c.z > BACKGROUND_Z {
+        let last_level = textureNumLevels(z_pyramid) - 1u;
+        let n = normal_from_derivatives(dy, dx);
+        a = pixel_visibility(pixel.x, pixel.y, c, n, last_level);
     }
     if (u.flags & FLAG_QUAD_FILTER) != 0u {
         // A −= dA·((x & 1) − ½) per pair whose |dz| < QUAD_FILTER_MAX_DZ and whose partner
         // lies inside the image; horizontal pairs first, then vertical on those results.
-        if x0 + 1 < w {
-            for (var row = 0; row < 2; row++) {
-                if abs(dx[row].z) < QUAD_FILTER_MAX_DZ {
-                    let i0 = 2 * row;
-                    let i1 = 2 * row + 1;
-                    let da = a[i1] - a[i0];
-                    a[i0] -= da * -0.5;
-                    a[i1] -= da * 0.5;
-                }
-            }
+        let da_x = dpdxFine(a);
+        if partner.x < w && abs(dx.z) < QUAD_FILTER_MAX_DZ {
+            a -= da_x * select(-0.5, 0.5, (pixel.x & 1) != 0);
         }
-        if y0 + 1 < h {
-            for (var col = 0; col < 2; col++) {
-                if abs(dy[col].z) < QUAD_FILTER_MAX_DZ {
-                    let i0 = col;
-                    let i1 = col + 2;
-                    let da = a[i1] - a[i0];
-                    a[i0] -= da * -0.5;
-                    a[i1] -= da * 0.5;
-                }
-            }
+        let da_y = dpdyFine(a);
+        if partner.y < h && abs(dy.z) < QUAD_FILTER_MAX_DZ {
+            a -= da_y * select(-0.5, 0.5, (pixel.y & 1) != 0);
         }
     }
-    for (var i = 0; i < 4; i++) {
-        if pix[i].x >= w || pix[i].y >= h {
-            continue;
-        }
-        if !in_interior(pix[i]) || p[i].z <= BACKGROUND_Z {
-            store(pix[i], 255u, KEY_MAX);
-        } else {
-            store(pix[i], pack_visibility(a[i]), pack_key(p[i].z, u.key_far_z));
-        }
+    if !in_interior(pixel) || c.z <= BACKGROUND_Z {
+        // Guard band and background: unoccluded, background key, so the blur never draws
+        // from them.
+        return texel(255u, KEY_MAX);
     }
+    return texel(pack_visibility(a), pack_key(c.z, u.key_far_z));
 }

@@ -82,6 +82,7 @@ impl TemporalPass {
                 &[&self.layout, &self.motion_layout],
                 &module,
                 "temporal",
+                &[],
                 &[
                     color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED),
                     color_target(HISTORY_FORMAT, wgpu::ColorWrites::ALL),

@@ -51,6 +51,7 @@ impl UpsamplePass {
                 &[&self.layout],
                 &module,
                 "upsample",
+                &[],
                 &[color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED)],
             )
         })
