@@ -403,15 +403,9 @@ impl SaoTargets {
         let working = layout.working_size();
         let mips = pyramid_mips(working.0, working.1);
         let pyramid = texture("sao.z_pyramid", working, Z_FORMAT, mips, intermediate);
-        // The obscurance pass renders the raw AO + key.
-        let raw = texture(
-            "sao.ao_key.raw",
-            working,
-            AO_KEY_FORMAT,
-            1,
-            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC,
-        );
-        let blurred = texture("sao.ao_key.blurred_h", working, AO_KEY_FORMAT, 1, intermediate);
+        // The obscurance pass and blur H render the AO + key intermediates.
+        let raw = texture("sao.ao_key.raw", working, AO_KEY_FORMAT, 1, rendered);
+        let blurred = texture("sao.ao_key.blurred_h", working, AO_KEY_FORMAT, 1, rendered);
         let half = layout.half_resolution;
         let full_z = half.then(|| image("sao.z_full", size, Z_FORMAT, intermediate));
         let half_visibility =
@@ -446,9 +440,7 @@ impl SaoTargets {
             pipelines
                 .obscurance
                 .bind_group(device, working_uniforms, &buffers.taps, &pyramid_view);
-        let blur_h_group = pipelines
-            .blur
-            .h_bind_group(device, working_uniforms, &raw_view, &blurred_view);
+        let blur_h_group = pipelines.blur.h_bind_group(device, working_uniforms, &raw_view);
         let blur_v_group = pipelines
             .blur
             .v_bind_group(device, working_uniforms, &blurred_view);
@@ -1472,9 +1464,13 @@ impl SaoPass {
             );
         }
         {
-            let mut pass = compute(encoder, "sao.blur_h", TimedPass::BlurH);
-            p.blur
-                .record_h(ctx, &mut pass, (&t.blur_h_group, u_offset), working);
+            let mut pass = render(
+                encoder,
+                "sao.blur_h",
+                TimedPass::BlurH,
+                &[attachment(&t.blurred_view, wgpu::Color::WHITE)],
+            );
+            p.blur.record_h(ctx, &mut pass, (&t.blur_h_group, u_offset));
         }
         {
             let mut pass = render(

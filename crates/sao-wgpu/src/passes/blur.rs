@@ -1,6 +1,6 @@
-//! Passes 4 and 5, the bilateral blur (DESIGN.md §3.4), driving `blur.wgsl`: the horizontal
-//! pass is a compute dispatch into the RGBA8 AO + key intermediate; the vertical pass draws a
-//! full-screen triangle into an R8Unorm target (r8unorm is always renderable but not a core
+//! Passes 4 and 5, the bilateral blur (DESIGN.md §3.4), driving `blur.wgsl`: both draw a
+//! full-screen triangle, the horizontal pass into the RGBA8 AO + key intermediate, the
+//! vertical pass into an R8Unorm target (r8unorm is always renderable but not a core
 //! storage format): the output, or half resolution's half-size visibility, or the frame's
 //! visibility that temporal accumulation reads.
 
@@ -10,9 +10,10 @@ use std::sync::OnceLock;
 use sao::SaoUniforms;
 
 use super::{
-    bind_group, color_target, compute_pipeline, fullscreen_pipeline, fullscreen_shader, groups,
-    storage_entry, texture_entry, uniform_entry, uniform_slot, Ctx,
+    bind_group, color_target, fullscreen_pipeline, fullscreen_shader, texture_entry, uniform_entry,
+    uniform_slot, Ctx,
 };
+use crate::pass::AO_KEY_FORMAT;
 
 /// Format of the 8-bit visibility targets (the output and the R8Unorm intermediates).
 pub(crate) const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
@@ -23,7 +24,7 @@ pub(crate) struct BlurPass {
     h_layout: wgpu::BindGroupLayout,
     v_layout: wgpu::BindGroupLayout,
     module: OnceLock<wgpu::ShaderModule>,
-    h_pipeline: OnceLock<wgpu::ComputePipeline>,
+    h_pipeline: OnceLock<wgpu::RenderPipeline>,
     v_pipeline: OnceLock<wgpu::RenderPipeline>,
 }
 
@@ -34,9 +35,8 @@ impl BlurPass {
         let h_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sao.blur_h"),
             entries: &[
-                uniform_entry(0, wgpu::ShaderStages::COMPUTE, uniform_size, true),
-                texture_entry(1, wgpu::ShaderStages::COMPUTE, unfilterable),
-                storage_entry(2, wgpu::TextureFormat::Rgba8Unorm),
+                uniform_entry(0, wgpu::ShaderStages::FRAGMENT, uniform_size, true),
+                texture_entry(1, wgpu::ShaderStages::FRAGMENT, unfilterable),
             ],
         });
         let v_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -60,9 +60,17 @@ impl BlurPass {
             .get_or_init(|| fullscreen_shader(&ctx.device, "sao.blur", include_str!("blur.wgsl")))
     }
 
-    fn h(&self, ctx: &Ctx) -> &wgpu::ComputePipeline {
+    fn h(&self, ctx: &Ctx) -> &wgpu::RenderPipeline {
         self.h_pipeline.get_or_init(|| {
-            compute_pipeline(ctx, "sao.blur_h", &self.h_layout, self.module(ctx), "blur_h", &[])
+            fullscreen_pipeline(
+                ctx,
+                "sao.blur_h",
+                &[&self.h_layout],
+                self.module(ctx),
+                "blur_h",
+                &[],
+                &[color_target(AO_KEY_FORMAT, wgpu::ColorWrites::ALL)],
+            )
         })
     }
 
@@ -101,7 +109,6 @@ impl BlurPass {
         device: &wgpu::Device,
         uniforms: &wgpu::Buffer,
         src: &wgpu::TextureView,
-        dst: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
         bind_group(
             device,
@@ -110,7 +117,6 @@ impl BlurPass {
             [
                 uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
                 wgpu::BindingResource::TextureView(src),
-                wgpu::BindingResource::TextureView(dst),
             ],
         )
     }
@@ -132,17 +138,17 @@ impl BlurPass {
         )
     }
 
-    /// Records the horizontal pass; `offset` picks the view's uniforms.
+    /// Records the horizontal pass into a render pass whose target is the blurred AO + key
+    /// texture; `offset` picks the view's uniforms.
     pub(crate) fn record_h(
         &self,
         ctx: &Ctx,
-        pass: &mut wgpu::ComputePass<'_>,
+        pass: &mut wgpu::RenderPass<'_>,
         (bind_group, offset): (&wgpu::BindGroup, u32),
-        size: (u32, u32),
     ) {
         pass.set_pipeline(self.h(ctx));
         pass.set_bind_group(0, bind_group, &[offset]);
-        pass.dispatch_workgroups(groups(size.0), groups(size.1), 1);
+        pass.draw(0..3, 0..1);
     }
 
     /// Records the vertical pass; `offset` picks the view's uniforms.

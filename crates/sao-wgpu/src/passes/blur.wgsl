@@ -4,14 +4,16 @@
 // Bindings (@group(0)), in the order blur.rs lists them:
 //   0  u        SaoUniforms                       uniform
 //   1  src      texture_2d<f32>                   RGBA8 AO + key: R = visibility, G/B = key
-//   2  dst      texture_storage_2d<rgba8unorm>    horizontal pass only: AO + key out
 //
-// blur_h is a compute pass (WORKGROUP_SIZE² per workgroup, one invocation per pixel) that
-// writes the RGBA8 intermediate. blur_v runs as a full-screen triangle (fullscreen.wgsl) into
-// an R8Unorm target (the output, or the intermediate that the upsample or the temporal pass
-// reads): r8unorm is not a storage format in core WebGPU, but it is always a
-// render target. Each pixel reads 2·blur_radius + 1 taps along one row or column, which the
-// texture cache serves; a shared-memory row would save little at radius 4, stride 2.
+// Both passes are fragment passes over a full-screen triangle (fullscreen.wgsl), one
+// invocation per pixel: blur_h into the RGBA8 AO + key intermediate, blur_v into an R8Unorm
+// target (the output, or the intermediate that the upsample or the temporal pass reads;
+// r8unorm is not a storage format in core WebGPU, but it is always a render target). With no
+// workgroup memory to share a per-pixel pass gains nothing from compute, and a render
+// target write is what GPUs compress and what every adapter has. Each pixel reads
+// 2·blur_radius + 1 taps along one row or column, which the texture cache serves: staging a
+// row segment and its apron in workgroup memory was slower on lavapipe (the barrier) and
+// saves a real GPU little at radius 4, stride 2.
 // A blur radius of 0 copies its input; background and guard-band pixels (key = KEY_MAX) pass
 // through; taps outside the image clamp to its edge; the key travels with the value.
 
@@ -63,18 +65,12 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
     return sum / ((total + BLUR_WEIGHT_EPSILON) * 255.0);
 }
 
-@group(0) @binding(2) var dst: texture_storage_2d<rgba8unorm, write>;
-
-@compute @workgroup_size(WORKGROUP_SIZE, WORKGROUP_SIZE)
-fn blur_h(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if gid.x >= u.size.x || gid.y >= u.size.y {
-        return;
-    }
-    let p = vec2<i32>(gid.xy);
+@fragment
+fn blur_h(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = vec2<i32>(frag.xy);
     let v = pack_visibility(blur_pixel(p, vec2<i32>(1, 0)));
     let key = load_texel(p).key;
-    let texel = vec4<f32>(f32(v), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
-    textureStore(dst, p, texel);
+    return vec4<f32>(f32(v), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
 }
 
 @fragment
