@@ -48,7 +48,23 @@ fn fetch_tap(m: u32, p: vec2<i32>, last_level: u32) -> Tap {
     let level = min(m, last_level);
     var s = clamp(p, vec2<i32>(0), level_size(level) - 1);
     let z = textureLoad(z_pyramid, s, level).x;
-    for (var l = i32(level) - 1; l >= 0; l--) {
+    // Level l + 1's texel q copies level l's 2q + (q.y & 1, q.x & 1), whose parities are q's
+    // swapped, so the offsets alternate: from level m down, the source is
+    // (s << m) + (b·kb + a·ka, a·kb + b·ka) with (a, b) = s's parities, kb = 0b…10101 and
+    // ka = 0b…01010 (m bits; sao::pixel::pyramid::SOURCE_OFFSETS). No edge clamp binds where
+    // (s + 1) << m fits the image, i.e. everywhere but a level's last column or row; there
+    // the levels are followed one at a time. The closed form replaces up to MAX_MIP_LEVEL
+    // dependent steps per tap with a handful of independent operations.
+    var l = i32(level) - 1;
+    if all((s + 1) << vec2<u32>(level) <= vec2<i32>(u.size)) {
+        let kb = i32((0xaaaaaaaau >> (31u - level)) >> 1u);
+        let ka = i32((0x55555555u >> (31u - level)) >> 1u);
+        let a = s.x & 1;
+        let b = s.y & 1;
+        s = (s << vec2<u32>(level)) + vec2<i32>(b * kb + a * ka, a * kb + b * ka);
+        l = -1;
+    }
+    for (; l >= 0; l--) {
         let size = level_size(u32(l));
         s = min(2 * s + vec2<i32>(s.y & 1, s.x & 1), size - 1);
     }
