@@ -398,16 +398,18 @@ impl SaoTargets {
         };
         use wgpu::TextureUsages as U;
         let intermediate = U::STORAGE_BINDING | U::TEXTURE_BINDING | U::COPY_SRC;
+        // CSZ renders level 0 of the pyramid (or the full-size z); minify stores the levels.
+        let z_usage = intermediate | U::RENDER_ATTACHMENT;
         let rendered = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC;
         let size = layout.size;
         let working = layout.working_size();
         let mips = pyramid_mips(working.0, working.1);
-        let pyramid = texture("sao.z_pyramid", working, Z_FORMAT, mips, intermediate);
+        let pyramid = texture("sao.z_pyramid", working, Z_FORMAT, mips, z_usage);
         // The obscurance pass and blur H render the AO + key intermediates.
         let raw = texture("sao.ao_key.raw", working, AO_KEY_FORMAT, 1, rendered);
         let blurred = texture("sao.ao_key.blurred_h", working, AO_KEY_FORMAT, 1, rendered);
         let half = layout.half_resolution;
-        let full_z = half.then(|| image("sao.z_full", size, Z_FORMAT, intermediate));
+        let full_z = half.then(|| image("sao.z_full", size, Z_FORMAT, z_usage));
         let half_visibility =
             half.then(|| image("sao.visibility.half", working, VISIBILITY_FORMAT, rendered));
         let frame_visibility = layout
@@ -1180,13 +1182,10 @@ impl SaoPass {
                 array_layer_count: Some(1),
                 ..Default::default()
             });
-            let group = self.pipelines.csz.bind_group(
-                &self.device,
-                binding,
-                &self.buffers.uniforms,
-                self.targets.csz_target(),
-                &texture_view,
-            );
+            let group =
+                self.pipelines
+                    .csz
+                    .bind_group(&self.device, binding, &self.buffers.uniforms, &texture_view);
             state.depth = Some(DepthCache {
                 texture: depth.texture.clone(),
                 mip_level: depth.mip_level,
@@ -1416,24 +1415,6 @@ impl SaoPass {
                 .forget_lifetime()
         };
 
-        encoder.push_debug_group("sao");
-        {
-            let mut pass = compute(encoder, "sao.csz", TimedPass::Csz);
-            p.csz
-                .record(ctx, &mut pass, binding, (csz_group, u_offset), (w, h));
-        }
-        if let Some(group) = &t.half_depth_group {
-            let mut pass = compute(encoder, "sao.half_depth", TimedPass::HalfDepth);
-            p.minify.record_half_depth(ctx, &mut pass, group, working);
-        }
-        {
-            let mut pass = compute(encoder, "sao.pyramid", TimedPass::Pyramid);
-            for (i, group) in t.minify_groups.iter().enumerate() {
-                let level = i as u32 + 1;
-                let size = ((working.0 >> level).max(1), (working.1 >> level).max(1));
-                p.minify.record(ctx, &mut pass, group, size);
-            }
-        }
         let render = |encoder: &'_ mut wgpu::CommandEncoder,
                       label,
                       pass,
@@ -1449,6 +1430,29 @@ impl SaoPass {
                 })
                 .forget_lifetime()
         };
+
+        encoder.push_debug_group("sao");
+        {
+            let mut pass = render(
+                encoder,
+                "sao.csz",
+                TimedPass::Csz,
+                &[attachment(t.csz_target(), wgpu::Color::BLACK)],
+            );
+            p.csz.record(ctx, &mut pass, binding, (csz_group, u_offset));
+        }
+        if let Some(group) = &t.half_depth_group {
+            let mut pass = compute(encoder, "sao.half_depth", TimedPass::HalfDepth);
+            p.minify.record_half_depth(ctx, &mut pass, group, working);
+        }
+        {
+            let mut pass = compute(encoder, "sao.pyramid", TimedPass::Pyramid);
+            for (i, group) in t.minify_groups.iter().enumerate() {
+                let level = i as u32 + 1;
+                let size = ((working.0 >> level).max(1), (working.1 >> level).max(1));
+                p.minify.record(ctx, &mut pass, group, size);
+            }
+        }
         {
             let mut pass = render(
                 encoder,

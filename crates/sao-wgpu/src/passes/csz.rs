@@ -1,5 +1,5 @@
 //! Pass 1, camera-space z (DESIGN.md §3.1), driving `csz.wgsl`: depth texture in, level 0 of
-//! the z pyramid out. Two pipelines, for depth formats (`Depth32Float`, `Depth24Plus`, the
+//! the z pyramid out (a full-screen triangle into that R32Float mip). Two pipelines, for depth formats (`Depth32Float`, `Depth24Plus`, the
 //! depth aspect of the stencil formats, `Depth16Unorm`: bound as `texture_depth_2d`) and
 //! `R32Float` (bound as `texture_2d<f32>`), each compiled on first use; which depth
 //! *meaning* (window, linear, distance) the values have is a uniform.
@@ -10,9 +10,10 @@ use std::sync::OnceLock;
 use sao::SaoUniforms;
 
 use super::{
-    bind_group, compute_pipeline, groups, shader, storage_entry, texture_entry, uniform_entry, uniform_slot,
-    Ctx,
+    bind_group, color_target, fullscreen_pipeline, fullscreen_shader, texture_entry, uniform_entry,
+    uniform_slot, Ctx,
 };
+use crate::pass::Z_FORMAT;
 
 /// How the depth texture is bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -24,11 +25,11 @@ pub(crate) enum DepthBinding {
 }
 
 const DEPTH_DECL: &str = "
-@group(0) @binding(2) var depth_in: texture_depth_2d;
+@group(0) @binding(1) var depth_in: texture_depth_2d;
 fn load_depth(p: vec2<i32>) -> f32 { return textureLoad(depth_in, p, 0); }
 ";
 const FLOAT_DECL: &str = "
-@group(0) @binding(2) var depth_in: texture_2d<f32>;
+@group(0) @binding(1) var depth_in: texture_2d<f32>;
 fn load_depth(p: vec2<i32>) -> f32 { return textureLoad(depth_in, p, 0).x; }
 ";
 
@@ -38,7 +39,7 @@ fn load_depth(p: vec2<i32>) -> f32 { return textureLoad(depth_in, p, 0).x; }
 struct Variant {
     binding: DepthBinding,
     layout: wgpu::BindGroupLayout,
-    pipeline: OnceLock<wgpu::ComputePipeline>,
+    pipeline: OnceLock<wgpu::RenderPipeline>,
 }
 
 impl Variant {
@@ -72,12 +73,11 @@ impl CszPass {
                 entries: &[
                     uniform_entry(
                         0,
-                        wgpu::ShaderStages::COMPUTE,
+                        wgpu::ShaderStages::FRAGMENT,
                         size_of::<SaoUniforms>() as u64,
                         true,
                     ),
-                    storage_entry(1, wgpu::TextureFormat::R32Float),
-                    texture_entry(2, wgpu::ShaderStages::COMPUTE, sample_type),
+                    texture_entry(1, wgpu::ShaderStages::FRAGMENT, sample_type),
                 ],
             });
             Variant {
@@ -100,13 +100,21 @@ impl CszPass {
     }
 
     /// The pipeline for `binding`, compiled on first use.
-    pub(crate) fn pipeline(&self, ctx: &Ctx, binding: DepthBinding) -> &wgpu::ComputePipeline {
+    pub(crate) fn pipeline(&self, ctx: &Ctx, binding: DepthBinding) -> &wgpu::RenderPipeline {
         let variant = self.variant(binding);
         variant.pipeline.get_or_init(|| {
             let (decl, label) = variant.decl();
             let source = format!("{}{decl}", include_str!("csz.wgsl"));
-            let module = shader(&ctx.device, label, &source);
-            compute_pipeline(ctx, label, &variant.layout, &module, "csz", &[])
+            let module = fullscreen_shader(&ctx.device, label, &source);
+            fullscreen_pipeline(
+                ctx,
+                label,
+                &[&variant.layout],
+                &module,
+                "csz",
+                &[],
+                &[color_target(Z_FORMAT, wgpu::ColorWrites::RED)],
+            )
         })
     }
 
@@ -125,7 +133,6 @@ impl CszPass {
         device: &wgpu::Device,
         binding: DepthBinding,
         uniforms: &wgpu::Buffer,
-        level0: &wgpu::TextureView,
         depth: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
         bind_group(
@@ -134,23 +141,22 @@ impl CszPass {
             &self.variant(binding).layout,
             [
                 uniform_slot(uniforms, size_of::<SaoUniforms>() as u64),
-                wgpu::BindingResource::TextureView(level0),
                 wgpu::BindingResource::TextureView(depth),
             ],
         )
     }
 
-    /// Records the pass over a `size` image; `offset` picks the view's uniforms.
+    /// Records the pass into a render pass whose target is level 0 of the z pyramid (or the
+    /// full-size z); `offset` picks the view's uniforms.
     pub(crate) fn record(
         &self,
         ctx: &Ctx,
-        pass: &mut wgpu::ComputePass<'_>,
+        pass: &mut wgpu::RenderPass<'_>,
         binding: DepthBinding,
         (bind_group, offset): (&wgpu::BindGroup, u32),
-        size: (u32, u32),
     ) {
         pass.set_pipeline(self.pipeline(ctx, binding));
         pass.set_bind_group(0, bind_group, &[offset]);
-        pass.dispatch_workgroups(groups(size.0), groups(size.1), 1);
+        pass.draw(0..3, 0..1);
     }
 }

@@ -1,18 +1,18 @@
-// Pass 1, camera-space z (DESIGN.md §3.1; sao::csz). One invocation per pixel.
+// Pass 1, camera-space z (DESIGN.md §3.1; sao::csz). A fragment pass over a full-screen
+// triangle, one invocation per pixel, into level 0 of the z pyramid (an R32Float target):
+// a pure streaming pass, one load and one write per pixel, so no workgroup memory for a
+// compute pass to share, and a render-target write is what GPUs compress and what every
+// adapter has.
 //
 // Bindings (@group(0)), in the order csz.rs lists them:
 //   0  u         SaoUniforms                     uniform
-//   1  level0    texture_storage_2d<r32float>    level 0 of the z pyramid, written
-//   2  depth_in  texture_depth_2d | texture_2d<f32>, declared with load_depth() by csz.rs
-//
-// Workgroup WORKGROUP_SIZE² (8×8 = 64 invocations, two warps/one wavefront): a pure
-// streaming pass, one load and one store per pixel, so no shared memory.
+//   1  depth_in  texture_depth_2d | texture_2d<f32>, declared with load_depth() by csz.rs
+// Output: location 0, camera-space z (level 0 of the z pyramid).
 //
 // Values the CPU reference rejects as errors (window depth outside [0, 1], negative or
 // infinite linear depth) are written as background here; GpuSao validates on the CPU first.
 
 @group(0) @binding(0) var<uniform> u: SaoUniforms;
-@group(0) @binding(1) var level0: texture_storage_2d<r32float, write>;
 
 fn is_finite(x: f32) -> bool {
     // Bit test rather than comparisons: drivers may assume comparisons never see NaN.
@@ -50,12 +50,8 @@ fn camera_z(value: f32, p: vec2<u32>) -> f32 {
     return z;
 }
 
-@compute @workgroup_size(WORKGROUP_SIZE, WORKGROUP_SIZE)
-fn csz(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let p = gid.xy;
-    if p.x >= u.size.x || p.y >= u.size.y {
-        return;
-    }
-    let z = camera_z(load_depth(vec2<i32>(p)), p);
-    textureStore(level0, vec2<i32>(p), vec4<f32>(z, 0.0, 0.0, 0.0));
+@fragment
+fn csz(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = vec2<u32>(frag.xy);
+    return vec4<f32>(camera_z(load_depth(vec2<i32>(p)), p), 0.0, 0.0, 1.0);
 }

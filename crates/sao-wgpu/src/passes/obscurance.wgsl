@@ -393,13 +393,14 @@ fn obscurance(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     var dx = dpdxFine(c); // C(x|1, y) − C(x&!1, y)
     var dy = dpdyFine(c); // C(x, y|1) − C(x, y&!1)
     // A partner past the image's right or bottom edge (odd sizes) is rebuilt here, as the
-    // CPU does, rather than trusting a helper invocation outside the target.
+    // CPU does, rather than trusting a helper invocation outside the target: its z read
+    // clamps to this very pixel, so it needs no fetch.
     let partner = pixel | vec2<i32>(1);
     if partner.x >= w {
-        dx = pixel_position(vec2<i32>(partner.x, pixel.y)) - c;
+        dx = position(f32(partner.x) + 0.5, f32(pixel.y) + 0.5, c.z) - c;
     }
     if partner.y >= h {
-        dy = pixel_position(vec2<i32>(pixel.x, partner.y)) - c;
+        dy = position(f32(pixel.x) + 0.5, f32(partner.y) + 0.5, c.z) - c;
     }
     let inside = pixel.x < w && pixel.y < h;
     var a = 1.0;
