@@ -20,31 +20,27 @@
 @group(0) @binding(0) var<uniform> u: SaoUniforms;
 @group(0) @binding(1) var src: texture_2d<f32>;
 
-struct Texel {
-    visibility: u32,
-    key: u32,
+// (visibility byte, 16-bit key) of the AO + key texel at p as exact f32 integers: the bytes
+// the texel holds (sao::key), read without a round trip through integers, since every tap
+// uses them as floats.
+fn load_texel(p: vec2<i32>) -> vec2<f32> {
+    return decode(textureLoad(src, p, 0));
 }
 
-fn load_texel(p: vec2<i32>) -> Texel {
-    let t = textureLoad(src, p, 0);
-    return Texel(byte_of(t.x), byte_of(t.y) * 256u + byte_of(t.z));
-}
-
-// sao::key::unpack_visibility.
-fn unpack_visibility(v: u32) -> f32 {
-    return f32(v) / 255.0;
+fn decode(t: vec4<f32>) -> vec2<f32> {
+    return vec2<f32>(round(t.x * 255.0), round(t.y * 255.0) * 256.0 + round(t.z * 255.0));
 }
 
 // The blurred visibility of pixel p along `axis` ((1, 0) or (0, 1)), before rounding, in the
 // core's arrangement of DESIGN's sums (sao::pixel::blur::blur_pixel): the edge test on the integer
 // keys, `blur_edge_per_key·|K_r − K|`, and the 8-bit values summed as integers with one
-// division: Σ w·v / ((Σ w + BLUR_WEIGHT_EPSILON)·255).
-fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
-    let c = load_texel(p);
-    if c.key == KEY_MAX || u.blur_radius == 0u {
-        return unpack_visibility(c.visibility);
+// division: Σ w·v / ((Σ w + BLUR_WEIGHT_EPSILON)·255). `c` is p's decoded texel.
+fn blur_pixel(p: vec2<i32>, axis: vec2<i32>, c: vec2<f32>) -> f32 {
+    if c.y == f32(KEY_MAX) || u.blur_radius == 0u {
+        // sao::key::unpack_visibility.
+        return c.x / 255.0;
     }
-    let key_c = f32(c.key);
+    let key_c = c.y;
     let edge = u.blur_edge_per_key;
     let radius = i32(u.blur_radius);
     let stride = i32(u.blur_stride);
@@ -53,13 +49,12 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
     var sum = 0.0;
     var total = 0.0;
     for (var r = -radius; r <= radius; r++) {
-        let t = clamp(p + axis * (r * stride), vec2<i32>(0), last);
-        let tap = load_texel(t);
+        let tap = load_texel(clamp(p + axis * (r * stride), vec2<i32>(0), last));
         // Fused as the CPU's: 1 − edge·|ΔK| and the weighted sum.
         // The centre weighs g[0] alone (sao::pixel::blur::tap_weight), the others 0.3 + g[|r|].
         let g = select(BLUR_WEIGHT_FLOOR + gauss[abs(r)], gauss[0], r == 0);
-        let weight = g * max(fma(-edge, abs(f32(tap.key) - key_c), 1.0), 0.0);
-        sum = fma(weight, f32(tap.visibility), sum);
+        let weight = g * max(fma(-edge, abs(tap.y - key_c), 1.0), 0.0);
+        sum = fma(weight, tap.x, sum);
         total += weight;
     }
     return sum / ((total + BLUR_WEIGHT_EPSILON) * 255.0);
@@ -68,14 +63,15 @@ fn blur_pixel(p: vec2<i32>, axis: vec2<i32>) -> f32 {
 @fragment
 fn blur_h(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let p = vec2<i32>(frag.xy);
-    let v = pack_visibility(blur_pixel(p, vec2<i32>(1, 0)));
-    let key = load_texel(p).key;
-    return vec4<f32>(f32(v), f32(key >> 8u), f32(key & 255u), 255.0) / 255.0;
+    let t = textureLoad(src, p, 0);
+    let v = pack_visibility(blur_pixel(p, vec2<i32>(1, 0), decode(t)));
+    // The key's two bytes pass through as loaded: the unorm store gives the same bytes back.
+    return vec4<f32>(f32(v) / 255.0, t.y, t.z, 1.0);
 }
 
 @fragment
 fn blur_v(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let p = vec2<i32>(frag.xy);
-    let v = pack_visibility(blur_pixel(p, vec2<i32>(0, 1)));
+    let v = pack_visibility(blur_pixel(p, vec2<i32>(0, 1), load_texel(p)));
     return vec4<f32>(f32(v) / 255.0, 0.0, 0.0, 1.0);
 }
