@@ -1,4 +1,4 @@
-//! Scalable Ambient Obscurance (McGuire, Mara and Luebke, HPG 2012) as WGSL compute passes
+//! Scalable Ambient Obscurance (McGuire, Mara and Luebke, HPG 2012) as WGSL passes
 //! on wgpu, for engines that render with wgpu, equal pixel for pixel (within 8-bit rounding)
 //! to the CPU reference in the `sao` crate.
 //!
@@ -24,9 +24,11 @@
 //!   intermediate.
 //!
 //! The four passes (DESIGN.md §3), each a module with its `.wgsl` beside it: CSZ
-//! (camera-space z), minify (pyramid levels 1..=5), obscurance (one invocation per 2×2 quad, so normals and
-//! the quad filter use the CPU's quad differences), blur H (compute) and blur V (a
-//! full-screen triangle into the R8Unorm target). The RGBA8 intermediates hold
+//! (camera-space z, a full-screen triangle into the pyramid's level 0), minify (pyramid
+//! levels 1..=5, compute), obscurance (a full-screen triangle, one fragment per pixel: the
+//! normal and the quad filter take the CPU's 2×2 quad differences from fine derivatives),
+//! blur H and blur V (full-screen triangles, into the RGBA8 intermediate and the R8Unorm
+//! target). The RGBA8 intermediates hold
 //! R = visibility, G/B = key hi/lo bytes. Two settings add passes, as on the CPU:
 //! [`sao::Settings::half_resolution`] (a half-size point subsample of the z before the
 //! pyramid, which with the obscurance and blurs then runs at half size, and a depth-aware
