@@ -46,14 +46,7 @@ pub enum DepthStep {
 impl DepthStep {
     /// The size of one step in depth at linear depth `z` (metres; 0 for continuous input).
     pub fn uncertainty(&self, z: f32) -> f32 {
-        match *self {
-            DepthStep::None => 0.0,
-            DepthStep::Linear { metres } => metres,
-            DepthStep::Disparity {
-                pixels,
-                focal_baseline,
-            } => z * z * pixels / focal_baseline,
-        }
+        uncertainties(self, &[z])[0]
     }
 
     /// Checks that the step and the focal length × baseline are > 0 and finite.
@@ -264,16 +257,11 @@ pub(crate) fn condition_checked(
 /// then clamped to the measurements `depth` (the last pass; in its row loop rather than one
 /// more pass over the image, where it cost a quarter of the conditioning).
 fn fit_rows(isa: Isa, src: &[f32], width: usize, step: &DepthStep, out: &mut [f32], depth: Option<&[f32]>) {
-    let column = depth.is_some();
     out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
         let measurements = depth.map(|d| &d[y * width..(y + 1) * width]);
         if isa == Isa::REFERENCE {
             for (x, o) in row.iter_mut().enumerate() {
-                let mut v = [fit_pixel(src, width, (x, y), column, step)];
-                if let Some(m) = measurements {
-                    within_step(step, &mut v, &[m[x]]);
-                }
-                *o = v[0];
+                *o = fit_pixel_within(src, width, (x, y), step, measurements);
             }
         } else {
             fit_row_fast(isa, src, width, y, step, row, measurements);
@@ -393,6 +381,23 @@ impl<const L: usize> LineFits<L> {
         }
         v
     }
+}
+
+/// [`fit_pixel`] of a pass: along the row, or with the row's `measurements` along the column
+/// and clamped to within half a step of the pixel's.
+#[inline(always)]
+pub(crate) fn fit_pixel_within(
+    src: &[f32],
+    width: usize,
+    (x, y): (usize, usize),
+    step: &DepthStep,
+    measurements: Option<&[f32]>,
+) -> f32 {
+    let mut v = [fit_pixel(src, width, (x, y), measurements.is_some(), step)];
+    if let Some(m) = measurements {
+        within_step(step, &mut v, &[m[x]]);
+    }
+    v[0]
 }
 
 /// The scalar reference of one pixel of a pass: the line fitted to the neighbours of `src`

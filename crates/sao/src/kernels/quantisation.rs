@@ -1,11 +1,12 @@
 //! Quantised depth's conditioning ([`crate::quantisation`]), a row of one of its two line-fit
 //! passes 16 pixels at a time: the neighbours at each offset are a run of the row (or of
-//! another row), so the lanes need no gathers. The fits are [`fit_pixel`]'s own
-//! ([`LineFits`], sixteen lanes instead of one), so the bits are the reference's; pixels whose
-//! window leaves the image along a row go through [`fit_pixel`] itself.
+//! another row), so the lanes need no gathers. The fits are the reference's own
+//! ([`LineFits`], sixteen lanes instead of one, and [`within_step`]), so the bits are the
+//! reference's; pixels whose window leaves the image along a row go through
+//! [`fit_pixel_within`] itself.
 
 use crate::constants::CONDITION_RADIUS;
-use crate::quantisation::{fit_limits, fit_pixel, within_step, DepthStep, LineFits};
+use crate::quantisation::{fit_limits, fit_pixel_within, within_step, DepthStep, LineFits};
 
 fn fit_row<const V: usize, const K: u8>(
     src: &[f32],
@@ -21,7 +22,6 @@ fn fit_row<const V: usize, const K: u8>(
     // costs a few scalar instructions, paid once for more lanes (a quarter fewer
     // instructions than eight on AVX2).
     const L: usize = 16;
-    const WINDOW: usize = L + 2 * CONDITION_RADIUS;
     let height = src.len() / width;
     let r = CONDITION_RADIUS;
     let centre = &src[y * width..(y + 1) * width];
@@ -38,13 +38,6 @@ fn fit_row<const V: usize, const K: u8>(
         let c: &[f32; L] = centre[xb..xb + L].try_into().unwrap();
         let limit = fit_limits(step, c);
         let mut fit = LineFits::<L>::new();
-        // Along a row the block's window, sliced once, so that the offsets' runs need no
-        // bounds checks of their own.
-        let window: &[f32; WINDOW] = if column {
-            &[0.0; WINDOW]
-        } else {
-            centre[xb - r..xb + L + r].try_into().unwrap()
-        };
         for d in (-(r as isize)..=r as isize).filter(|&d| d != 0) {
             let run: &[f32; L] = if column {
                 let yy = y as isize + d;
@@ -53,7 +46,7 @@ fn fit_row<const V: usize, const K: u8>(
                 }
                 src[yy as usize * width + xb..][..L].try_into().unwrap()
             } else {
-                window[(d + r as isize) as usize..][..L].try_into().unwrap()
+                centre[(xb as isize + d) as usize..][..L].try_into().unwrap()
             };
             fit.add(run, c, &limit, d as f32);
         }
@@ -65,11 +58,7 @@ fn fit_row<const V: usize, const K: u8>(
     }
     let done = first + blocks * L;
     for x in (0..first).chain(done..width) {
-        let mut v = [fit_pixel(src, width, (x, y), column, step)];
-        if let Some(m) = measurements {
-            within_step(step, &mut v, &[m[x]]);
-        }
-        row[x] = v[0];
+        row[x] = fit_pixel_within(src, width, (x, y), step, measurements);
     }
 }
 
