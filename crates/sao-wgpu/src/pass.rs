@@ -171,7 +171,7 @@ impl SaoPipelines {
         self.minify.prepare(ctx, settings.half_resolution);
         self.obscurance
             .pipeline(ctx, settings.estimator, settings.falloff);
-        self.blur.prepare(ctx);
+        self.blur.prepare(ctx, settings.blur_radius);
         if settings.half_resolution {
             self.upsample.prepare(ctx);
         }
@@ -1474,7 +1474,12 @@ impl SaoPass {
                 TimedPass::BlurH,
                 &[attachment(&t.blurred_view, wgpu::Color::WHITE)],
             );
-            p.blur.record_h(ctx, &mut pass, (&t.blur_h_group, u_offset));
+            p.blur.record_h(
+                ctx,
+                &mut pass,
+                self.settings.blur_radius,
+                (&t.blur_h_group, u_offset),
+            );
         }
         {
             let mut pass = render(
@@ -1483,7 +1488,12 @@ impl SaoPass {
                 TimedPass::BlurV,
                 &[attachment(t.blur_v_target(vi), wgpu::Color::WHITE)],
             );
-            p.blur.record_v(ctx, &mut pass, (&t.blur_v_group, u_offset));
+            p.blur.record_v(
+                ctx,
+                &mut pass,
+                self.settings.blur_radius,
+                (&t.blur_v_group, u_offset),
+            );
         }
         if let Some(group) = &t.upsample_group {
             let mut pass = render(

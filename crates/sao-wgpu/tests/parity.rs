@@ -1724,8 +1724,8 @@ fn sao_pipelines_are_compiled_on_first_use() {
             "sao.csz.r32float",
             "sao.minify",
             "sao.obscurance.b",
-            "sao.blur_h",
-            "sao.blur_v"
+            "sao.blur_h.r4",
+            "sao.blur_v.r4"
         ]
     );
     let more = Settings {
@@ -1745,8 +1745,8 @@ fn sao_pipelines_are_compiled_on_first_use() {
             "sao.half_depth",
             "sao.obscurance.b",
             "sao.obscurance.c",
-            "sao.blur_h",
-            "sao.blur_v",
+            "sao.blur_h.r4",
+            "sao.blur_v.r4",
             "sao.upsample",
             "sao.temporal"
         ]

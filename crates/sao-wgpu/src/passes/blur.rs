@@ -7,6 +7,7 @@
 use std::mem::size_of;
 use std::sync::OnceLock;
 
+use sao::constants::MAX_BLUR_RADIUS;
 use sao::SaoUniforms;
 
 use super::{
@@ -18,14 +19,40 @@ use crate::pass::AO_KEY_FORMAT;
 /// Format of the 8-bit visibility targets (the output and the R8Unorm intermediates).
 pub(crate) const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
-/// Layouts and pipelines of both blur passes (module and pipelines compiled on first use).
+/// One pipeline per blur radius 0..=MAX_BLUR_RADIUS (the `BLUR_RADIUS` override constant).
+const RADII: usize = MAX_BLUR_RADIUS as usize + 1;
+
+/// Labels of the horizontal pass's pipelines, by radius.
+const H_LABELS: [&str; RADII] = [
+    "sao.blur_h.r0",
+    "sao.blur_h.r1",
+    "sao.blur_h.r2",
+    "sao.blur_h.r3",
+    "sao.blur_h.r4",
+    "sao.blur_h.r5",
+    "sao.blur_h.r6",
+];
+
+/// Labels of the vertical pass's pipelines, by radius.
+const V_LABELS: [&str; RADII] = [
+    "sao.blur_v.r0",
+    "sao.blur_v.r1",
+    "sao.blur_v.r2",
+    "sao.blur_v.r3",
+    "sao.blur_v.r4",
+    "sao.blur_v.r5",
+    "sao.blur_v.r6",
+];
+
+/// Layouts and pipelines of both blur passes (module and pipelines compiled on first use,
+/// a pipeline per pass and blur radius: `blur.wgsl` explains why the radius is a constant).
 #[derive(Debug)]
 pub(crate) struct BlurPass {
     h_layout: wgpu::BindGroupLayout,
     v_layout: wgpu::BindGroupLayout,
     module: OnceLock<wgpu::ShaderModule>,
-    h_pipeline: OnceLock<wgpu::RenderPipeline>,
-    v_pipeline: OnceLock<wgpu::RenderPipeline>,
+    h_pipelines: [OnceLock<wgpu::RenderPipeline>; RADII],
+    v_pipelines: [OnceLock<wgpu::RenderPipeline>; RADII],
 }
 
 impl BlurPass {
@@ -50,8 +77,8 @@ impl BlurPass {
             h_layout,
             v_layout,
             module: OnceLock::new(),
-            h_pipeline: OnceLock::new(),
-            v_pipeline: OnceLock::new(),
+            h_pipelines: Default::default(),
+            v_pipelines: Default::default(),
         }
     }
 
@@ -60,47 +87,59 @@ impl BlurPass {
             .get_or_init(|| fullscreen_shader(&ctx.device, "sao.blur", include_str!("blur.wgsl")))
     }
 
-    fn h(&self, ctx: &Ctx) -> &wgpu::RenderPipeline {
-        self.h_pipeline.get_or_init(|| {
-            fullscreen_pipeline(
-                ctx,
-                "sao.blur_h",
-                &[&self.h_layout],
-                self.module(ctx),
+    /// The pipeline of one pass (`entry_point` `blur_h` or `blur_v`) for `radius`.
+    fn pipeline<'a>(&'a self, ctx: &Ctx, horizontal: bool, radius: u32) -> &'a wgpu::RenderPipeline {
+        assert!(
+            radius <= MAX_BLUR_RADIUS,
+            "Settings::validate bounds the blur radius"
+        );
+        let r = radius as usize;
+        let (slot, label, layout, entry_point, target) = if horizontal {
+            let target = color_target(AO_KEY_FORMAT, wgpu::ColorWrites::ALL);
+            (
+                &self.h_pipelines[r],
+                H_LABELS[r],
+                &self.h_layout,
                 "blur_h",
-                &[],
-                &[color_target(AO_KEY_FORMAT, wgpu::ColorWrites::ALL)],
+                target,
             )
-        })
-    }
-
-    fn v(&self, ctx: &Ctx) -> &wgpu::RenderPipeline {
-        self.v_pipeline.get_or_init(|| {
+        } else {
+            let target = color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED);
+            (
+                &self.v_pipelines[r],
+                V_LABELS[r],
+                &self.v_layout,
+                "blur_v",
+                target,
+            )
+        };
+        slot.get_or_init(|| {
             fullscreen_pipeline(
                 ctx,
-                "sao.blur_v",
-                &[&self.v_layout],
+                label,
+                &[layout],
                 self.module(ctx),
-                "blur_v",
-                &[],
-                &[color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED)],
+                entry_point,
+                &[("BLUR_RADIUS", f64::from(radius))],
+                &[target],
             )
         })
     }
 
-    /// Compiles both pipelines.
-    pub(crate) fn prepare(&self, ctx: &Ctx) {
-        self.h(ctx);
-        self.v(ctx);
+    /// Compiles both passes' pipelines for `radius`.
+    pub(crate) fn prepare(&self, ctx: &Ctx, radius: u32) {
+        self.pipeline(ctx, true, radius);
+        self.pipeline(ctx, false, radius);
     }
 
-    /// Labels of the pipelines compiled so far.
+    /// Labels of the pipelines compiled so far, horizontal before vertical, by radius.
     pub(crate) fn compiled(&self, out: &mut Vec<&'static str>) {
-        if self.h_pipeline.get().is_some() {
-            out.push("sao.blur_h");
-        }
-        if self.v_pipeline.get().is_some() {
-            out.push("sao.blur_v");
+        for (pipelines, labels) in [(&self.h_pipelines, H_LABELS), (&self.v_pipelines, V_LABELS)] {
+            for (pipeline, label) in pipelines.iter().zip(labels) {
+                if pipeline.get().is_some() {
+                    out.push(label);
+                }
+            }
         }
     }
 
@@ -138,27 +177,29 @@ impl BlurPass {
         )
     }
 
-    /// Records the horizontal pass into a render pass whose target is the blurred AO + key
-    /// texture; `offset` picks the view's uniforms.
+    /// Records the horizontal pass of blur radius `radius` into a render pass whose target
+    /// is the blurred AO + key texture; `offset` picks the view's uniforms.
     pub(crate) fn record_h(
         &self,
         ctx: &Ctx,
         pass: &mut wgpu::RenderPass<'_>,
+        radius: u32,
         (bind_group, offset): (&wgpu::BindGroup, u32),
     ) {
-        pass.set_pipeline(self.h(ctx));
+        pass.set_pipeline(self.pipeline(ctx, true, radius));
         pass.set_bind_group(0, bind_group, &[offset]);
         pass.draw(0..3, 0..1);
     }
 
-    /// Records the vertical pass; `offset` picks the view's uniforms.
+    /// Records the vertical pass of blur radius `radius`; `offset` picks the view's uniforms.
     pub(crate) fn record_v(
         &self,
         ctx: &Ctx,
         pass: &mut wgpu::RenderPass<'_>,
+        radius: u32,
         (bind_group, offset): (&wgpu::BindGroup, u32),
     ) {
-        pass.set_pipeline(self.v(ctx));
+        pass.set_pipeline(self.pipeline(ctx, false, radius));
         pass.set_bind_group(0, bind_group, &[offset]);
         pass.draw(0..3, 0..1);
     }

@@ -14,8 +14,16 @@
 // 2·blur_radius + 1 taps along one row or column, which the texture cache serves: staging a
 // row segment and its apron in workgroup memory was slower on lavapipe (the barrier) and
 // saves a real GPU little at radius 4, stride 2.
+// The blur radius is an override constant (one pipeline per radius, blur.rs), not the
+// uniform: with a known trip count the compiler unrolls the tap loop, so the Gaussian
+// weights become constants instead of a private array indexed per tap (which GPU compilers
+// put in scratch memory and lavapipe lowers to a chain of selects), and the clamps and
+// offsets fold. On lavapipe this halved both passes (docs/PERFORMANCE.md). The reference
+// shader's R is a compile-time constant too.
 // A blur radius of 0 copies its input; background and guard-band pixels (key = KEY_MAX) pass
 // through; taps outside the image clamp to its edge; the key travels with the value.
+
+override BLUR_RADIUS: u32 = 4u;
 
 @group(0) @binding(0) var<uniform> u: SaoUniforms;
 @group(0) @binding(1) var src: texture_2d<f32>;
@@ -36,13 +44,13 @@ fn decode(t: vec4<f32>) -> vec2<f32> {
 // keys, `blur_edge_per_key·|K_r − K|`, and the 8-bit values summed as integers with one
 // division: Σ w·v / ((Σ w + BLUR_WEIGHT_EPSILON)·255). `c` is p's decoded texel.
 fn blur_pixel(p: vec2<i32>, axis: vec2<i32>, c: vec2<f32>) -> f32 {
-    if c.y == f32(KEY_MAX) || u.blur_radius == 0u {
+    if c.y == f32(KEY_MAX) || BLUR_RADIUS == 0u {
         // sao::key::unpack_visibility.
         return c.x / 255.0;
     }
     let key_c = c.y;
     let edge = u.blur_edge_per_key;
-    let radius = i32(u.blur_radius);
+    let radius = i32(BLUR_RADIUS);
     let stride = i32(u.blur_stride);
     let last = vec2<i32>(u.size) - 1;
     var gauss = BLUR_GAUSSIAN;
