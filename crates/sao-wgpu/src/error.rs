@@ -42,11 +42,6 @@ pub enum Error {
         /// The pass's view count.
         views: u32,
     },
-    /// Settings the GPU pass cannot run: [`sao::Settings::depth_step`], since the pass
-    /// reads its depth from a texture (condition it on the CPU first, or use
-    /// [`crate::GpuSao`], which does).
-    #[error("SaoPass cannot {0}")]
-    UnsupportedSetting(&'static str),
     /// The motion-vector texture given to [`crate::SaoPass::encode_frame`] cannot be used.
     #[error("motion texture: {0}")]
     MotionTexture(String),

@@ -337,29 +337,6 @@ impl GpuSao {
         self.health.check()?;
         settings.validate()?;
         depth.check_size()?;
-        let step = settings.depth_step;
-        if step != sao::quantisation::DepthStep::None && depth.format != sao::DepthFormat::Window {
-            // The conditioning is the CPU's (the same bits as sao::Sao's); the passes run on
-            // its result.
-            let mut conditioned = vec![0.0f32; depth.data.len()];
-            sao::quantisation::condition_depth(
-                depth.data,
-                depth.width,
-                depth.height,
-                &step,
-                &mut conditioned,
-            )
-            .map_err(sao::Error::from)?;
-            let image = DepthImage {
-                data: &conditioned,
-                ..*depth
-            };
-            let plain = Settings {
-                depth_step: sao::quantisation::DepthStep::None,
-                ..*settings
-            };
-            return self.run(&image, projection, &plain, frame, intermediates);
-        }
         let (w, h) = (depth.width, depth.height);
         validate_depth(depth, projection, settings)?;
         if settings.temporal {

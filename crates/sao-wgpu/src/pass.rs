@@ -7,12 +7,14 @@ use std::sync::Arc;
 use glam::{DMat4, Mat4};
 use sao::constants::{MAX_MIP_LEVEL, WORKGROUP_SIZE};
 use sao::obscurance::{spiral_taps, SpiralTap};
+use sao::quantisation::{ConditionUniforms, DepthStep};
 use sao::temporal::{frame_view, TemporalUniforms};
 use sao::upsample::{half_size, half_uniforms};
 use sao::{DepthFormat, Projection, SaoUniforms, Settings};
 
 use crate::error::{Error, Result};
 use crate::passes::blur::{BlurPass, VISIBILITY_FORMAT};
+use crate::passes::condition::ConditionPass;
 use crate::passes::csz::{CszPass, DepthBinding};
 use crate::passes::minify::MinifyPass;
 use crate::passes::obscurance::{ObscurancePass, TAPS_BYTES};
@@ -120,6 +122,7 @@ pub fn check_device(device: &wgpu::Device, width: u32, height: u32) -> Result<()
 #[derive(Debug)]
 pub struct SaoPipelines {
     pub(crate) ctx: Ctx,
+    pub(crate) condition: ConditionPass,
     pub(crate) csz: CszPass,
     pub(crate) minify: MinifyPass,
     pub(crate) obscurance: ObscurancePass,
@@ -147,6 +150,7 @@ impl SaoPipelines {
                 device: device.clone(),
                 cache,
             },
+            condition: ConditionPass::new(device),
             csz: CszPass::new(device),
             minify: MinifyPass::new(device),
             obscurance: ObscurancePass::new(device),
@@ -167,6 +171,10 @@ impl SaoPipelines {
     pub fn prepare(&self, settings: &Settings, depth_format: wgpu::TextureFormat) -> Result<()> {
         let binding = depth_binding_for(depth_format).ok_or_else(|| unreadable_format(depth_format))?;
         let ctx = &self.ctx;
+        if settings.depth_step != DepthStep::None && binding == DepthBinding::Float {
+            // Window depth (every depth format) is never conditioned.
+            self.condition.prepare(ctx);
+        }
         self.csz.pipeline(ctx, binding);
         self.minify.prepare(ctx, settings.half_resolution);
         self.obscurance
@@ -184,6 +192,7 @@ impl SaoPipelines {
     /// Labels (`sao.<pass>[.<variant>]`) of the pipelines compiled so far, in pass order.
     pub fn compiled(&self) -> Vec<&'static str> {
         let mut out = Vec::new();
+        self.condition.compiled(&mut out);
         self.csz.compiled(&mut out);
         self.minify.compiled(&mut out);
         self.obscurance.compiled(&mut out);
@@ -235,6 +244,8 @@ struct Buffers {
     taps: wgpu::Buffer,
     /// Temporal accumulation's [`TemporalUniforms`] (written only with it).
     temporal: wgpu::Buffer,
+    /// The depth step's [`ConditionUniforms`] (written only with one).
+    condition: wgpu::Buffer,
     uniform_stride: u64,
     temporal_stride: u64,
 }
@@ -275,6 +286,7 @@ impl Buffers {
             half_uniforms: buffer("sao.uniforms.half", uniforms),
             taps: buffer("sao.spiral_taps", TAPS_BYTES),
             temporal: buffer("sao.uniforms.temporal", temporal),
+            condition: buffer("sao.uniforms.condition", size_of::<ConditionUniforms>() as u64),
             uniform_stride,
             temporal_stride,
         }
@@ -296,6 +308,8 @@ struct Layout {
     size: (u32, u32),
     half_resolution: bool,
     temporal: bool,
+    /// A depth step is set: the conditioning's two targets exist.
+    condition: bool,
 }
 
 impl Layout {
@@ -304,6 +318,7 @@ impl Layout {
             size,
             half_resolution: settings.half_resolution,
             temporal: settings.temporal,
+            condition: settings.depth_step != DepthStep::None,
         }
     }
 
@@ -334,9 +349,11 @@ struct ViewTargets {
 /// the half-size blurred visibility (the pyramid and the AO + key intermediates are then half
 /// size), and with temporal accumulation the frame's R8Unorm visibility and per view the two
 /// rg32uint history textures that alternate as read and written. The intermediates are shared
-/// by the views: the encodes of one submit run in order, each reading what it wrote. Rebuilt
-/// only when the size changes, or when new settings switch half resolution or temporal
-/// accumulation.
+/// by the views: the encodes of one submit run in order, each reading what it wrote. With a
+/// depth step ([`Settings::depth_step`]) also the conditioning's two full-size R32Float
+/// targets, which CSZ then reads in place of a non-window depth texture. Rebuilt only when
+/// the size changes, or when new settings switch the depth step, half resolution or
+/// temporal accumulation.
 #[derive(Debug)]
 pub struct SaoTargets {
     layout: Layout,
@@ -358,6 +375,16 @@ pub struct SaoTargets {
     blur_v_group: wgpu::BindGroup,
     half_depth_group: Option<wgpu::BindGroup>,
     upsample_group: Option<wgpu::BindGroup>,
+    condition: Option<ConditionTargets>,
+}
+
+/// The conditioning's targets (with a depth step): the row pass's result and the
+/// conditioned depth, full size, R32Float, and the CSZ bind group that reads the latter.
+#[derive(Debug)]
+struct ConditionTargets {
+    rows: Image,
+    conditioned: Image,
+    csz_group: wgpu::BindGroup,
 }
 
 /// Mip levels of the pyramid texture: all of 0..=MAX_MIP_LEVEL that the size allows. A
@@ -459,6 +486,19 @@ impl SaoTargets {
             }
             _ => None,
         };
+        let condition = layout.condition.then(|| {
+            let rows = image("sao.condition.rows", size, Z_FORMAT, rendered);
+            let conditioned = image("sao.condition.depth", size, Z_FORMAT, rendered);
+            let csz_group =
+                pipelines
+                    .csz
+                    .bind_group(device, DepthBinding::Float, &buffers.uniforms, &conditioned.view);
+            ConditionTargets {
+                rows,
+                conditioned,
+                csz_group,
+            }
+        });
         let z_view = full_z.as_ref().map_or(&level_views[0], |z| &z.view);
         let views = (0..views)
             .map(|_| {
@@ -507,6 +547,7 @@ impl SaoTargets {
             blur_v_group,
             half_depth_group,
             upsample_group,
+            condition,
         }
     }
 
@@ -592,8 +633,9 @@ impl SaoTargets {
     /// intermediates (8) and the output (1), about 14.3 per pixel; with half resolution a
     /// quarter of the pyramid and intermediates (3.3), the half-size visibility (0.25), the
     /// full-size z and the output (5), about 8.6; temporal
-    /// accumulation adds 17 (the frame's visibility and two 8-byte histories), and each
-    /// further view 1 (17 more with temporal accumulation).
+    /// accumulation adds 17 (the frame's visibility and two 8-byte histories), a depth step
+    /// 8 (the conditioning's two R32Float targets), and each further view 1 (17 more with
+    /// temporal accumulation).
     pub fn bytes(&self) -> u64 {
         let (w, h) = (self.layout.size.0 as u64, self.layout.size.1 as u64);
         let (ww, wh) = (self.working_size.0 as u64, self.working_size.1 as u64);
@@ -608,6 +650,9 @@ impl SaoTargets {
         }
         if self.layout.temporal {
             bytes += w * h * (1 + 2 * 8 * views);
+        }
+        if self.layout.condition {
+            bytes += w * h * (4 + 4);
         }
         bytes
     }
@@ -743,6 +788,9 @@ struct DepthCache {
     /// Kept alive with the bind group that binds it.
     _view: wgpu::TextureView,
     group: wgpu::BindGroup,
+    /// The conditioning's (rows, columns) bind groups for this depth, where the targets have
+    /// the conditioning and the depth is `R32Float`.
+    condition_groups: Option<(wgpu::BindGroup, wgpu::BindGroup)>,
 }
 
 /// One frame of a sequence for temporal accumulation ([`SaoPass::encode_frame`]): the GPU
@@ -843,18 +891,14 @@ pub struct SaoPass {
     targets: SaoTargets,
     views: Vec<ViewState>,
     timestamps: Option<Timestamps>,
+    /// What the conditioning's uniform buffer holds.
+    last_condition: Option<ConditionUniforms>,
 }
 
 /// The frame must not be empty, each side must be below `sao::depth::MAX_SIDE`, and the
 /// guard band must leave an interior, at full size and (with half resolution, where it is
 /// ⌈g/2⌉) at half size: the CPU reference's checks and errors, in its order.
 fn check_size(settings: &Settings, width: u32, height: u32) -> Result<()> {
-    if settings.depth_step != sao::quantisation::DepthStep::None {
-        return Err(Error::UnsupportedSetting(
-            "condition quantised depth (Settings::depth_step): it reads depth from a texture; \
-             condition it on the CPU (sao::quantisation::condition_depth) or use GpuSao",
-        ));
-    }
     if width == 0 || height == 0 {
         return Err(sao::DepthError::ZeroSize {
             width: width as usize,
@@ -956,6 +1000,7 @@ impl SaoPass {
             targets,
             views: (0..desc.views).map(|_| ViewState::default()).collect(),
             timestamps,
+            last_condition: None,
         };
         pass.write_taps();
         Ok(pass)
@@ -981,7 +1026,7 @@ impl SaoPass {
     /// Replaces the settings: validated first (on error nothing changes). No pipeline is
     /// rebuilt (one the new settings need is compiled at the next encode); new spiral taps
     /// are uploaded when the sample count or turns change, and the targets are rebuilt when
-    /// half resolution or temporal accumulation is switched. Settings that differ from the
+    /// the depth step, half resolution or temporal accumulation is switched on or off. Settings that differ from the
     /// current ones drop every view's history (as `sao::Sao::set_settings`).
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
         settings.validate()?;
@@ -1186,6 +1231,19 @@ impl SaoPass {
                 self.pipelines
                     .csz
                     .bind_group(&self.device, binding, &self.buffers.uniforms, &texture_view);
+            let condition_groups = self
+                .targets
+                .condition
+                .as_ref()
+                .filter(|_| binding == DepthBinding::Float)
+                .map(|c| {
+                    let pass = &self.pipelines.condition;
+                    let uniforms = &self.buffers.condition;
+                    (
+                        pass.rows_bind_group(&self.device, uniforms, &texture_view),
+                        pass.columns_bind_group(&self.device, uniforms, &c.rows.view, &texture_view),
+                    )
+                });
             state.depth = Some(DepthCache {
                 texture: depth.texture.clone(),
                 mip_level: depth.mip_level,
@@ -1193,6 +1251,7 @@ impl SaoPass {
                 binding,
                 _view: texture_view,
                 group,
+                condition_groups,
             });
         }
         &state.depth.as_ref().expect("set above").group
@@ -1380,8 +1439,22 @@ impl SaoPass {
             }
         }
         self.depth_group(vi, depth, binding);
+        // Quantised depth is conditioned first, except window depth (as sao::Sao does).
+        let conditioning = self.targets.condition.is_some() && self.depth_format != DepthFormat::Window;
+        if conditioning {
+            let c = ConditionUniforms::new(&self.settings.depth_step);
+            if self.last_condition != Some(c) {
+                self.queue
+                    .write_buffer(&self.buffers.condition, 0, bytemuck::bytes_of(&c));
+                self.last_condition = Some(c);
+            }
+        }
         if let Some(ts) = self.timestamps.as_mut() {
-            let mut passes = vec![TimedPass::Csz];
+            let mut passes = Vec::new();
+            if conditioning {
+                passes.extend([TimedPass::Condition, TimedPass::Condition]);
+            }
+            passes.push(TimedPass::Csz);
             if half {
                 passes.push(TimedPass::HalfDepth);
             }
@@ -1400,7 +1473,22 @@ impl SaoPass {
             ts.begin(&passes);
         }
         let state = &self.views[vi];
-        let csz_group = &state.depth.as_ref().expect("set above").group;
+        let depth_cache = state.depth.as_ref().expect("set above");
+        let condition = if conditioning {
+            let targets = self.targets.condition.as_ref().expect("conditioning has targets");
+            let groups = depth_cache
+                .condition_groups
+                .as_ref()
+                .expect("non-window depth is R32Float, which gets the groups");
+            Some((targets, groups))
+        } else {
+            None
+        };
+        // CSZ reads the conditioned depth, or the depth as given.
+        let (csz_group, binding) = match condition {
+            Some((targets, _)) => (&targets.csz_group, DepthBinding::Float),
+            None => (&depth_cache.group, binding),
+        };
         let p = &*self.pipelines;
         let ctx = &p.ctx;
         let t = &self.targets;
@@ -1432,6 +1520,25 @@ impl SaoPass {
         };
 
         encoder.push_debug_group("sao");
+        if let Some((targets, (rows_group, columns_group))) = condition {
+            for (label, columns, target, group) in [
+                ("sao.condition_rows", false, &targets.rows.view, rows_group),
+                (
+                    "sao.condition_columns",
+                    true,
+                    &targets.conditioned.view,
+                    columns_group,
+                ),
+            ] {
+                let mut pass = render(
+                    encoder,
+                    label,
+                    TimedPass::Condition,
+                    &[attachment(target, wgpu::Color::BLACK)],
+                );
+                p.condition.record(ctx, &mut pass, columns, group);
+            }
+        }
         {
             let mut pass = render(
                 encoder,

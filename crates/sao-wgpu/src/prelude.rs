@@ -1,5 +1,5 @@
 //! The WGSL prelude every pass is compiled with: constants from [`sao::constants`] and the
-//! layouts of [`SaoUniforms`], [`TemporalUniforms`] and [`SpiralTap`], written from the Rust definitions so that no
+//! layouts of [`SaoUniforms`], [`TemporalUniforms`], [`ConditionUniforms`] and [`SpiralTap`], written from the Rust definitions so that no
 //! shader re-declares a value (DESIGN.md §1, STYLE.md "Shaders never re-declare a value").
 //!
 //! Floating-point constants are written as hexadecimal WGSL literals, so the shader holds
@@ -9,12 +9,13 @@ use std::mem::{offset_of, size_of};
 
 use sao::constants::{
     ACOS_COEFFICIENTS, BACKGROUND_Z, BLUR_EDGE_SCALE, BLUR_GAUSSIAN, BLUR_WEIGHT_EPSILON, BLUR_WEIGHT_FLOOR,
-    EPSILON, FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE, HASH_MULTIPLIER, HORIZON_KERNEL, KEY_MAX,
-    LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS, MAX_MIP_LEVEL, MAX_SAMPLES, MAX_SLICES,
-    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TEMPORAL_MAX_FRAMES,
-    WORKGROUP_SIZE,
+    CONDITION_RADIUS, CONDITION_RANGE, EPSILON, FALLOFF_A_SCALE, FALLOFF_C_SCALE, FALLOFF_D_SCALE,
+    HASH_MULTIPLIER, HORIZON_KERNEL, KEY_MAX, LOG_MAX_OFFSET, MAX_BLUR_RADIUS, MAX_DISK_RADIUS,
+    MAX_MIP_LEVEL, MAX_SAMPLES, MAX_SLICES, QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS,
+    ROTATION_SIN_COEFFICIENTS, TEMPORAL_MAX_FRAMES, WORKGROUP_SIZE,
 };
 use sao::obscurance::SpiralTap;
+use sao::quantisation::{ConditionUniforms, CONDITION_KIND_DISPARITY, CONDITION_KIND_LINEAR};
 use sao::temporal::{TemporalUniforms, MIN_HISTORY_WEIGHT, TEMPORAL_FLAG_HISTORY, TEMPORAL_FLAG_MOTION};
 use sao::uniforms::{FLAG_ORTHOGRAPHIC, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 use sao::{DepthFormat, Falloff, SaoUniforms};
@@ -135,6 +136,22 @@ fn temporal_fields() -> [(&'static str, FieldType, usize); 9] {
     ]
 }
 
+/// The fields of [`ConditionUniforms`], as [`uniform_fields`] lists [`SaoUniforms`]'s.
+fn condition_fields() -> [(&'static str, FieldType, usize); 5] {
+    use FieldType::*;
+    [
+        ("kind", U32, offset_of!(ConditionUniforms, kind)),
+        ("step", F32, offset_of!(ConditionUniforms, step)),
+        (
+            "focal_baseline",
+            F32,
+            offset_of!(ConditionUniforms, focal_baseline),
+        ),
+        ("_pad0", U32, offset_of!(ConditionUniforms, _pad)),
+        ("", F32, size_of::<ConditionUniforms>()),
+    ]
+}
+
 /// Checks one struct's table against WGSL's layout rules (`align` is the struct's alignment).
 fn check_fields(
     fields: &[(&'static str, FieldType, usize)],
@@ -173,6 +190,7 @@ pub fn check_layouts() -> Result<(), (&'static str, usize, usize)> {
     // Each struct's size rounds up to its alignment (16, from the vec4 fields).
     check_fields(&uniform_fields(), 16)?;
     check_fields(&temporal_fields(), 16)?;
+    check_fields(&condition_fields(), 4)?;
     let mut offset = 0;
     for (name, ty, rust) in spiral_tap_fields() {
         if offset != rust {
@@ -215,7 +233,7 @@ pub fn wgsl_prelude() -> String {
         s.push('\n');
     };
     line("// generated — edit sao::constants (and sao::SaoUniforms, sao::temporal::TemporalUniforms,".into());
-    line("// sao::obscurance::SpiralTap);".into());
+    line("// sao::quantisation::ConditionUniforms, sao::obscurance::SpiralTap);".into());
     line("// written by sao_wgpu::prelude::wgsl_prelude(). Do not edit by hand.".into());
     line(format!("const MAX_MIP_LEVEL: u32 = {MAX_MIP_LEVEL}u;"));
     line(format!("const LOG_MAX_OFFSET: i32 = {LOG_MAX_OFFSET}i;"));
@@ -310,9 +328,19 @@ pub fn wgsl_prelude() -> String {
         "const MIN_HISTORY_WEIGHT: f32 = {}; // {MIN_HISTORY_WEIGHT}",
         wgsl_f32(MIN_HISTORY_WEIGHT)
     ));
+    line(format!("const CONDITION_RADIUS: i32 = {CONDITION_RADIUS}i;"));
+    line(format!(
+        "const CONDITION_RANGE: f32 = {}; // {CONDITION_RANGE}",
+        wgsl_f32(CONDITION_RANGE)
+    ));
+    line(format!("const CONDITION_LINEAR: u32 = {CONDITION_KIND_LINEAR}u;"));
+    line(format!(
+        "const CONDITION_DISPARITY: u32 = {CONDITION_KIND_DISPARITY}u;"
+    ));
     for (name, fields) in [
         ("SaoUniforms", &uniform_fields()[..]),
         ("TemporalUniforms", &temporal_fields()[..]),
+        ("ConditionUniforms", &condition_fields()[..]),
     ] {
         line(format!("struct {name} {{"));
         for &(field, ty, offset) in fields {

@@ -1,7 +1,8 @@
 //! GPU timestamps per pass, when [`crate::SaoPassDescriptor::timestamps`] asks for them (the
 //! device must have `Features::TIMESTAMP_QUERY`): each pass an encode records (the four of
-//! DESIGN §3, the blur twice, and half resolution's half depth and upsample and temporal
-//! accumulation where the settings ask for them) writes a timestamp at its start and end, in
+//! DESIGN §3, the blur twice, and the depth step's two conditioning passes, half
+//! resolution's half depth and upsample and temporal accumulation where the settings ask for
+//! them) writes a timestamp at its start and end, in
 //! consecutive query slots in the order they run; [`crate::SaoPass::read_timings`] turns them
 //! into [`sao::PassTimings`], the type the CPU path reports, so `sao bench` can print both
 //! alike (the half depth counts toward `upsample`, as on the CPU).
@@ -26,6 +27,7 @@ use crate::error::{Error, Result};
 /// A pass that can be timed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum TimedPass {
+    Condition,
     Csz,
     HalfDepth,
     Pyramid,
@@ -37,7 +39,7 @@ pub(crate) enum TimedPass {
 }
 
 /// At most this many passes a frame.
-const PASSES: u32 = 8;
+const PASSES: u32 = 10;
 const QUERIES: u32 = 2 * PASSES;
 const BYTES: u64 = QUERIES as u64 * 8;
 
@@ -191,6 +193,7 @@ impl Timestamps {
             let ns = ticks[2 * i + 1].saturating_sub(ticks[2 * i]) as f64 * period;
             let d = Duration::from_nanos(ns.round() as u64);
             match pass {
+                TimedPass::Condition => t.condition += d,
                 TimedPass::Csz => t.csz += d,
                 TimedPass::Pyramid => t.pyramid += d,
                 TimedPass::Obscurance => t.obscurance += d,

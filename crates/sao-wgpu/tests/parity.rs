@@ -1810,40 +1810,87 @@ fn sao_pass_compiles_through_a_pipeline_cache() {
     );
 }
 
-/// `Settings::depth_step`: GpuSao conditions the depth on the CPU as `sao::Sao` does, so
-/// every pass matches; `SaoPass`, which reads a texture, refuses it.
+/// `Settings::depth_step`: the conditioning passes (`condition.wgsl`) give the CPU's
+/// conditioned depth, so every pass matches the CPU's (`check` compares the z pyramid, keys
+/// and each visibility), for a linear and a disparity step, with holes; `SaoPass` reading an
+/// `R32Float` texture gives the same image as `GpuSao`; window depth is not conditioned.
 #[test]
 fn quantised_depth_is_conditioned_as_the_cpu_does() {
+    use sao::quantisation::DepthStep;
     let Some(mut g) = gpu() else { return };
     let (w, h) = (64, 48);
     let p = standard(w, h);
-    let depth: Vec<f32> = scene_image(&boxes(), &p, w, h, DepthFormat::Linear)
+    let clean = scene_image(&boxes(), &p, w, h, DepthFormat::Linear);
+    // A linear step, with a few holes (no measurement) that the fits must skip.
+    let mut linear: Vec<f32> = clean.iter().map(|z| (z / 0.25).round() * 0.25).collect();
+    for i in (0..linear.len()).step_by(37) {
+        linear[i] = 0.0;
+    }
+    // Stereo depth: z = f·B / d with the disparity rounded to a quarter pixel.
+    let focal_baseline = 40.0f32;
+    let disparity: Vec<f32> = clean
         .iter()
-        .map(|z| (z / 0.25).round() * 0.25)
+        .map(|&z| focal_baseline / ((focal_baseline / z) * 4.0).round() * 4.0)
         .collect();
-    let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
-    let settings = Settings {
-        depth_step: sao::quantisation::DepthStep::Linear { metres: 0.25 },
+    let cases = [
+        (
+            "linear step 25 cm, holes",
+            &linear,
+            DepthStep::Linear { metres: 0.25 },
+        ),
+        (
+            "disparity step 1/4 px",
+            &disparity,
+            DepthStep::Disparity {
+                pixels: 0.25,
+                focal_baseline,
+            },
+        ),
+    ];
+    for (name, depth, step) in cases {
+        let image = DepthImage::new(depth, w, h, DepthFormat::Linear).unwrap();
+        let settings = Settings {
+            depth_step: step,
+            ..Settings::pc()
+        };
+        check(&mut g, name, &image, &p, &settings);
+        let plain = g.compute(&image, &p, &Settings::pc()).unwrap();
+        let conditioned = g.compute(&image, &p, &settings).unwrap();
+        assert_ne!(
+            plain.visibility, conditioned.visibility,
+            "{name}: the step changed something"
+        );
+
+        let (device, queue) = (g.device(), g.queue());
+        let mut desc = SaoPassDescriptor::new(w as u32, h as u32, settings);
+        desc.depth_format = DepthFormat::Linear;
+        let mut pass = SaoPass::with_pipelines(device, queue, g.pipelines().clone(), desc).unwrap();
+        let texture = r32_texture(&g, depth, w as u32, h as u32);
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let output = pass.encode(&mut encoder, &texture, &p).unwrap();
+        queue.submit([encoder.finish()]);
+        let from_pass = sao_wgpu::read_texture(device, queue, output.texture(), 0).unwrap();
+        let mut cpu = Sao::new(settings).unwrap();
+        cpu.compute(&image, &p).unwrap();
+        assert_close(&format!("SaoPass, {name}"), &from_pass, cpu.visibility_u8());
+        assert_eq!(
+            pass.pipelines().compiled()[..2],
+            ["sao.condition_rows", "sao.condition_columns"]
+        );
+    }
+    // Window depth is never conditioned, on either path.
+    let window = scene_image(&boxes(), &p, w, h, DepthFormat::Window);
+    let image = DepthImage::new(&window, w, h, DepthFormat::Window).unwrap();
+    let stepped = Settings {
+        depth_step: DepthStep::Linear { metres: 0.25 },
         ..Settings::pc()
     };
-    check(&mut g, "depth step 5 cm", &image, &p, &settings);
+    check(&mut g, "window depth with a step", &image, &p, &stepped);
     let plain = g.compute(&image, &p, &Settings::pc()).unwrap();
-    let conditioned = g.compute(&image, &p, &settings).unwrap();
-    assert_ne!(
-        plain.visibility, conditioned.visibility,
-        "the step changed something"
+    assert_eq!(
+        g.compute(&image, &p, &stepped).unwrap().visibility,
+        plain.visibility
     );
-    let refused = SaoPass::with_pipelines(
-        g.device(),
-        g.queue(),
-        g.pipelines().clone(),
-        SaoPassDescriptor::new(w as u32, h as u32, settings),
-    );
-    let Err(e) = refused else {
-        panic!("SaoPass refuses a depth step")
-    };
-    assert!(matches!(e, Error::UnsupportedSetting(_)), "{e}");
-    assert!(e.to_string().contains("condition quantised depth"), "{e}");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1996,3 +2043,4 @@ fn issue_17_gpu_validation_rejects_what_the_cpu_rejects() {
     let image = DepthImage::new(&depth, 8, 8, DepthFormat::Window).unwrap();
     g.compute(&image, &standard(8, 8), &Settings::pc()).unwrap();
 }
+

@@ -14,6 +14,7 @@
 //! The radius and the range were chosen on the shared Middlebury 2014 scenes (Adirondack and
 //! Motorcycle at quarter size, disparity rounded to ¼ and 1 pixel; docs/QUALITY.md).
 
+use bytemuck::{Pod, Zeroable};
 use rayon::prelude::*;
 
 use crate::constants::{CONDITION_RADIUS, CONDITION_RANGE};
@@ -190,6 +191,52 @@ pub fn detect_inverse_step(values: &[f32]) -> Option<f32> {
     });
     let coarse = step >= MIN_RELATIVE_STEP * inverse.last().map_or(0.0, |p| p.0);
     (whole && coarse).then_some(step as f32)
+}
+
+/// [`ConditionUniforms::kind`] of [`DepthStep::None`].
+pub const CONDITION_KIND_NONE: u32 = 0;
+/// [`ConditionUniforms::kind`] of [`DepthStep::Linear`].
+pub const CONDITION_KIND_LINEAR: u32 = 1;
+/// [`ConditionUniforms::kind`] of [`DepthStep::Disparity`].
+pub const CONDITION_KIND_DISPARITY: u32 = 2;
+
+/// A [`DepthStep`] as a `#[repr(C)]` block a GPU can take verbatim (16 bytes): what a
+/// shader running [`condition_depth`] needs besides [`CONDITION_RADIUS`] and
+/// [`CONDITION_RANGE`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct ConditionUniforms {
+    /// `CONDITION_KIND_*`.
+    pub kind: u32,
+    /// The step: metres ([`DepthStep::Linear`]) or disparity pixels
+    /// ([`DepthStep::Disparity`]); 0 for none.
+    pub step: f32,
+    /// [`DepthStep::Disparity`]'s focal length × baseline; 0 otherwise.
+    pub focal_baseline: f32,
+    /// Padding to 16 bytes.
+    pub _pad: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<ConditionUniforms>() == 16);
+
+impl ConditionUniforms {
+    /// The block of `step`.
+    pub fn new(step: &DepthStep) -> ConditionUniforms {
+        let (kind, step, focal_baseline) = match *step {
+            DepthStep::None => (CONDITION_KIND_NONE, 0.0, 0.0),
+            DepthStep::Linear { metres } => (CONDITION_KIND_LINEAR, metres, 0.0),
+            DepthStep::Disparity {
+                pixels,
+                focal_baseline,
+            } => (CONDITION_KIND_DISPARITY, pixels, focal_baseline),
+        };
+        ConditionUniforms {
+            kind,
+            step,
+            focal_baseline,
+            _pad: 0,
+        }
+    }
 }
 
 /// How far, as a fraction of each step, the gaps of inverse-quantised depth may stray from

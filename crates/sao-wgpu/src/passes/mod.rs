@@ -6,6 +6,7 @@
 //! of `fullscreen.wgsl`.
 
 pub(crate) mod blur;
+pub(crate) mod condition;
 pub(crate) mod csz;
 pub(crate) mod minify;
 pub(crate) mod obscurance;
