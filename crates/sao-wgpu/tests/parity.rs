@@ -2043,4 +2043,3 @@ fn issue_17_gpu_validation_rejects_what_the_cpu_rejects() {
     let image = DepthImage::new(&depth, 8, 8, DepthFormat::Window).unwrap();
     g.compute(&image, &standard(8, 8), &Settings::pc()).unwrap();
 }
-
