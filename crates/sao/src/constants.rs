@@ -63,8 +63,9 @@ pub const TEMPORAL_MAX_FRAMES: u32 = 255;
 /// ([`crate::quantisation::condition_depth`]).
 pub const CONDITION_RADIUS: usize = 4;
 
-/// Neighbours whose depth differs from a pixel's by more than this many quantisation steps
-/// are left out of its fit (a real depth edge, not a step).
+/// A fit's walk outward from a pixel ends at the first neighbour that differs from the last
+/// one kept by more than this many quantisation steps plus the surface's change per pixel
+/// (a real depth edge, not a step; [`crate::quantisation::condition_depth`]).
 pub const CONDITION_RANGE: f32 = 1.5;
 
 /// How far, in pixels along a row or a column, [`crate::holes::fill_holes`] looks for the

@@ -6,13 +6,17 @@
 //! surface's and the risers for occluders, and draws a dark grid over every wall.
 //! [`condition_depth`] replaces each linear depth by the value at the pixel of a line fitted,
 //! along the row and then along the column, to the neighbours within [`CONDITION_RADIUS`]
-//! pixels whose depth is within [`CONDITION_RANGE`] steps of its own (so that no fit crosses
-//! a real depth edge), and keeps the result within half a step of the measurement (the true
-//! surface lies there). A line rather than a mean, so that a pixel whose window is cut by an
-//! edge is not pulled toward its neighbours' depth.
+//! pixels that continue its surface, and keeps the result within half a step of the
+//! measurement (the true surface lies there). Each side of the window is walked outward and
+//! ends at the first neighbour that differs from the last one kept by more than
+//! [`CONDITION_RANGE`] steps plus the surface's own change per pixel there (so that no fit
+//! crosses a real depth edge, while a slope steeper than a step per pixel, whose rounding is
+//! noise rather than a staircase, is still fitted). A line rather than a mean, so that a pixel
+//! whose window is cut by an edge is not pulled toward its neighbours' depth.
 //!
 //! The radius and the range were chosen on the shared Middlebury 2014 scenes (Adirondack and
-//! Motorcycle at quarter size, disparity rounded to ¼ and 1 pixel; docs/QUALITY.md).
+//! Motorcycle at quarter size, disparity rounded to ¼ and 1 pixel), the walk on those and on
+//! rendered scenes as synthetic stereo (docs/QUALITY.md, "Held out").
 
 use bytemuck::{Pod, Zeroable};
 use rayon::prelude::*;
@@ -354,10 +358,14 @@ pub(crate) fn uncertainties<const L: usize>(step: &DepthStep, z: &[f32; L]) -> [
 /// A depth that is a measurement: positive and finite (NaN fails both tests).
 #[inline(always)]
 pub(crate) fn measured(z: f32) -> bool {
-    (z > 0.0) & (z < f32::INFINITY)
+    // Positive finite (non-zero) floats are the bit patterns 1 ..= 0x7f7f_ffff: one integer
+    // comparison, where two float comparisons and their `&` cost the lane loops a quarter
+    // of their instructions in mask conversions.
+    z.to_bits().wrapping_sub(1) < 0x7f7f_ffff
 }
 
-/// How far from their centres' depths `c` neighbours may lie and still join the fits.
+/// [`CONDITION_RANGE`] steps at the centres' depths `c`: the part of a fit's slack that does
+/// not depend on the slope ([`fit_lanes`]).
 #[inline(always)]
 pub(crate) fn fit_limits<const L: usize>(step: &DepthStep, c: &[f32; L]) -> [f32; L] {
     let mut limits = uncertainties(step, c);
@@ -393,22 +401,36 @@ impl<const L: usize> LineFits<L> {
         }
     }
 
-    /// The neighbours `v` at offset `d` of centres `c`: each kept if measured and within its
-    /// `limit` of its centre (a kept one adds 1, d, d², …; a dropped one 0, branch-free —
-    /// NaN and ∞ fail one of the tests).
+    /// The neighbours `v` at offset `d` of centres `c`, on one side's outward walk: each lane
+    /// keeps `v` if it is measured and lies within `slack` of `prev`, the last neighbour kept
+    /// on that side (the centre at first); the first that does not ends that lane's walk. A
+    /// kept one adds 1, d, d², …; a dropped one 0, branch-free (NaN and ∞ fail one of the
+    /// tests). Returns the walk's next `prev`: `v` where kept, NaN where the walk has ended
+    /// (no difference from NaN is within any slack).
     #[inline(always)]
-    pub(crate) fn add(&mut self, v: &[f32; L], c: &[f32; L], limit: &[f32; L], d: f32) {
+    pub(crate) fn add_chained(
+        &mut self,
+        v: &[f32; L],
+        c: &[f32; L],
+        prev: &[f32; L],
+        slack: &[f32; L],
+        d: f32,
+    ) -> [f32; L] {
+        // A fresh array written whole: a select into the caller's own array became masked
+        // stores, and the next offset's loads waited on them.
+        let mut next = [0.0; L];
         for l in 0..L {
-            let dv = v[l] - c[l];
-            let keep = (v[l] > 0.0) & (dv.abs() <= limit[l]);
+            let keep = measured(v[l]) & ((v[l] - prev[l]).abs() <= slack[l]);
+            next[l] = if keep { v[l] } else { f32::NAN };
             let k = if keep { 1.0 } else { 0.0 };
-            let dv = if keep { dv } else { 0.0 };
+            let dv = if keep { v[l] - c[l] } else { 0.0 };
             self.n[l] += k;
             self.sd[l] += k * d;
             self.sdd[l] += k * (d * d);
             self.sv[l] += dv;
             self.svd[l] += dv * d;
         }
+        next
     }
 
     /// The fitted lines' values at their centres `c`; a mean where the kept neighbours do
@@ -428,6 +450,54 @@ impl<const L: usize> LineFits<L> {
         }
         v
     }
+}
+
+/// |v − c| per lane where `v` (the neighbours at one offset) is a measurement, +∞ where it
+/// is not or `v` is off the image (`None`).
+#[inline(always)]
+fn nearest_differences<const L: usize>(v: Option<&[f32; L]>, c: &[f32; L]) -> [f32; L] {
+    let mut g = [f32::INFINITY; L];
+    if let Some(v) = v {
+        for l in 0..L {
+            let diff = (v[l] - c[l]).abs();
+            g[l] = if measured(v[l]) { diff } else { f32::INFINITY };
+        }
+    }
+    g
+}
+
+/// The line fits of L centres `c` to their neighbours `at(d)` (the run of pixels at offset
+/// d along the pass, `None` off the image) within [`CONDITION_RADIUS`], at the centres. Each
+/// side is walked outward and stops at the first neighbour that is no measurement or
+/// differs from the last one kept by more than the slack: [`CONDITION_RANGE`] steps plus
+/// the surface's own change per pixel there (the smaller of the two nearest neighbours'
+/// differences from the centre), so that a slope steeper than a step per pixel, whose
+/// rounding is noise rather than a staircase, is still fitted, and a real depth edge (a
+/// jump well beyond the slope) still ends the fit. Left side first, then right, each from
+/// the centre out.
+#[inline(always)]
+pub(crate) fn fit_lanes<'a, const L: usize>(
+    step: &DepthStep,
+    c: &[f32; L],
+    at: impl Fn(isize) -> Option<&'a [f32; L]>,
+) -> [f32; L] {
+    let limit = fit_limits(step, c);
+    let (left, right) = (nearest_differences(at(-1), c), nearest_differences(at(1), c));
+    let mut slack = [0.0; L];
+    for l in 0..L {
+        let g = left[l].min(right[l]);
+        slack[l] = limit[l] + if g < f32::INFINITY { g } else { 0.0 };
+    }
+    let mut fit = LineFits::<L>::new();
+    for side in [-1isize, 1] {
+        let mut prev = *c;
+        for k in 1..=CONDITION_RADIUS as isize {
+            let d = side * k;
+            let Some(v) = at(d) else { break };
+            prev = fit.add_chained(v, c, &prev, &slack, d as f32);
+        }
+    }
+    fit.values(c)
 }
 
 /// [`fit_pixel`] of a pass: along the row, or with the row's `measurements` along the column
@@ -458,21 +528,17 @@ pub(crate) fn fit_pixel(
 ) -> f32 {
     let height = src.len() / width;
     let c = [src[y * width + x]];
-    let limit = fit_limits(step, &c);
-    let r = CONDITION_RADIUS as isize;
-    let mut fit = LineFits::<1>::new();
-    for d in (-r..=r).filter(|&d| d != 0) {
+    fit_lanes(step, &c, |d| {
         let (xx, yy) = if column {
             (x as isize, y as isize + d)
         } else {
             (x as isize + d, y as isize)
         };
         if xx < 0 || yy < 0 || xx >= width as isize || yy >= height as isize {
-            continue;
+            return None;
         }
-        fit.add(&[src[yy as usize * width + xx as usize]], &c, &limit, d as f32);
-    }
-    fit.values(&c)[0]
+        Some(<&[f32; 1]>::try_from(&src[yy as usize * width + xx as usize..][..1]).unwrap())
+    })[0]
 }
 
 #[cfg(test)]
@@ -536,6 +602,40 @@ mod tests {
             .zip(&quantised)
             .all(|(o, q)| (o - q).abs() <= 0.005 + 1e-6));
         assert!((w / 2..w).all(|x| out[x] == 1.0));
+    }
+
+    #[test]
+    fn a_slope_steeper_than_a_step_per_pixel_is_smoothed_and_an_edge_stays() {
+        // 0.0237 m per pixel quantised to 1 cm: each pixel is 2–3 steps from the next, so the
+        // rounding is noise, not a staircase, and a range test against the centre alone
+        // (|v − c| ≤ 1.5 steps) would keep no neighbour. A wall 1 m nearer on the right.
+        let (w, h) = (64usize, 8usize);
+        let step = DepthStep::Linear { metres: 0.01 };
+        let truth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let x = i % w;
+                if x < w / 2 {
+                    2.0 + 0.0237 * x as f32
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let quantised: Vec<f32> = truth.iter().map(|z| (z / 0.01).round() * 0.01).collect();
+        let mut out = vec![0.0; w * h];
+        condition_depth(&quantised, w, h, &step, &mut out).unwrap();
+        let rms = |v: &[f32]| {
+            let xs = CONDITION_RADIUS..w / 2 - CONDITION_RADIUS;
+            let n = xs.len() as f32;
+            (xs.map(|x| (v[x] - truth[x]).powi(2)).sum::<f32>() / n).sqrt()
+        };
+        assert!(
+            rms(&out) < 0.4 * rms(&quantised),
+            "{} → {}",
+            rms(&quantised),
+            rms(&out)
+        );
+        assert!((w / 2..w).all(|x| out[x] == 1.0), "the wall is untouched");
     }
 
     #[test]

@@ -2,7 +2,7 @@
 // scalar reference this follows operation for operation: fit_pixel, LineFits, within_step).
 // Two fragment passes over a full-screen triangle, one invocation per pixel, each into an
 // R32Float target: `condition_rows` fits a line along the row to the neighbours within
-// CONDITION_RADIUS whose depth is within CONDITION_RANGE steps of the pixel's; then
+// CONDITION_RADIUS that continue the surface (fit below); then
 // `condition_columns` fits one along the column to that result and keeps it within half a
 // step of the measurement. CSZ reads the second target in place of the input.
 //
@@ -35,35 +35,59 @@ fn uncertainty(z: f32) -> f32 {
     return c.step;
 }
 
-// The line fitted along `axis` to the neighbours of pixel p in `src`, at p:
-// sao::quantisation::fit_pixel, its sums in its order (offsets −R … −1, 1 … R).
+// A nearest neighbour's difference where there is none: f32::MAX where the CPU has +∞ (WGSL
+// has no infinite literal); no difference of two measurements reaches it.
+const NO_NEIGHBOUR: f32 = 0x1.fffffep+127f;
+
+// |v − centre| of the neighbour at offset d along `axis`, or +∞ where it is off the image or
+// no measurement (the nearest neighbours' differences give the slack).
+fn nearest(p: vec2<i32>, axis: vec2<i32>, d: i32, centre: f32, size: vec2<i32>) -> f32 {
+    let q = p + axis * d;
+    if any(q < vec2<i32>(0)) || any(q >= size) {
+        return NO_NEIGHBOUR;
+    }
+    let v = textureLoad(src, q, 0).x;
+    return select(NO_NEIGHBOUR, abs(v - centre), measured(v));
+}
+
+// The line fitted along `axis` to the neighbours of pixel p in `src`, at p
+// (sao::quantisation::fit_lanes, its sums in its order): each side walked outward, left
+// then right, until a neighbour that is no measurement, off the image, or farther than the
+// slack from the last one kept.
 fn fit(p: vec2<i32>, axis: vec2<i32>) -> f32 {
     let size = vec2<i32>(textureDimensions(src));
     let centre = textureLoad(src, p, 0).x;
     let limit = uncertainty(centre) * CONDITION_RANGE;
+    let g = min(nearest(p, axis, -1, centre, size), nearest(p, axis, 1, centre, size));
+    let slack = limit + select(0.0, g, g < NO_NEIGHBOUR);
     // The centre's own sums (LineFits::new): 1, and exactly 0 for the rest.
     var n = 1.0;
     var sd = 0.0;
     var sdd = 0.0;
     var sv = 0.0;
     var svd = 0.0;
-    for (var i = -CONDITION_RADIUS; i <= CONDITION_RADIUS; i++) {
-        let q = p + axis * i;
-        if i == 0 || any(q < vec2<i32>(0)) || any(q >= size) {
-            continue;
+    for (var side = -1; side <= 1; side += 2) {
+        var alive = true;
+        var prev = centre;
+        for (var k = 1; k <= CONDITION_RADIUS; k++) {
+            let q = p + axis * (side * k);
+            if any(q < vec2<i32>(0)) || any(q >= size) {
+                break;
+            }
+            let v = textureLoad(src, q, 0).x;
+            let d = f32(side * k);
+            // LineFits::add_chained, branch-free.
+            let keep = alive && measured(v) && abs(v - prev) <= slack;
+            alive = keep;
+            prev = select(prev, v, keep);
+            let k_f = select(0.0, 1.0, keep);
+            let kept = select(0.0, v - centre, keep);
+            n += k_f;
+            sd += k_f * d;
+            sdd += k_f * (d * d);
+            sv += kept;
+            svd += kept * d;
         }
-        let v = textureLoad(src, q, 0).x;
-        let d = f32(i);
-        let dv = v - centre;
-        // LineFits::add: kept if measured and within the limit, branch-free.
-        let keep = measured(v) && abs(dv) <= limit;
-        let k = select(0.0, 1.0, keep);
-        let kept = select(0.0, dv, keep);
-        n += k;
-        sd += k * d;
-        sdd += k * (d * d);
-        sv += kept;
-        svd += kept * d;
     }
     // LineFits::values: the line where the kept neighbours span one, else their mean.
     let det = n * sdd - sd * sd;

@@ -6,7 +6,7 @@
 //! [`fit_pixel_within`] itself.
 
 use crate::constants::CONDITION_RADIUS;
-use crate::quantisation::{fit_limits, fit_pixel_within, within_step, DepthStep, LineFits};
+use crate::quantisation::{fit_lanes, fit_pixel_within, within_step, DepthStep};
 
 fn fit_row<const V: usize, const K: u8>(
     src: &[f32],
@@ -36,21 +36,17 @@ fn fit_row<const V: usize, const K: u8>(
     for b in 0..blocks {
         let xb = first + b * L;
         let c: &[f32; L] = centre[xb..xb + L].try_into().unwrap();
-        let limit = fit_limits(step, c);
-        let mut fit = LineFits::<L>::new();
-        for d in (-(r as isize)..=r as isize).filter(|&d| d != 0) {
-            let run: &[f32; L] = if column {
+        let mut v = fit_lanes(step, c, |d| {
+            if column {
                 let yy = y as isize + d;
                 if yy < 0 || yy >= height as isize {
-                    continue;
+                    return None;
                 }
-                src[yy as usize * width + xb..][..L].try_into().unwrap()
+                Some(src[yy as usize * width + xb..][..L].try_into().unwrap())
             } else {
-                centre[(xb as isize + d) as usize..][..L].try_into().unwrap()
-            };
-            fit.add(run, c, &limit, d as f32);
-        }
-        let mut v = fit.values(c);
+                Some(centre[(xb as isize + d) as usize..][..L].try_into().unwrap())
+            }
+        });
         if let Some(m) = measurements {
             within_step(step, &mut v, m[xb..xb + L].try_into().unwrap());
         }
