@@ -571,17 +571,16 @@ mod tests {
         assert_eq!(detect_step(&[0.0, f32::NAN, 1.0, 2.0, 3.0]), None);
     }
 
-    #[test]
-    fn a_quantised_ramp_comes_back_to_the_ramp_and_an_edge_stays() {
+    /// 64×8 pixels: a ramp of `slope` metres per pixel from 2 m on the left half, a wall
+    /// 1 m away on the right; the truth, and its conditioning after rounding to 1 cm (the
+    /// rounded depth beside it).
+    fn ramp_and_wall(slope: f32) -> (usize, Vec<f32>, Vec<f32>, Vec<f32>) {
         let (w, h) = (64usize, 8usize);
-        let step = DepthStep::Linear { metres: 0.01 };
-        // A ramp of 0.003 m per pixel on the left half, quantised to 1 cm; a wall 1 m nearer
-        // on the right.
         let truth: Vec<f32> = (0..w * h)
             .map(|i| {
                 let x = i % w;
                 if x < w / 2 {
-                    2.0 + 0.003 * x as f32
+                    2.0 + slope * x as f32
                 } else {
                     1.0
                 }
@@ -589,7 +588,14 @@ mod tests {
             .collect();
         let quantised: Vec<f32> = truth.iter().map(|z| (z / 0.01).round() * 0.01).collect();
         let mut out = vec![0.0; w * h];
-        condition_depth(&quantised, w, h, &step, &mut out).unwrap();
+        condition_depth(&quantised, w, h, &DepthStep::Linear { metres: 0.01 }, &mut out).unwrap();
+        (w, truth, quantised, out)
+    }
+
+    #[test]
+    fn a_quantised_ramp_comes_back_to_the_ramp_and_an_edge_stays() {
+        // 3 mm per pixel in 1 cm steps: a staircase of treads about three pixels wide.
+        let (w, truth, quantised, out) = ramp_and_wall(0.003);
         let err = |v: &[f32]| {
             let xs = CONDITION_RADIUS..w / 2 - CONDITION_RADIUS;
             xs.map(|x| (v[x] - truth[x]).abs()).fold(0.0f32, f32::max)
@@ -606,24 +612,10 @@ mod tests {
 
     #[test]
     fn a_slope_steeper_than_a_step_per_pixel_is_smoothed_and_an_edge_stays() {
-        // 0.0237 m per pixel quantised to 1 cm: each pixel is 2–3 steps from the next, so the
+        // 0.0237 m per pixel in 1 cm steps: each pixel is 2–3 steps from the next, so the
         // rounding is noise, not a staircase, and a range test against the centre alone
-        // (|v − c| ≤ 1.5 steps) would keep no neighbour. A wall 1 m nearer on the right.
-        let (w, h) = (64usize, 8usize);
-        let step = DepthStep::Linear { metres: 0.01 };
-        let truth: Vec<f32> = (0..w * h)
-            .map(|i| {
-                let x = i % w;
-                if x < w / 2 {
-                    2.0 + 0.0237 * x as f32
-                } else {
-                    1.0
-                }
-            })
-            .collect();
-        let quantised: Vec<f32> = truth.iter().map(|z| (z / 0.01).round() * 0.01).collect();
-        let mut out = vec![0.0; w * h];
-        condition_depth(&quantised, w, h, &step, &mut out).unwrap();
+        // (|v − c| ≤ 1.5 steps) would keep no neighbour.
+        let (w, truth, quantised, out) = ramp_and_wall(0.0237);
         let rms = |v: &[f32]| {
             let xs = CONDITION_RADIUS..w / 2 - CONDITION_RADIUS;
             let n = xs.len() as f32;
