@@ -14,7 +14,7 @@ use sao::{DepthFormat, Projection, SaoUniforms, Settings};
 
 use crate::error::{Error, Result};
 use crate::passes::blur::{BlurPass, VISIBILITY_FORMAT};
-use crate::passes::condition::ConditionPass;
+use crate::passes::condition::{self, ConditionPass};
 use crate::passes::csz::{CszPass, DepthBinding};
 use crate::passes::minify::MinifyPass;
 use crate::passes::obscurance::{ObscurancePass, TAPS_BYTES};
@@ -1521,14 +1521,9 @@ impl SaoPass {
 
         encoder.push_debug_group("sao");
         if let Some((targets, (rows_group, columns_group))) = condition {
-            for (label, columns, target, group) in [
-                ("sao.condition_rows", false, &targets.rows.view, rows_group),
-                (
-                    "sao.condition_columns",
-                    true,
-                    &targets.conditioned.view,
-                    columns_group,
-                ),
+            for ((label, _), columns, target, group) in [
+                (condition::ROWS, false, &targets.rows.view, rows_group),
+                (condition::COLUMNS, true, &targets.conditioned.view, columns_group),
             ] {
                 let mut pass = render(
                     encoder,

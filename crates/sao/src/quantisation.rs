@@ -355,7 +355,7 @@ pub(crate) fn uncertainties<const L: usize>(step: &DepthStep, z: &[f32; L]) -> [
     u
 }
 
-/// A depth that is a measurement: positive and finite (NaN fails both tests).
+/// A depth that is a measurement: positive, non-zero and finite (not NaN).
 #[inline(always)]
 pub(crate) fn measured(z: f32) -> bool {
     // Positive finite (non-zero) floats are the bit patterns 1 ..= 0x7f7f_ffff: one integer

@@ -14,6 +14,11 @@ use super::{
 };
 use crate::pass::Z_FORMAT;
 
+/// The row pass's label (its pipeline's and its render pass's) and entry point.
+pub(crate) const ROWS: (&str, &str) = ("sao.condition_rows", "condition_rows");
+/// The column pass's label and entry point.
+pub(crate) const COLUMNS: (&str, &str) = ("sao.condition_columns", "condition_columns");
+
 /// Layouts and pipelines of the two conditioning passes (module and pipelines compiled on
 /// first use).
 #[derive(Debug)]
@@ -31,11 +36,11 @@ impl ConditionPass {
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let uniforms = uniform_entry(0, fragment, size_of::<ConditionUniforms>() as u64, false);
         let rows_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sao.condition_rows"),
+            label: Some(ROWS.0),
             entries: &[uniforms, texture_entry(1, fragment, float)],
         });
         let columns_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sao.condition_columns"),
+            label: Some(COLUMNS.0),
             entries: &[
                 uniforms,
                 texture_entry(1, fragment, float),
@@ -52,14 +57,10 @@ impl ConditionPass {
     }
 
     fn pipeline<'a>(&'a self, ctx: &Ctx, columns: bool) -> &'a wgpu::RenderPipeline {
-        let (slot, label, layout) = if columns {
-            (
-                &self.columns_pipeline,
-                "sao.condition_columns",
-                &self.columns_layout,
-            )
+        let (slot, (label, entry_point), layout) = if columns {
+            (&self.columns_pipeline, COLUMNS, &self.columns_layout)
         } else {
-            (&self.rows_pipeline, "sao.condition_rows", &self.rows_layout)
+            (&self.rows_pipeline, ROWS, &self.rows_layout)
         };
         slot.get_or_init(|| {
             let module = self.module.get_or_init(|| {
@@ -70,7 +71,7 @@ impl ConditionPass {
                 label,
                 &[layout],
                 module,
-                label.trim_start_matches("sao."),
+                entry_point,
                 &[],
                 &[color_target(Z_FORMAT, wgpu::ColorWrites::RED)],
             )
@@ -85,11 +86,10 @@ impl ConditionPass {
 
     /// Labels of the pipelines compiled so far.
     pub(crate) fn compiled(&self, out: &mut Vec<&'static str>) {
-        if self.rows_pipeline.get().is_some() {
-            out.push("sao.condition_rows");
-        }
-        if self.columns_pipeline.get().is_some() {
-            out.push("sao.condition_columns");
+        for (pipeline, (label, _)) in [(&self.rows_pipeline, ROWS), (&self.columns_pipeline, COLUMNS)] {
+            if pipeline.get().is_some() {
+                out.push(label);
+            }
         }
     }
 
@@ -102,7 +102,7 @@ impl ConditionPass {
     ) -> wgpu::BindGroup {
         bind_group(
             device,
-            "sao.condition_rows",
+            ROWS.0,
             &self.rows_layout,
             [
                 uniforms.as_entire_binding(),
@@ -121,7 +121,7 @@ impl ConditionPass {
     ) -> wgpu::BindGroup {
         bind_group(
             device,
-            "sao.condition_columns",
+            COLUMNS.0,
             &self.columns_layout,
             [
                 uniforms.as_entire_binding(),
