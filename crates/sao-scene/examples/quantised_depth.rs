@@ -8,8 +8,8 @@
 //!
 //! For each scene and rounding (¼ and 1 pixel): the step `detect_step` finds in the rounded
 //! disparity, the MAE of the visibility against the clean input's (pc, r = 0.3 m, over the
-//! measured pixels) without and with conditioning, and the conditioning's time beside the
-//! frame's (best of 10).
+//! measured pixels) without and with conditioning, and the conditioning's time inside a context
+//! beside the frame's without it (best of 10 each).
 
 use sao::quantisation::condition_depth;
 use sao::{DepthFormat, DepthImage, Sao, Settings};
@@ -79,10 +79,20 @@ fn main() -> Res<()> {
             let z = camera.convert(&rounded, w, None)?;
             let today = visibility(&z)?;
             let mut conditioned = vec![0.0f32; w * h];
-            let condition_ms =
-                best_of_10(|| condition_depth(&z, w, h, &step.step, &mut conditioned).unwrap());
+            condition_depth(&z, w, h, &step.step, &mut conditioned)?;
             let now = visibility(&conditioned)?;
             let image = DepthImage::new(&z, w, h, DepthFormat::Linear)?;
+            // Timed as a frame runs it: inside a context that keeps its images.
+            let mut stepped = Sao::new(Settings {
+                depth_step: step.step,
+                ..settings
+            })?;
+            let condition_ms = (0..10)
+                .map(|_| {
+                    stepped.compute(&image, &projection).unwrap();
+                    stepped.timings().condition.as_secs_f64() * 1e3
+                })
+                .fold(f64::INFINITY, f64::min);
             let mut frame = Sao::new(settings)?;
             let frame_ms = best_of_10(|| {
                 frame.compute(&image, &projection).unwrap();

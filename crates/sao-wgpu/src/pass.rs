@@ -14,7 +14,7 @@ use sao::{DepthFormat, Projection, SaoUniforms, Settings};
 
 use crate::error::{Error, Result};
 use crate::passes::blur::{BlurPass, VISIBILITY_FORMAT};
-use crate::passes::condition::{self, ConditionPass};
+use crate::passes::condition::{self, ConditionGroups, ConditionPass, ConditionViews};
 use crate::passes::csz::{CszPass, DepthBinding};
 use crate::passes::minify::MinifyPass;
 use crate::passes::obscurance::{ObscurancePass, TAPS_BYTES};
@@ -378,10 +378,12 @@ pub struct SaoTargets {
     condition: Option<ConditionTargets>,
 }
 
-/// The conditioning's targets (with a depth step): the row pass's result and the
-/// conditioned depth, full size, R32Float, and the CSZ bind group that reads the latter.
+/// The conditioning's targets (with a depth step): the ramps' result, the row fit's and the
+/// conditioned depth (the column estimates before it), full size, R32Float, and the CSZ bind
+/// group that reads the last.
 #[derive(Debug)]
 struct ConditionTargets {
+    ramped: Image,
     rows: Image,
     conditioned: Image,
     csz_group: wgpu::BindGroup,
@@ -487,13 +489,16 @@ impl SaoTargets {
             _ => None,
         };
         let condition = layout.condition.then(|| {
+            let ramped = image("sao.condition.ramped", size, Z_FORMAT, intermediate);
             let rows = image("sao.condition.rows", size, Z_FORMAT, rendered);
-            let conditioned = image("sao.condition.depth", size, Z_FORMAT, rendered);
+            // The ramps store the column estimates in it before the column fit renders it.
+            let conditioned = image("sao.condition.depth", size, Z_FORMAT, z_usage);
             let csz_group =
                 pipelines
                     .csz
                     .bind_group(device, DepthBinding::Float, &buffers.uniforms, &conditioned.view);
             ConditionTargets {
+                ramped,
                 rows,
                 conditioned,
                 csz_group,
@@ -634,7 +639,7 @@ impl SaoTargets {
     /// quarter of the pyramid and intermediates (3.3), the half-size visibility (0.25), the
     /// full-size z and the output (5), about 8.6; temporal
     /// accumulation adds 17 (the frame's visibility and two 8-byte histories), a depth step
-    /// 8 (the conditioning's two R32Float targets), and each further view 1 (17 more with
+    /// 12 (the conditioning's three R32Float targets), and each further view 1 (17 more with
     /// temporal accumulation).
     pub fn bytes(&self) -> u64 {
         let (w, h) = (self.layout.size.0 as u64, self.layout.size.1 as u64);
@@ -652,7 +657,7 @@ impl SaoTargets {
             bytes += w * h * (1 + 2 * 8 * views);
         }
         if self.layout.condition {
-            bytes += w * h * (4 + 4);
+            bytes += w * h * (4 + 4 + 4);
         }
         bytes
     }
@@ -790,7 +795,7 @@ struct DepthCache {
     group: wgpu::BindGroup,
     /// The conditioning's (rows, columns) bind groups for this depth, where the targets have
     /// the conditioning and the depth is `R32Float`.
-    condition_groups: Option<(wgpu::BindGroup, wgpu::BindGroup)>,
+    condition_groups: Option<ConditionGroups>,
 }
 
 /// One frame of a sequence for temporal accumulation ([`SaoPass::encode_frame`]): the GPU
@@ -1237,11 +1242,16 @@ impl SaoPass {
                 .as_ref()
                 .filter(|_| binding == DepthBinding::Float)
                 .map(|c| {
-                    let pass = &self.pipelines.condition;
-                    let uniforms = &self.buffers.condition;
-                    (
-                        pass.rows_bind_group(&self.device, uniforms, &texture_view),
-                        pass.columns_bind_group(&self.device, uniforms, &c.rows.view, &texture_view),
+                    let views = ConditionViews {
+                        ramped: &c.ramped.view,
+                        rows: &c.rows.view,
+                        conditioned: &c.conditioned.view,
+                    };
+                    self.pipelines.condition.bind_groups(
+                        &self.device,
+                        &self.buffers.condition,
+                        &texture_view,
+                        views,
                     )
                 });
             state.depth = Some(DepthCache {
@@ -1452,7 +1462,7 @@ impl SaoPass {
         if let Some(ts) = self.timestamps.as_mut() {
             let mut passes = Vec::new();
             if conditioning {
-                passes.extend([TimedPass::Condition, TimedPass::Condition]);
+                passes.extend([TimedPass::Condition; 3]);
             }
             passes.push(TimedPass::Csz);
             if half {
@@ -1520,10 +1530,14 @@ impl SaoPass {
         };
 
         encoder.push_debug_group("sao");
-        if let Some((targets, (rows_group, columns_group))) = condition {
-            for ((label, _), columns, target, group) in [
-                (condition::ROWS, false, &targets.rows.view, rows_group),
-                (condition::COLUMNS, true, &targets.conditioned.view, columns_group),
+        if let Some((targets, groups)) = condition {
+            {
+                let mut pass = compute(encoder, condition::RAMPS, TimedPass::Condition);
+                p.condition.record_ramps(ctx, &mut pass, groups, t.layout.size);
+            }
+            for ((label, _), columns, target) in [
+                (condition::ROWS, false, &targets.rows.view),
+                (condition::COLUMNS, true, &targets.conditioned.view),
             ] {
                 let mut pass = render(
                     encoder,
@@ -1531,7 +1545,7 @@ impl SaoPass {
                     TimedPass::Condition,
                     &[attachment(target, wgpu::Color::BLACK)],
                 );
-                p.condition.record(ctx, &mut pass, columns, group);
+                p.condition.record_fit(ctx, &mut pass, columns, groups);
             }
         }
         {

@@ -39,7 +39,7 @@ pub(crate) enum TimedPass {
 }
 
 /// At most this many passes a frame.
-const PASSES: u32 = 10;
+const PASSES: u32 = 11;
 const QUERIES: u32 = 2 * PASSES;
 const BYTES: u64 = QUERIES as u64 * 8;
 

@@ -1814,6 +1814,47 @@ fn sao_pass_compiles_through_a_pipeline_cache() {
 /// conditioned depth, so every pass matches the CPU's (`check` compares the z pyramid, keys
 /// and each visibility), for a linear and a disparity step, with holes; `SaoPass` reading an
 /// `R32Float` texture gives the same image as `GpuSao`; window depth is not conditioned.
+/// Lines of several of the ramps' segments (`RAMP_SEGMENT`) and longer than `RAMP_REACH`:
+/// treads that cross a segment's ends, within reach of both their ends and not.
+#[test]
+fn quantised_depth_across_ramp_segments_is_conditioned_as_the_cpu_does() {
+    use sao::constants::RAMP_REACH;
+    use sao::quantisation::DepthStep;
+    let Some(mut g) = gpu() else { return };
+    let (w, h) = (4 * RAMP_REACH + 90, 3 * RAMP_REACH + 20);
+    let p = standard(w, h);
+    let clean = scene_image(&boxes(), &p, w, h, DepthFormat::Linear);
+    let fine: Vec<f32> = clean.iter().map(|z| (z / 0.01).round() * 0.01).collect();
+    let settings = Settings {
+        depth_step: DepthStep::Linear { metres: 0.01 },
+        ..Settings::pc()
+    };
+    let image = DepthImage::new(&fine, w, h, DepthFormat::Linear).unwrap();
+    check(
+        &mut g,
+        "linear step 1 cm, several segments",
+        &image,
+        &p,
+        &settings,
+    );
+    // A wall whose treads are ~100 px wide along x and ~140 along y, so that many cross a
+    // segment's ends with both ends within reach, and a grid of blocks in front of it.
+    let wall: Vec<f32> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let block = (x / 40) % 3 == 1 && (y / 40) % 3 == 1;
+            let z = if block {
+                2.5
+            } else {
+                3.0 + 0.0001 * x as f32 + 0.00007 * y as f32
+            };
+            (z / 0.01).round() * 0.01
+        })
+        .collect();
+    let image = DepthImage::new(&wall, w, h, DepthFormat::Linear).unwrap();
+    check(&mut g, "wide treads across the segments", &image, &p, &settings);
+}
+
 #[test]
 fn quantised_depth_is_conditioned_as_the_cpu_does() {
     use sao::quantisation::DepthStep;
@@ -1832,12 +1873,16 @@ fn quantised_depth_is_conditioned_as_the_cpu_does() {
         .iter()
         .map(|&z| focal_baseline / ((focal_baseline / z) * 4.0).round() * 4.0)
         .collect();
+    // The same scene in 1 cm steps: treads wider than the fits' window on the floor and the
+    // walls, which the ramps turn back into the planes.
+    let fine: Vec<f32> = clean.iter().map(|z| (z / 0.01).round() * 0.01).collect();
     let cases = [
         (
             "linear step 25 cm, holes",
             &linear,
             DepthStep::Linear { metres: 0.25 },
         ),
+        ("linear step 1 cm", &fine, DepthStep::Linear { metres: 0.01 }),
         (
             "disparity step 1/4 px",
             &disparity,
@@ -1874,8 +1919,13 @@ fn quantised_depth_is_conditioned_as_the_cpu_does() {
         cpu.compute(&image, &p).unwrap();
         assert_close(&format!("SaoPass, {name}"), &from_pass, cpu.visibility_u8());
         assert_eq!(
-            pass.pipelines().compiled()[..2],
-            ["sao.condition_rows", "sao.condition_columns"]
+            pass.pipelines().compiled()[..4],
+            [
+                "sao.condition_ramp_columns",
+                "sao.condition_ramp_rows",
+                "sao.condition_rows",
+                "sao.condition_columns"
+            ]
         );
     }
     // Window depth is never conditioned, on either path.

@@ -60,13 +60,20 @@ pub const TEMPORAL_DEPTH_TOLERANCE: f32 = 0.05;
 pub const TEMPORAL_MAX_FRAMES: u32 = 255;
 
 /// Half-width in pixels of the line fits that smooth quantised depth
-/// ([`crate::quantisation::condition_depth`]).
-pub const CONDITION_RADIUS: usize = 4;
+/// ([`crate::quantisation::condition_depth`]). 2 since the treads' ramps run first (4
+/// before them: the fits no longer need to bridge a tread, and half the taps cost half).
+pub const CONDITION_RADIUS: usize = 2;
 
 /// A fit's walk outward from a pixel ends at the first neighbour that differs from the last
 /// one kept by more than this many quantisation steps plus the surface's change per pixel
 /// (a real depth edge, not a step; [`crate::quantisation::condition_depth`]).
 pub const CONDITION_RANGE: f32 = 1.5;
+
+/// How far, in pixels along a row or a column, the treads' pass of quantised depth's
+/// conditioning ([`crate::quantisation::condition_depth`]) looks for the risers that end a
+/// pixel's tread: beyond, the tread is left to the fits (a plateau, or too far from its ends
+/// for a line to be trusted). Chosen on Middlebury at 1 px (16, 32, 64, 128, 512: 128 best).
+pub const RAMP_REACH: usize = 128;
 
 /// How far, in pixels along a row or a column, [`crate::holes::fill_holes`] looks for the
 /// measurements a hole is filled from: sensor holes (a structured-light camera's shadows
@@ -151,6 +158,12 @@ pub const KEY_MAX: u16 = u16::MAX;
 
 /// Workgroup edge of the wgpu backend's per-pixel passes (a `WORKGROUP_SIZE²` tile).
 pub const WORKGROUP_SIZE: u32 = 8;
+
+/// Pixels of a line that an invocation of the wgpu backend's ramps of quantised depth walks
+/// (and up to [`RAMP_REACH`] more on each side, to its first run's start and its last run's
+/// end): enough invocations to fill a GPU, few enough pixels that the walks past the ends
+/// cost little.
+pub const RAMP_SEGMENT: u32 = 64;
 
 /// Spiral turns τ for `samples` taps, from [`SPIRAL_TURNS`]; `None` outside 1..=99.
 pub fn spiral_turns(samples: u32) -> Option<u32> {

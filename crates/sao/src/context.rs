@@ -13,7 +13,7 @@ use crate::error::{DepthError, Error, SettingsError};
 use crate::isa::Isa;
 use crate::obscurance::{raw_obscurance_with, spiral_taps, SpiralTap};
 use crate::pyramid::ZPyramid;
-use crate::quantisation::{condition_checked, DepthStep};
+use crate::quantisation::{condition_checked, ConditionScratch, DepthStep};
 use crate::settings::Settings;
 use crate::temporal::{accumulate_with, frame_view, Frame, HistoryTexel, TemporalUniforms};
 use crate::uniforms::SaoUniforms;
@@ -102,9 +102,9 @@ pub struct Sao {
     visibility_u8: Vec<u8>,
     /// Half resolution: the full-size z, and the half-size blur's f32 and 8-bit output.
     full_z: Vec<f32>,
-    /// The conditioned depth of [`Settings::depth_step`], and its row pass.
+    /// The conditioned depth of [`Settings::depth_step`], and its passes' images.
     conditioned: Vec<f32>,
-    condition_rows: Vec<f32>,
+    condition_scratch: ConditionScratch,
     half_visibility: Vec<f32>,
     half_visibility_u8: Vec<u8>,
     history: History,
@@ -132,7 +132,7 @@ impl Sao {
             visibility_u8: Vec::new(),
             full_z: Vec::new(),
             conditioned: Vec::new(),
-            condition_rows: Vec::new(),
+            condition_scratch: ConditionScratch::default(),
             half_visibility: Vec::new(),
             half_visibility_u8: Vec::new(),
             history: History::default(),
@@ -259,7 +259,7 @@ impl Sao {
             depth.data,
             depth.width,
             &step,
-            &mut self.condition_rows,
+            &mut self.condition_scratch,
             &mut conditioned,
         );
         let condition = t.elapsed();
@@ -551,7 +551,7 @@ impl Sao {
             + self.visibility_u8.capacity()
             + self.full_z.capacity() * 4
             + self.conditioned.capacity() * 4
-            + self.condition_rows.capacity() * 4
+            + self.condition_scratch.bytes()
             + self.half_visibility.capacity() * 4
             + self.half_visibility_u8.capacity()
             + (self.history.texels.capacity() + self.history.next.capacity()) * 8

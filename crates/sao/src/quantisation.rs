@@ -4,19 +4,26 @@
 //! A depth map whose values come in steps (16-bit depth, disparity rounded to ¼ or 1 pixel)
 //! turns a slanted plane into flat treads and risers: SAO takes the treads' normals for the
 //! surface's and the risers for occluders, and draws a dark grid over every wall.
-//! [`condition_depth`] replaces each linear depth by the value at the pixel of a line fitted,
-//! along the row and then along the column, to the neighbours within [`CONDITION_RADIUS`]
-//! pixels that continue its surface, and keeps the result within half a step of the
-//! measurement (the true surface lies there). Each side of the window is walked outward and
-//! ends at the first neighbour that differs from the last one kept by more than
-//! [`CONDITION_RANGE`] steps plus the surface's own change per pixel there (so that no fit
-//! crosses a real depth edge, while a slope steeper than a step per pixel, whose rounding is
-//! noise rather than a staircase, is still fitted). A line rather than a mean, so that a pixel
-//! whose window is cut by an edge is not pulled toward its neighbours' depth.
+//! [`condition_depth`] runs three passes and keeps the result within half a step of the
+//! measurement (the true surface lies there):
 //!
-//! The radius and the range were chosen on the shared Middlebury 2014 scenes (Adirondack and
-//! Motorcycle at quarter size, disparity rounded to ¼ and 1 pixel), the walk on those and on
-//! rendered scenes as synthetic stereo (docs/QUALITY.md, "Held out").
+//! 1. the treads turned into ramps (`ramps`): a pixel on a run of equal values that ends in
+//!    a riser of about a step on each side, one up and one down, gets the line between the
+//!    two risers' midpoints, along the row and along the column (their mean where both have
+//!    one), however wide the tread, up to [`RAMP_REACH`](crate::constants::RAMP_REACH);
+//! 2. and 3. a line fitted along the row, then along the column, to the neighbours within
+//!    [`CONDITION_RADIUS`] pixels that continue the pixel's surface, which smooths what the
+//!    ramps leave (slopes steeper than a step per pixel, where the rounding is noise rather
+//!    than a staircase, and ridges). Each side of the window is walked outward and ends at
+//!    the first neighbour that differs from the last one kept by more than
+//!    [`CONDITION_RANGE`] steps plus the surface's own change per pixel there (so that no fit
+//!    crosses a real depth edge). A line rather than a mean, so that a pixel whose window is
+//!    cut by an edge is not pulled toward its neighbours' depth.
+//!
+//! The fits' radius and range were chosen on the shared Middlebury 2014 scenes (Adirondack
+//! and Motorcycle at quarter size, disparity rounded to ¼ and 1 pixel), the walk on those and
+//! on rendered scenes as synthetic stereo, the ramps and their reach on Middlebury
+//! (docs/QUALITY.md, "Real depth").
 
 use bytemuck::{Pod, Zeroable};
 use rayon::prelude::*;
@@ -26,6 +33,8 @@ use crate::depth::check_buffers;
 use crate::error::DepthError;
 use crate::isa::Isa;
 use crate::kernels::fit_row_fast;
+
+pub(crate) mod ramps;
 
 /// How a depth map's values are quantised, which gives each pixel's depth uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -281,26 +290,59 @@ pub fn condition_depth_with(
 ) -> Result<(), DepthError> {
     check_buffers(width, height, &[depth.len(), out.len()])?;
     step.check()?;
-    condition_checked(isa, depth, width, step, &mut Vec::new(), out);
+    condition_checked(isa, depth, width, step, &mut ConditionScratch::default(), out);
     Ok(())
 }
 
-/// [`condition_depth_with`] on checked sizes and step, with the row pass's result in
-/// `along_rows` (grown as needed; a context keeps it between frames).
+/// The conditioning's intermediate images, which a context keeps between frames (grown as
+/// needed on the first frame, so that later frames allocate nothing).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ConditionScratch {
+    /// The row fit's result; the treads' column estimates before it (strip by strip of
+    /// [`ramps::LANES`] columns, so a little longer than the image where its width is no
+    /// multiple of that).
+    along_rows: Vec<f32>,
+    /// The treads' sweeps' own images, one set per worker.
+    sweeps: ramps::Sweeps,
+}
+
+impl ConditionScratch {
+    /// The bytes the images hold.
+    pub(crate) fn bytes(&self) -> usize {
+        4 * self.along_rows.capacity() + self.sweeps.bytes()
+    }
+}
+
+/// [`condition_depth_with`] on checked sizes and step: the treads turned into ramps
+/// ([`ramps`]) in `out`, then the row fit from there into the scratch, and the column fit
+/// back into `out`, clamped to the measurements.
 pub(crate) fn condition_checked(
     isa: Isa,
     depth: &[f32],
     width: usize,
     step: &DepthStep,
-    along_rows: &mut Vec<f32>,
+    scratch: &mut ConditionScratch,
     out: &mut [f32],
 ) {
     if *step == DepthStep::None {
         out.copy_from_slice(depth);
         return;
     }
-    along_rows.resize(depth.len(), 0.0);
-    fit_rows(isa, depth, width, step, along_rows, None);
+    let ConditionScratch { along_rows, sweeps } = scratch;
+    let height = depth.len() / width;
+    along_rows.resize(width.div_ceil(ramps::LANES) * ramps::LANES * height, 0.0);
+    if isa == Isa::REFERENCE {
+        out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+            for (x, o) in row.iter_mut().enumerate() {
+                *o = ramps::ramp_pixel(depth, width, (x, y), step);
+            }
+        });
+    } else {
+        let columns = bytemuck::cast_slice_mut(&mut along_rows[..]);
+        ramps::ramps_fast(isa, depth, width, step, columns, sweeps, out);
+    }
+    let along_rows = &mut along_rows[..depth.len()];
+    fit_rows(isa, out, width, step, along_rows, None);
     fit_rows(isa, along_rows, width, step, out, Some(depth));
 }
 
@@ -628,6 +670,32 @@ mod tests {
             rms(&out)
         );
         assert!((w / 2..w).all(|x| out[x] == 1.0), "the wall is untouched");
+    }
+
+    #[test]
+    fn treads_wider_than_the_fits_come_back_to_their_ramp_and_a_ridge_stays() {
+        // 0.7 mm per pixel in 1 cm steps: treads about 14 px wide, far beyond the fits'
+        // window, rising to a ridge at x = 160 and falling again.
+        let (w, h) = (240usize, 6usize);
+        let truth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let x = (i % w) as f32;
+                2.0 + 0.0007 * x.min(320.0 - x)
+            })
+            .collect();
+        let quantised: Vec<f32> = truth.iter().map(|z| (z / 0.01).round() * 0.01).collect();
+        let mut out = vec![0.0; w * h];
+        condition_depth(&quantised, w, h, &DepthStep::Linear { metres: 0.01 }, &mut out).unwrap();
+        let err = |v: &[f32]| (30..130).map(|x| (v[x] - truth[x]).abs()).fold(0.0f32, f32::max);
+        // Between the first riser and the ridge: the ramp, to within half a pixel's slope.
+        assert!(err(&quantised) > 0.004);
+        assert!(err(&out) < 0.0005, "{} after", err(&out));
+        // The ridge's tread, whose risers both go down, is no slope: left to the fits, and
+        // everything stays within half a step of its measurement.
+        assert!(out
+            .iter()
+            .zip(&quantised)
+            .all(|(o, q)| (o - q).abs() <= 0.005 + 1e-6));
     }
 
     #[test]

@@ -97,18 +97,29 @@ fn a_rounded_disparity_plane_is_a_plane_again_and_unoccluded() {
 #[test]
 fn the_conditioning_kernels_equal_the_reference_on_random_input() {
     let mut rng = Rng(0x9e37_79b9_7f4a_u64);
-    for (w, h) in [(67usize, 35usize), (9, 20), (3, 3), (130, 11)] {
+    // (width, height, slope per pixel along x, along y, noise, holes): noisy short treads,
+    // and noise-free treads wider than the fits and than RAMP_REACH.
+    let cases = [
+        (67usize, 35usize, 0.004f32, 0.0f32, 0.02f32, 0.04f32),
+        (9, 20, 0.004, 0.0, 0.02, 0.04),
+        (3, 3, 0.004, 0.0, 0.02, 0.04),
+        (130, 11, 0.004, 0.0, 0.02, 0.04),
+        (300, 9, 0.00007, 0.0004, 0.0, 0.002),
+        (40, 290, 0.0011, 0.00004, 0.0, 0.002),
+    ];
+    for (w, h, sx, sy, noise, holes) in cases {
         // Depth in 1 cm steps with holes, NaN and real edges.
         let depth: Vec<f32> = (0..w * h)
             .map(|i| {
                 let r = rng.next_f32();
-                if r < 0.04 {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                if r < holes {
                     0.0
-                } else if r < 0.05 {
+                } else if r < 1.25 * holes {
                     f32::NAN
                 } else {
                     let base = if (i % w) < w / 3 { 1.0 } else { 2.5 };
-                    ((base + 0.004 * (i % w) as f32 + 0.02 * rng.next_f32()) / 0.01).round() * 0.01
+                    ((base + sx * x + sy * y + noise * rng.next_f32()) / 0.01).round() * 0.01
                 }
             })
             .collect();

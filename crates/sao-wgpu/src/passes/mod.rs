@@ -131,11 +131,26 @@ pub(crate) fn bind_group<const N: usize>(
     resources: [wgpu::BindingResource<'_>; N],
 ) -> wgpu::BindGroup {
     let mut binding = 0;
-    let entries = resources.map(|resource| {
-        let entry = wgpu::BindGroupEntry { binding, resource };
-        binding += 1;
-        entry
-    });
+    bind_group_at(
+        device,
+        label,
+        layout,
+        resources.map(|resource| {
+            binding += 1;
+            (binding - 1, resource)
+        }),
+    )
+}
+
+/// A bind group that binds each resource at its binding (for entry points of one module
+/// that use some of its bindings).
+pub(crate) fn bind_group_at<const N: usize>(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    resources: [(u32, wgpu::BindingResource<'_>); N],
+) -> wgpu::BindGroup {
+    let entries = resources.map(|(binding, resource)| wgpu::BindGroupEntry { binding, resource });
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(label),
         layout,

@@ -25,7 +25,7 @@
 //!   `falloff_factors!`, the falloff kernels on vectors of either instruction set;
 //! - [`csz`], [`pyramid`], [`obscurance`], [`blur`]: each pass's lane kernels, generic over
 //!   the lane count L and the flavour K, and its entries (re-exported here); [`resolve`] the
-//!   upsample and the accumulation, [`quantisation`] quantised depth's line fits;
+//!   upsample and the accumulation, [`quantisation`] quantised depth's treads and line fits;
 //! - [`avx2`]: the AVX2 intrinsics (the obscurance taps and store, the blur block, the 8-bit
 //!   packing);
 //! - [`avx512`]: the AVX-512 intrinsics, one file per pass.
@@ -252,5 +252,5 @@ pub(crate) use blur::{blur_row_fast, blur_rows_v_fast, pack_row_fast};
 pub(crate) use csz::csz_row_fast;
 pub(crate) use obscurance::obscurance_quad_row_fast;
 pub(crate) use pyramid::downsample_row_fast;
-pub(crate) use quantisation::fit_row_fast;
+pub(crate) use quantisation::{fit_row_fast, ramp_sweep_fast};
 pub(crate) use resolve::{accumulate_row_fast, upsample_row_fast};

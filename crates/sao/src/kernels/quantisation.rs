@@ -1,12 +1,50 @@
-//! Quantised depth's conditioning ([`crate::quantisation`]), a row of one of its two line-fit
-//! passes 16 pixels at a time: the neighbours at each offset are a run of the row (or of
-//! another row), so the lanes need no gathers. The fits are the reference's own
+//! Quantised depth's conditioning ([`crate::quantisation`]): the treads' sweeps, 16 lines at
+//! a time, and a row of one of its two line-fit passes 16 pixels at a time (the neighbours
+//! at each offset are a run of the row, or of another row, so the lanes need no gathers). The fits are the reference's own
 //! ([`LineFits`], sixteen lanes instead of one, and [`within_step`]), so the bits are the
 //! reference's; pixels whose window leaves the image along a row go through
 //! [`fit_pixel_within`] itself.
 
 use crate::constants::CONDITION_RADIUS;
+use crate::quantisation::ramps::{tread_values, Lanes, RunEnds, Steps, LANES};
 use crate::quantisation::{fit_lanes, fit_pixel_within, within_step, DepthStep};
+
+/// The treads' estimates of 16 lines at once (`crate::quantisation::ramps`): `lines` in
+/// sweep order, forward to find each pixel's left run end (kept in `risers` and
+/// `distances`), back to find its right one and the estimate.
+fn ramp_sweep<const V: usize, const K: u8>(
+    lines: &[Lanes],
+    step: &DepthStep,
+    risers: &mut [Lanes],
+    distances: &mut [[i32; LANES]],
+    estimates: &mut [Lanes],
+) {
+    let n = lines
+        .len()
+        .min(risers.len())
+        .min(distances.len())
+        .min(estimates.len());
+    let steps = Steps::new(step);
+    let mut left = RunEnds::<LANES>::new();
+    let mut before = [f32::NAN; LANES];
+    for i in 0..n {
+        left.advance(&steps, &lines[i], &before);
+        risers[i] = left.riser;
+        distances[i] = left.distance;
+        before = lines[i];
+    }
+    let mut right = RunEnds::<LANES>::new();
+    let mut after = [f32::NAN; LANES];
+    for i in (0..n).rev() {
+        right.advance(&steps, &lines[i], &after);
+        let left = RunEnds {
+            riser: risers[i],
+            distance: distances[i],
+        };
+        estimates[i] = tread_values(&lines[i], &left, &right);
+        after = lines[i];
+    }
+}
 
 fn fit_row<const V: usize, const K: u8>(
     src: &[f32],
@@ -56,6 +94,12 @@ fn fit_row<const V: usize, const K: u8>(
     for x in (0..first).chain(done..width) {
         row[x] = fit_pixel_within(src, width, (x, y), step, measurements);
     }
+}
+
+dispatch! {
+    /// The treads' sweeps of 16 lines (`crate::quantisation::ramps`) with the kernels of
+    /// `isa`.
+    ramp_sweep_fast => ramp_sweep(lines: &[Lanes], step: &DepthStep, risers: &mut [Lanes], distances: &mut [[i32; LANES]], estimates: &mut [Lanes])
 }
 
 dispatch! {
