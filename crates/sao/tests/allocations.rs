@@ -92,8 +92,8 @@ fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel()
         }
 
         // Conditioning quantised depth (Settings::depth_step) neither: its two buffers are
-        // 8 bytes per pixel, and the ramps' sweeps 256 bytes per pixel of the longer side per
-        // worker (about 2.5 of the 26 bytes at this size, half a byte at 1080p).
+        // 8 bytes per pixel, and the ramps' sweeps 320 bytes per pixel of the longer side per
+        // worker (about 3.2 of the 27 bytes at this size, 0.6 at 1080p).
         let linear: Vec<f32> = (0..w * h)
             .map(|i| (300.0 + ((i % w) + (i / w)) as f32).round() * 0.01)
             .collect();
@@ -109,6 +109,6 @@ fn frames_after_the_first_allocate_nothing_and_scratch_fits_16_bytes_per_pixel()
         });
         assert_eq!(allocations, 0, "allocations, depth step");
         let per_pixel = sao.scratch_bytes() as f64 / (w * h) as f64;
-        assert!(per_pixel <= 26.0, "depth step: {per_pixel} B/px");
+        assert!(per_pixel <= 27.0, "depth step: {per_pixel} B/px");
     });
 }

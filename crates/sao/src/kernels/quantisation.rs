@@ -10,17 +10,18 @@ use crate::quantisation::ramps::{tread_values, Lanes, RunEnds, Steps, LANES};
 use crate::quantisation::{fit_lanes, fit_pixel_within, within_step, DepthStep};
 
 /// The treads' estimates of 16 lines at once (`crate::quantisation::ramps`): `lines` in
-/// sweep order, forward to find each pixel's left run end (kept in `risers` and
-/// `distances`), back to find its right one and the estimate.
+/// sweep order, forward to find the risers between each line and the one before (`edges`)
+/// and each pixel's left run end (kept in `risers` and `distances`), back to find its right
+/// one, from the same edges, and the estimate.
 fn ramp_sweep<const V: usize, const K: u8>(
     lines: &[Lanes],
     step: &DepthStep,
-    risers: &mut [Lanes],
-    distances: &mut [[i32; LANES]],
+    (edges, risers, distances): (&mut [Lanes], &mut [Lanes], &mut [[i32; LANES]]),
     estimates: &mut [Lanes],
 ) {
     let n = lines
         .len()
+        .min(edges.len())
         .min(risers.len())
         .min(distances.len())
         .min(estimates.len());
@@ -28,21 +29,26 @@ fn ramp_sweep<const V: usize, const K: u8>(
     let mut left = RunEnds::<LANES>::new();
     let mut before = [f32::NAN; LANES];
     for i in 0..n {
-        left.advance(&steps, &lines[i], &before);
+        edges[i] = steps.risers(&lines[i], &before);
+        left.advance(&edges[i], &lines[i], &before);
         risers[i] = left.riser;
         distances[i] = left.distance;
         before = lines[i];
     }
     let mut right = RunEnds::<LANES>::new();
     let mut after = [f32::NAN; LANES];
+    let mut edge = [f32::NAN; LANES];
     for i in (0..n).rev() {
-        right.advance(&steps, &lines[i], &after);
+        // The risers between this line and the next, found going forward (risers are
+        // symmetric).
+        right.advance(&edge, &lines[i], &after);
         let left = RunEnds {
             riser: risers[i],
             distance: distances[i],
         };
         estimates[i] = tread_values(&lines[i], &left, &right);
         after = lines[i];
+        edge = edges[i];
     }
 }
 
@@ -99,7 +105,7 @@ fn fit_row<const V: usize, const K: u8>(
 dispatch! {
     /// The treads' sweeps of 16 lines (`crate::quantisation::ramps`) with the kernels of
     /// `isa`.
-    ramp_sweep_fast => ramp_sweep(lines: &[Lanes], step: &DepthStep, risers: &mut [Lanes], distances: &mut [[i32; LANES]], estimates: &mut [Lanes])
+    ramp_sweep_fast => ramp_sweep(lines: &[Lanes], step: &DepthStep, ends: (&mut [Lanes], &mut [Lanes], &mut [[i32; LANES]]), estimates: &mut [Lanes])
 }
 
 dispatch! {

@@ -67,16 +67,17 @@ impl Steps {
     }
 
     /// The risers between pixels `c` and the pixels `v` beside them: their midpoints, where
-    /// `v` is a measurement within [`CONDITION_RANGE`] steps of `c` (a step, not a depth
-    /// edge or a hole; the steps taken at the midpoint, so that the two runs beside a
-    /// boundary agree on it); NaN where there is none.
+    /// both are measurements within [`CONDITION_RANGE`] steps of each other (a step, not a
+    /// depth edge or a hole; the steps taken at the midpoint). Symmetric to the bit in `c`
+    /// and `v`, so that the two runs beside a boundary agree on it and a sweep finds it once
+    /// for both; NaN where there is none.
     #[inline(always)]
     pub(crate) fn risers<const L: usize>(&self, c: &[f32; L], v: &[f32; L]) -> [f32; L] {
         let mut out = [0.0; L];
         for l in 0..L {
             let mid = 0.5 * (c[l] + v[l]);
             let u = self.base + mid * mid * self.pixels / self.focal_baseline;
-            let riser = measured(v[l]) & ((v[l] - c[l]).abs() <= u * CONDITION_RANGE);
+            let riser = measured(c[l]) & measured(v[l]) & ((v[l] - c[l]).abs() <= u * CONDITION_RANGE);
             out[l] = if riser { mid } else { f32::NAN };
         }
         out
@@ -102,11 +103,11 @@ impl<const L: usize> RunEnds<L> {
     }
 
     /// On to the next pixels `c` of a sweep, `before` the ones it came from (NaN before the
-    /// first: never the same bits as a measurement, never a riser): the same run goes on
-    /// where the bits are the same, else a run starts there.
+    /// first: never the same bits as a measurement, never a riser), `r` the risers between
+    /// them ([`Steps::risers`]): the same run goes on where the bits are the same, else a run
+    /// starts there.
     #[inline(always)]
-    pub(crate) fn advance(&mut self, steps: &Steps, c: &[f32; L], before: &[f32; L]) {
-        let r = steps.risers(c, before);
+    pub(crate) fn advance(&mut self, r: &[f32; L], c: &[f32; L], before: &[f32; L]) {
         for l in 0..L {
             // Selects as masks: written as `if`, the distance's became a branch per lane.
             let keep = -((c[l].to_bits() == before[l].to_bits()) as i32);
@@ -192,11 +193,12 @@ pub(crate) fn ramp_pixel(depth: &[f32], width: usize, (x, y): (usize, usize), st
     combine(&c, &along((1, 0)), &along((0, 1)))[0]
 }
 
-/// A sweep's images: its lines of lanes, the forward pass's run ends, and the estimates of
-/// a band's rows.
+/// A sweep's images: its lines of lanes, the risers between each line and the one before,
+/// the forward pass's run ends, and the estimates of a band's rows.
 #[derive(Debug, Clone, Default)]
 struct Sweep {
     lines: Vec<Lanes>,
+    edges: Vec<Lanes>,
     risers: Vec<Lanes>,
     distances: Vec<[i32; LANES]>,
     estimates: Vec<Lanes>,
@@ -207,16 +209,11 @@ impl Sweep {
     /// (one per line).
     fn run(&mut self, isa: Isa, step: &DepthStep, estimates: &mut [Lanes]) {
         let n = self.lines.len();
+        self.edges.resize(n, [0.0; LANES]);
         self.risers.resize(n, [0.0; LANES]);
         self.distances.resize(n, [0; LANES]);
-        ramp_sweep_fast(
-            isa,
-            &self.lines,
-            step,
-            &mut self.risers,
-            &mut self.distances,
-            estimates,
-        );
+        let ends = (&mut self.edges[..], &mut self.risers[..], &mut self.distances[..]);
+        ramp_sweep_fast(isa, &self.lines, step, ends, estimates);
     }
 
     /// Fills `lines` with strip `strip`'s rows (NaN beside the image), sweeps them into
@@ -305,7 +302,11 @@ impl Sweeps {
     /// The bytes the images hold.
     pub(crate) fn bytes(&self) -> usize {
         let lanes = |s: &Sweep| {
-            s.lines.capacity() + s.risers.capacity() + s.distances.capacity() + s.estimates.capacity()
+            s.lines.capacity()
+                + s.edges.capacity()
+                + s.risers.capacity()
+                + s.distances.capacity()
+                + s.estimates.capacity()
         };
         self.0.iter().map(|s| 4 * LANES * lanes(s)).sum()
     }
