@@ -230,7 +230,11 @@ fn next_pixel(walk: Walk, origin: vec2<i32>, axis: vec2<i32>, i: i32, n: i32, en
         return Next(true, 0.0, Riser(false, 0.0));
     }
     let v = textureLoad(src, origin + axis * i, 0).x;
-    return Next(bitcast<u32>(v) != bitcast<u32>(walk.run), v, riser(walk.run, v));
+    if bitcast<u32>(v) == bitcast<u32>(walk.run) {
+        // Inside the run: no riser to find (most pixels, on wide treads).
+        return Next(false, v, Riser(false, 0.0));
+    }
+    return Next(true, v, riser(walk.run, v));
 }
 
 // The column estimates: one invocation per column and segment.

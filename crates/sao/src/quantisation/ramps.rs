@@ -167,6 +167,7 @@ pub(crate) fn combine<const L: usize>(c: &[f32; L], row: &[f32; L], column: &[f3
 pub(crate) fn ramp_pixel(depth: &[f32], width: usize, (x, y): (usize, usize), step: &DepthStep) -> f32 {
     let height = depth.len() / width;
     let c = [depth[y * width + x]];
+    let steps = Steps::new(step);
     // The end of the pixel's run one way: the riser where it differs (NaN off the image,
     // as the sweeps see it), or none within reach.
     let end = |(dx, dy): (isize, isize)| -> RunEnds<1> {
@@ -179,7 +180,7 @@ pub(crate) fn ramp_pixel(depth: &[f32], width: usize, (x, y): (usize, usize), st
             };
             if v.to_bits() != c[0].to_bits() {
                 return RunEnds {
-                    riser: Steps::new(step).risers(&c, &[v]),
+                    riser: steps.risers(&c, &[v]),
                     distance: [k as i32],
                 };
             }
