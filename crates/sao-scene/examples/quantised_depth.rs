@@ -9,7 +9,7 @@
 //! For each scene and rounding (¼ and 1 pixel): the step `detect_step` finds in the rounded
 //! disparity, the MAE of the visibility against the clean input's (pc, r = 0.3 m, over the
 //! measured pixels) without and with conditioning, and the conditioning's time inside a context
-//! beside the frame's without it (best of 10 each).
+//! beside the frame's without it (medians of 21 interleaved pairs, and of their ratios).
 
 use sao::quantisation::condition_depth;
 use sao::{DepthFormat, DepthImage, Sao, Settings};
@@ -20,14 +20,17 @@ use std::time::Instant;
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
-fn best_of_10(mut f: impl FnMut()) -> f64 {
-    (0..10)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1e3
-        })
-        .fold(f64::INFINITY, f64::min)
+/// The medians of the pairs' first and second times and of their ratios.
+fn medians(pairs: &[(f64, f64)]) -> (f64, f64, f64) {
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    (
+        median(pairs.iter().map(|p| p.0).collect()),
+        median(pairs.iter().map(|p| p.1).collect()),
+        median(pairs.iter().map(|p| p.0 / p.1).collect()),
+    )
 }
 
 fn main() -> Res<()> {
@@ -37,8 +40,10 @@ fn main() -> Res<()> {
         radius: 0.3,
         ..Settings::pc()
     };
-    println!("| scene | rounding | step found | MAE today | MAE conditioned | condition ms | frame ms |");
-    println!("|---|---|---:|---:|---:|---:|---:|");
+    println!(
+        "| scene | rounding | step found | MAE today | MAE conditioned | condition ms | frame ms | ratio |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|");
     for scene in ["Adirondack", "Motorcycle"] {
         let dir = data.join("middlebury2014_Q").join(scene);
         let disparity = read(&dir.join("disp0GT.pfm"), &Limits::default())?;
@@ -82,23 +87,25 @@ fn main() -> Res<()> {
             condition_depth(&z, w, h, &step.step, &mut conditioned)?;
             let now = visibility(&conditioned)?;
             let image = DepthImage::new(&z, w, h, DepthFormat::Linear)?;
-            // Timed as a frame runs it: inside a context that keeps its images.
+            // Timed as a frame runs it: inside a context that keeps its images, each
+            // conditioning beside a frame without it in the same moments (this machine's load
+            // moves from second to second), the medians of 21 pairs and of their ratios.
             let mut stepped = Sao::new(Settings {
                 depth_step: step.step,
                 ..settings
             })?;
-            let condition_ms = (0..10)
-                .map(|_| {
-                    stepped.compute(&image, &projection).unwrap();
-                    stepped.timings().condition.as_secs_f64() * 1e3
-                })
-                .fold(f64::INFINITY, f64::min);
             let mut frame = Sao::new(settings)?;
-            let frame_ms = best_of_10(|| {
-                frame.compute(&image, &projection).unwrap();
-            });
+            let mut pairs = Vec::new();
+            for _ in 0..21 {
+                stepped.compute(&image, &projection)?;
+                let condition = stepped.timings().condition.as_secs_f64() * 1e3;
+                let t = Instant::now();
+                frame.compute(&image, &projection)?;
+                pairs.push((condition, t.elapsed().as_secs_f64() * 1e3));
+            }
+            let (condition_ms, frame_ms, ratio) = medians(&pairs);
             println!(
-                "| {scene} | {rounding} px | {found} | {:.4} | {:.4} | {condition_ms:.2} | {frame_ms:.2} |",
+                "| {scene} | {rounding} px | {found} | {:.4} | {:.4} | {condition_ms:.2} | {frame_ms:.2} | {ratio:.3} |",
                 mae(&today),
                 mae(&now)
             );

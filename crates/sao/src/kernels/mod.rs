@@ -252,5 +252,5 @@ pub(crate) use blur::{blur_row_fast, blur_rows_v_fast, pack_row_fast};
 pub(crate) use csz::csz_row_fast;
 pub(crate) use obscurance::obscurance_quad_row_fast;
 pub(crate) use pyramid::downsample_row_fast;
-pub(crate) use quantisation::{fit_row_fast, ramp_sweep_fast};
+pub(crate) use quantisation::{band_combine_fast, band_lines_fast, fit_row_fast, ramp_sweep_fast};
 pub(crate) use resolve::{accumulate_row_fast, upsample_row_fast};

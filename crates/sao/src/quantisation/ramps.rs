@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use super::{measured, DepthStep};
 use crate::constants::{CONDITION_RANGE, RAMP_REACH};
 use crate::isa::Isa;
-use crate::kernels::ramp_sweep_fast;
+use crate::kernels::{band_combine_fast, band_lines_fast, ramp_sweep_fast};
 
 /// Lanes of the fast path's sweeps: columns of a strip, or rows of a band.
 pub(crate) const LANES: usize = 16;
@@ -194,8 +194,9 @@ pub(crate) fn ramp_pixel(depth: &[f32], width: usize, (x, y): (usize, usize), st
     combine(&c, &along((1, 0)), &along((0, 1)))[0]
 }
 
-/// A sweep's images: its lines of lanes, the risers between each line and the one before,
-/// the forward pass's run ends, and the estimates of a band's rows.
+/// A sweep's images: its lines of lanes (a band's rows transposed, or the last strip's
+/// columns beside NaN; other strips are read in place), the risers between each line and the
+/// one before, the forward pass's run ends, and the estimates of a band's rows.
 #[derive(Debug, Clone, Default)]
 struct Sweep {
     lines: Vec<Lanes>,
@@ -206,19 +207,19 @@ struct Sweep {
 }
 
 impl Sweep {
-    /// Sweeps `lines` (filled by the caller) with the kernels of `isa`, into `estimates`
-    /// (one per line).
-    fn run(&mut self, isa: Isa, step: &DepthStep, estimates: &mut [Lanes]) {
-        let n = self.lines.len();
+    /// Sweeps `lines` lines of 16 values of `data`, `stride` apart, with the kernels of
+    /// `isa`, into `estimates` (one per line).
+    fn run(&mut self, isa: Isa, step: &DepthStep, lines: (&[f32], usize, usize), estimates: &mut [Lanes]) {
+        let n = lines.2;
         self.edges.resize(n, [0.0; LANES]);
         self.risers.resize(n, [0.0; LANES]);
         self.distances.resize(n, [0; LANES]);
         let ends = (&mut self.edges[..], &mut self.risers[..], &mut self.distances[..]);
-        ramp_sweep_fast(isa, &self.lines, step, ends, estimates);
+        ramp_sweep_fast(isa, lines, step, ends, estimates);
     }
 
-    /// Fills `lines` with strip `strip`'s rows (NaN beside the image), sweeps them into
-    /// `estimates`.
+    /// Sweeps strip `strip`'s rows into `estimates`: in place in `depth`, or where the strip
+    /// is narrower than 16 columns copied into `lines` with NaN beside the image.
     fn columns(
         &mut self,
         isa: Isa,
@@ -227,19 +228,26 @@ impl Sweep {
         strip: usize,
         estimates: &mut [Lanes],
     ) {
+        let height = depth.len() / width;
         let x0 = strip * LANES;
         let n = LANES.min(width - x0);
-        self.lines.clear();
-        self.lines.extend(depth.chunks_exact(width).map(|row| {
-            if n == LANES {
-                row[x0..x0 + LANES].try_into().unwrap()
-            } else {
-                let mut lanes = [f32::NAN; LANES];
-                lanes[..n].copy_from_slice(&row[x0..x0 + n]);
-                lanes
-            }
+        if n == LANES {
+            return self.run(isa, step, (&depth[x0..], width, height), estimates);
+        }
+        let mut lines = std::mem::take(&mut self.lines);
+        lines.clear();
+        lines.extend(depth.chunks_exact(width).map(|row| {
+            let mut lanes = [f32::NAN; LANES];
+            lanes[..n].copy_from_slice(&row[x0..x0 + n]);
+            lanes
         }));
-        self.run(isa, step, estimates);
+        self.run(
+            isa,
+            step,
+            (bytemuck::cast_slice(&lines), LANES, height),
+            estimates,
+        );
+        self.lines = lines;
     }
 
     /// Sweeps band `band`'s rows (one line per x, the rows in the lanes, NaN below the image)
@@ -259,37 +267,19 @@ impl Sweep {
         let band_depth = &depth[y0 * width..][..rows * width];
         self.lines.clear();
         self.lines.resize(width, [f32::NAN; LANES]);
-        for (j, row) in band_depth.chunks_exact(width).enumerate() {
-            for (line, &z) in self.lines.iter_mut().zip(row) {
-                line[j] = z;
-            }
-        }
+        band_lines_fast(isa, band_depth, width, &mut self.lines);
         let mut estimates = std::mem::take(&mut self.estimates);
         estimates.resize(width, [0.0; LANES]);
-        self.run(isa, step, &mut estimates);
-        // Block by block of 16 × 16: the row estimates transposed back, then each row's 16
-        // pixels combined with the strip's column estimates.
-        for (strip, x0) in (0..width).step_by(LANES).enumerate() {
-            let n = LANES.min(width - x0);
-            let mut block = [[f32::NAN; LANES]; LANES];
-            for (i, e) in estimates[x0..x0 + n].iter().enumerate() {
-                for j in 0..LANES {
-                    block[j][i] = e[j];
-                }
-            }
-            for (j, row) in block.iter().enumerate().take(rows) {
-                let at = j * width + x0;
-                let column = &columns[strip * height + y0 + j];
-                if n == LANES {
-                    let c: &Lanes = band_depth[at..at + LANES].try_into().unwrap();
-                    band_out[at..at + LANES].copy_from_slice(&combine(c, row, column));
-                } else {
-                    let mut c = [f32::NAN; LANES];
-                    c[..n].copy_from_slice(&band_depth[at..at + n]);
-                    band_out[at..at + n].copy_from_slice(&combine(&c, row, column)[..n]);
-                }
-            }
-        }
+        let lines = std::mem::take(&mut self.lines);
+        self.run(
+            isa,
+            step,
+            (bytemuck::cast_slice(&lines), LANES, width),
+            &mut estimates,
+        );
+        self.lines = lines;
+        let band_columns = (columns, height, y0);
+        band_combine_fast(isa, &estimates, band_depth, width, band_columns, band_out);
         self.estimates = estimates;
     }
 }
