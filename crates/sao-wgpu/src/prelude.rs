@@ -143,9 +143,9 @@ fn condition_fields() -> [(&'static str, FieldType, usize); 5] {
         ("kind", U32, offset_of!(ConditionUniforms, kind)),
         ("step", F32, offset_of!(ConditionUniforms, step)),
         (
-            "focal_baseline",
+            "disparity_scale",
             F32,
-            offset_of!(ConditionUniforms, focal_baseline),
+            offset_of!(ConditionUniforms, disparity_scale),
         ),
         ("_pad0", U32, offset_of!(ConditionUniforms, _pad)),
         ("", F32, size_of::<ConditionUniforms>()),

@@ -58,7 +58,9 @@ pub enum DepthStep {
 }
 
 impl DepthStep {
-    /// The size of one step in depth at linear depth `z` (metres; 0 for continuous input).
+    /// The size of one step in depth at linear depth `z` (metres; 0 for continuous input):
+    /// the step itself for linear depth, z²·Δd / (f·B) for disparity (with Δd / (f·B) rounded
+    /// once, as every path computes it).
     pub fn uncertainty(&self, z: f32) -> f32 {
         uncertainties(self, &[z])[0]
     }
@@ -224,8 +226,9 @@ pub struct ConditionUniforms {
     /// The step: metres ([`DepthStep::Linear`]) or disparity pixels
     /// ([`DepthStep::Disparity`]); 0 for none.
     pub step: f32,
-    /// [`DepthStep::Disparity`]'s focal length × baseline; 0 otherwise.
-    pub focal_baseline: f32,
+    /// [`DepthStep::Disparity`]'s Δd / (f·B) ([`disparity_scale`]): the step in depth at
+    /// depth z is z² times this; 0 otherwise.
+    pub disparity_scale: f32,
     /// Padding to 16 bytes.
     pub _pad: u32,
 }
@@ -235,18 +238,22 @@ const _: () = assert!(std::mem::size_of::<ConditionUniforms>() == 16);
 impl ConditionUniforms {
     /// The block of `step`.
     pub fn new(step: &DepthStep) -> ConditionUniforms {
-        let (kind, step, focal_baseline) = match *step {
+        let (kind, step, disparity_scale) = match *step {
             DepthStep::None => (CONDITION_KIND_NONE, 0.0, 0.0),
             DepthStep::Linear { metres } => (CONDITION_KIND_LINEAR, metres, 0.0),
             DepthStep::Disparity {
                 pixels,
                 focal_baseline,
-            } => (CONDITION_KIND_DISPARITY, pixels, focal_baseline),
+            } => (
+                CONDITION_KIND_DISPARITY,
+                pixels,
+                disparity_scale(pixels, focal_baseline),
+            ),
         };
         ConditionUniforms {
             kind,
             step,
-            focal_baseline,
+            disparity_scale,
             _pad: 0,
         }
     }
@@ -389,12 +396,22 @@ pub(crate) fn uncertainties<const L: usize>(step: &DepthStep, z: &[f32; L]) -> [
             pixels,
             focal_baseline,
         } => {
+            // Δd / (f·B) rounded once ([`disparity_scale`]): no division per pixel here or
+            // on the GPU, whose divisions need not round as the CPU's do.
+            let k = disparity_scale(pixels, focal_baseline);
             for l in 0..L {
-                u[l] = z[l] * z[l] * pixels / focal_baseline;
+                u[l] = z[l] * z[l] * k;
             }
         }
     }
     u
+}
+
+/// A disparity step's depth uncertainty per z², Δd / (f·B), as every path takes it: one f32
+/// division, so that z²·Δd / (f·B) costs each pixel two multiplications and no division.
+#[inline(always)]
+pub(crate) fn disparity_scale(pixels: f32, focal_baseline: f32) -> f32 {
+    pixels / focal_baseline
 }
 
 /// A depth that is a measurement: positive, non-zero and finite (not NaN).

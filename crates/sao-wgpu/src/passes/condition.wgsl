@@ -43,7 +43,7 @@ fn measured(z: f32) -> bool {
 // The size of one step in depth at depth z (sao::quantisation::uncertainties).
 fn uncertainty(z: f32) -> f32 {
     if c.kind == CONDITION_DISPARITY {
-        return z * z * c.step / c.focal_baseline;
+        return z * z * c.disparity_scale;
     }
     return c.step;
 }

@@ -59,7 +59,7 @@ fn ramp_sweep<const V: usize, const K: u8>(
 }
 
 /// A band's rows as the lines of its row sweep, one per x with the rows in the lanes
-/// (`lines` holds `width` lines, NaN where the band has no row).
+/// (`lines` holds `width` lines; NaN in the lanes of rows below the image).
 fn band_lines<const V: usize, const K: u8>(band_depth: &[f32], width: usize, lines: &mut [Lanes]) {
     let rows = (band_depth.len() / width).min(LANES);
     // Block by block of 16 × 16, so that the lines written stay in the L1 cache (a whole
@@ -70,6 +70,9 @@ fn band_lines<const V: usize, const K: u8>(band_depth: &[f32], width: usize, lin
             for (line, &z) in block.iter_mut().zip(row) {
                 line[j] = z;
             }
+        }
+        for line in block.iter_mut() {
+            line[rows..].fill(f32::NAN);
         }
     }
 }

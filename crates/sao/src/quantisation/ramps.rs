@@ -26,7 +26,7 @@
 
 use rayon::prelude::*;
 
-use super::{measured, DepthStep};
+use super::{disparity_scale, measured, DepthStep};
 use crate::constants::{CONDITION_RANGE, RAMP_REACH};
 use crate::isa::Isa;
 use crate::kernels::{band_combine_fast, band_lines_fast, ramp_sweep_fast};
@@ -37,33 +37,28 @@ pub(crate) const LANES: usize = 16;
 /// One pixel of each lane.
 pub(crate) type Lanes = [f32; LANES];
 
-/// [`DepthStep::uncertainty`] as one formula for every kind, base + z²·pixels / (f·B), so
-/// that the sweeps' loops hold no branch on the kind: (metres, 0, 1) for linear steps and
-/// (0, pixels, f·B) for disparity give the same bits as the kind's own formula (x + 0 and
-/// 0 + x are x) wherever z is finite, and a riser is never taken where it is not.
+/// [`DepthStep::uncertainty`] as one formula for every kind, base + z²·k, so that the
+/// sweeps' loops hold no branch on the kind: (metres, 0) for linear steps and
+/// (0, [`disparity_scale`]) for disparity give the same bits as the kind's own formula (x + 0
+/// and 0 + x are x) wherever z is finite, and a riser is never taken where it is not.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Steps {
     base: f32,
-    pixels: f32,
-    focal_baseline: f32,
+    per_z_squared: f32,
 }
 
 impl Steps {
     /// The formula of `step`.
     pub(crate) fn new(step: &DepthStep) -> Steps {
-        let (base, pixels, focal_baseline) = match *step {
-            DepthStep::None => (0.0, 0.0, 1.0),
-            DepthStep::Linear { metres } => (metres, 0.0, 1.0),
+        let (base, per_z_squared) = match *step {
+            DepthStep::None => (0.0, 0.0),
+            DepthStep::Linear { metres } => (metres, 0.0),
             DepthStep::Disparity {
                 pixels,
                 focal_baseline,
-            } => (0.0, pixels, focal_baseline),
+            } => (0.0, disparity_scale(pixels, focal_baseline)),
         };
-        Steps {
-            base,
-            pixels,
-            focal_baseline,
-        }
+        Steps { base, per_z_squared }
     }
 
     /// The risers between pixels `c` and the pixels `v` beside them: their midpoints, where
@@ -76,7 +71,7 @@ impl Steps {
         let mut out = [0.0; L];
         for l in 0..L {
             let mid = 0.5 * (c[l] + v[l]);
-            let u = self.base + mid * mid * self.pixels / self.focal_baseline;
+            let u = self.base + mid * mid * self.per_z_squared;
             let riser = measured(c[l]) & measured(v[l]) & ((v[l] - c[l]).abs() <= u * CONDITION_RANGE);
             out[l] = if riser { mid } else { f32::NAN };
         }
@@ -265,7 +260,7 @@ impl Sweep {
         let y0 = band * LANES;
         let rows = band_out.len() / width;
         let band_depth = &depth[y0 * width..][..rows * width];
-        self.lines.clear();
+        // Every lane of every line is written below: no fill first.
         self.lines.resize(width, [f32::NAN; LANES]);
         band_lines_fast(isa, band_depth, width, &mut self.lines);
         let mut estimates = std::mem::take(&mut self.estimates);
