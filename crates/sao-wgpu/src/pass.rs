@@ -1428,7 +1428,7 @@ impl SaoPass {
             let (previous_view, previous_projection) = state.history.previous.unwrap_or((view, *projection));
             let t = TemporalUniforms::new(
                 &self.settings,
-                view,
+                (view, projection),
                 previous_view,
                 &previous_projection,
                 w,

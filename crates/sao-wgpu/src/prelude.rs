@@ -16,7 +16,9 @@ use sao::constants::{
 };
 use sao::obscurance::SpiralTap;
 use sao::quantisation::{ConditionUniforms, CONDITION_KIND_DISPARITY, CONDITION_KIND_LINEAR};
-use sao::temporal::{TemporalUniforms, MIN_HISTORY_WEIGHT, TEMPORAL_FLAG_HISTORY, TEMPORAL_FLAG_MOTION};
+use sao::temporal::{
+    TemporalUniforms, MIN_HISTORY_WEIGHT, TEMPORAL_FLAG_HISTORY, TEMPORAL_FLAG_MOTION, TEMPORAL_FLAG_STILL,
+};
 use sao::uniforms::{FLAG_ORTHOGRAPHIC, FLAG_QUAD_FILTER, FLAG_USE_MIP};
 use sao::{DepthFormat, Falloff, SaoUniforms};
 
@@ -323,6 +325,9 @@ pub fn wgsl_prelude() -> String {
     ));
     line(format!(
         "const TEMPORAL_FLAG_MOTION: u32 = {TEMPORAL_FLAG_MOTION}u;"
+    ));
+    line(format!(
+        "const TEMPORAL_FLAG_STILL: u32 = {TEMPORAL_FLAG_STILL}u;"
     ));
     line(format!(
         "const MIN_HISTORY_WEIGHT: f32 = {}; // {MIN_HISTORY_WEIGHT}",

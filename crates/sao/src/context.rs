@@ -389,7 +389,7 @@ impl Sao {
             let motion = frame.and_then(|f| f.motion);
             let t = TemporalUniforms::new(
                 &self.settings,
-                view,
+                (view, projection),
                 previous_view,
                 &previous_projection,
                 w as u32,

@@ -8,7 +8,9 @@
 //! position; the four nearest history texels count with their bilinear weights where their
 //! z is within [`crate::Settings::temporal_depth_tolerance`] of the reprojected z (anything
 //! else is a disocclusion), and where none counts, or the position is off screen or behind
-//! the previous camera, the history is rejected. With n frames of history the new frame's
+//! the previous camera, the history is rejected. A still camera (the same view and
+//! projection as the history's, no motion vectors: [`TEMPORAL_FLAG_STILL`]) reads each
+//! pixel's own texel and tests it against its own z. With n frames of history the new frame's
 //! weight is `max(1/(n + 1), temporal_floor)`: a plain mean until the floor, an exponential
 //! moving average after it.
 //!
@@ -35,6 +37,11 @@ use crate::uniforms::SaoUniforms;
 pub const TEMPORAL_FLAG_HISTORY: u32 = 1;
 /// Bit of [`TemporalUniforms::flags`]: the caller's motion vectors give the history position.
 pub const TEMPORAL_FLAG_MOTION: u32 = 2;
+/// Bit of [`TemporalUniforms::flags`]: a still camera, the history seen through this frame's
+/// own view and projection and no motion vectors given: each pixel reads its own history
+/// texel (the reprojection is the identity, which its rounding would only blur by ~10⁻⁴ of
+/// a texel) and tests it against its own z, one texel instead of four.
+pub const TEMPORAL_FLAG_STILL: u32 = 4;
 
 /// History texels whose bilinear weights sum to less than this are rejected: the reprojected
 /// point lies almost wholly on texels of another surface.
@@ -189,14 +196,16 @@ pub struct TemporalUniforms {
 const _: () = assert!(std::mem::size_of::<TemporalUniforms>() == 96);
 
 impl TemporalUniforms {
-    /// The block for a `width`×`height` frame seen through `view` whose history was seen
-    /// through `previous_view` and `previous_projection` (all view matrices world → camera).
-    /// `history` says whether there is one; `motion` whether the caller's motion vectors
-    /// replace the reprojected screen position. Derived in f64, rounded once.
+    /// The block for a `width`×`height` frame seen through `view` and `projection` whose
+    /// history was seen through `previous_view` and `previous_projection` (all view matrices
+    /// world → camera). `history` says whether there is one; `motion` whether the caller's
+    /// motion vectors replace the reprojected screen position. Derived in f64, rounded once.
+    /// The same view and projection with no motion vectors is a still camera
+    /// ([`TEMPORAL_FLAG_STILL`]).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         settings: &Settings,
-        view: DMat4,
+        (view, projection): (DMat4, &Projection),
         previous_view: DMat4,
         previous_projection: &Projection,
         width: u32,
@@ -219,6 +228,8 @@ impl TemporalUniforms {
         }
         if motion {
             flags |= TEMPORAL_FLAG_MOTION;
+        } else if history && view == previous_view && projection == previous_projection {
+            flags |= TEMPORAL_FLAG_STILL;
         }
         TemporalUniforms {
             reprojection: rows.map(|r| r.as_vec4().to_array()),
@@ -259,7 +270,16 @@ pub(crate) fn accumulate_pixel(
     let r = &t.reprojection;
     let expected_z = dot(&r[3], c);
     let (mut sum, mut total, mut frames) = (0.0f32, 0.0f32, TEMPORAL_MAX_FRAMES);
-    if t.flags & TEMPORAL_FLAG_HISTORY != 0 {
+    if t.flags & TEMPORAL_FLAG_STILL != 0 {
+        // The pixel's own texel, weight 1, against its own z.
+        let texel = history[y * w + x];
+        let rejected = texel.frames() == 0 || (texel.z() - z).abs() > t.depth_tolerance * z.abs();
+        if !rejected {
+            sum = (texel.packed & 0xFFFF) as f32;
+            total = 1.0;
+            frames = texel.frames();
+        }
+    } else if t.flags & TEMPORAL_FLAG_HISTORY != 0 {
         let clip_w = dot(&r[2], c);
         let (px, py) = if t.flags & TEMPORAL_FLAG_MOTION != 0 {
             (sx - motion[0], sy - motion[1])

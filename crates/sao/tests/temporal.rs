@@ -67,7 +67,7 @@ fn the_blend_weight_starts_at_one_over_n_and_floors() {
     let u = SaoUniforms::new(&s, &p, w as u32, h as u32, DepthFormat::Linear);
     let t = TemporalUniforms::new(
         &s,
-        DMat4::IDENTITY,
+        (DMat4::IDENTITY, &p),
         DMat4::IDENTITY,
         &p,
         w as u32,
@@ -96,6 +96,51 @@ fn the_blend_weight_starts_at_one_over_n_and_floors() {
 }
 
 #[test]
+fn a_still_camera_reads_each_pixels_own_history() {
+    use sao::temporal::{TEMPORAL_FLAG_MOTION, TEMPORAL_FLAG_STILL};
+    let (w, h) = (37usize, 5usize);
+    let p = perspective(w, h);
+    let s = temporal();
+    let u = SaoUniforms::new(&s, &p, w as u32, h as u32, DepthFormat::Linear);
+    let view = Camera::look_at(DVec3::new(1.0, 2.0, 3.0), DVec3::ZERO, p).view;
+    let uniforms = |previous: DMat4, previous_p: &Projection, motion: bool| {
+        TemporalUniforms::new(&s, (view, &p), previous, previous_p, w as u32, h as u32, true, motion)
+    };
+    // Only the same view and projection, without motion vectors, is still.
+    let still = uniforms(view, &p, false);
+    assert_ne!(still.flags & TEMPORAL_FLAG_STILL, 0);
+    assert_eq!(uniforms(view, &p, true).flags & TEMPORAL_FLAG_STILL, 0);
+    assert_ne!(uniforms(view, &p, true).flags & TEMPORAL_FLAG_MOTION, 0);
+    let nudged = view * DMat4::from_translation(DVec3::new(1e-9, 0.0, 0.0));
+    assert_eq!(uniforms(nudged, &p, false).flags & TEMPORAL_FLAG_STILL, 0);
+    let other = Projection::perspective(1.01, w as f64 / h as f64, 0.1, 100.0).unwrap();
+    assert_eq!(uniforms(view, &other, false).flags & TEMPORAL_FLAG_STILL, 0);
+    // Every texel its own value: a pixel blends its own alone (none of its neighbours'), and
+    // one whose texel's z disagrees starts afresh.
+    let z: Vec<f32> = (0..w * h).map(|i| -2.0 - 0.01 * i as f32).collect();
+    let history: Vec<HistoryTexel> = (0..w * h)
+        .map(|i| {
+            let texel_z = if i % 7 == 3 { z[i] * 1.5 } else { z[i] };
+            HistoryTexel::new((i % 11) as f32 / 10.0, 4, texel_z)
+        })
+        .collect();
+    let current: Vec<u8> = (0..w * h).map(|i| (i * 37 % 256) as u8).collect();
+    for isa in [Isa::REFERENCE].into_iter().chain(isas_under_test()) {
+        let (mut out, mut next) = (vec![0.0; w * h], vec![HistoryTexel::default(); w * h]);
+        let mut v = current.clone();
+        sao::temporal::accumulate_with(isa, &u, &still, &z, None, &history, &mut out, &mut v, &mut next);
+        for i in 0..w * h {
+            let now = current[i] as f32 / 255.0;
+            let (previous, frames) = if i % 7 == 3 { (now, 0) } else { (history[i].visibility(), 4) };
+            let alpha = 1.0 / (frames + 1) as f32;
+            let want = (previous + (now - previous) * alpha).min(1.0);
+            assert_eq!(out[i], want, "{isa} pixel {i}");
+            assert_eq!(next[i].frames(), frames + 1, "{isa} pixel {i}");
+        }
+    }
+}
+
+#[test]
 fn unoccluded_history_seen_between_texels_stays_at_one() {
     // A fully lit surface (visibility 1 now and in every history texel) reprojected between
     // texels: the bilinear blend's Σ w·65535 / (Σ w·65535) rounds a ulp over 1 at about one
@@ -109,7 +154,16 @@ fn unoccluded_history_seen_between_texels_stays_at_one() {
     for step in 1..8 {
         // The camera slid sideways by a fraction of a pixel between the frames.
         let previous = DMat4::from_translation(DVec3::new(0.0013 * step as f64, 0.0007, 0.0));
-        let t = TemporalUniforms::new(&s, DMat4::IDENTITY, previous, &p, w as u32, h as u32, true, false);
+        let t = TemporalUniforms::new(
+            &s,
+            (DMat4::IDENTITY, &p),
+            previous,
+            &p,
+            w as u32,
+            h as u32,
+            true,
+            false,
+        );
         for isa in isas_under_test() {
             let (mut out, mut next) = (vec![0.0; w * h], vec![HistoryTexel::default(); w * h]);
             let mut v = vec![255u8; w * h];
@@ -172,7 +226,16 @@ fn a_moving_camera_reprojects_its_history() {
     let a = Camera::look_at(DVec3::new(1.0, 2.0, 3.0), target, p);
     let b = Camera::look_at(DVec3::new(1.6, 2.0, 2.8), target, p);
     // The uniforms map a pixel of b onto where its point was seen in a.
-    let t = TemporalUniforms::new(&temporal(), b.view, a.view, &p, w as u32, h as u32, true, false);
+    let t = TemporalUniforms::new(
+        &temporal(),
+        (b.view, &p),
+        a.view,
+        &p,
+        w as u32,
+        h as u32,
+        true,
+        false,
+    );
     let world = DVec3::new(0.3, 0.0, 0.4);
     let c = b.view.transform_point3(world);
     let (want, _) = p.project(a.view.transform_point3(world), w as u32, h as u32);
@@ -491,7 +554,16 @@ fn the_accumulation_kernels_equal_the_reference_on_random_input() {
         } else {
             Camera::look_at(eye + DVec3::new(0.15, -0.05, 0.1), DVec3::ZERO, p).view
         };
-        let t = TemporalUniforms::new(&s, view, previous, &p, w as u32, h as u32, with_history, motion);
+        let t = TemporalUniforms::new(
+            &s,
+            (view, &p),
+            previous,
+            &p,
+            w as u32,
+            h as u32,
+            with_history,
+            motion,
+        );
         let z: Vec<f32> = (0..w * h)
             .map(|_| {
                 if rng.next_f32() < 0.05 {

@@ -72,7 +72,17 @@ fn temporal(@builtin(position) frag: vec4<f32>) -> Accumulated {
     var sum = 0.0;
     var total = 0.0;
     var frames = TEMPORAL_MAX_FRAMES;
-    if (t.flags & TEMPORAL_FLAG_HISTORY) != 0u {
+    if (t.flags & TEMPORAL_FLAG_STILL) != 0u {
+        // A still camera: the pixel's own texel, weight 1, against its own z.
+        let texel = textureLoad(history, p, 0);
+        let texel_frames = texel.x >> 16u;
+        let rejected = texel_frames == 0u || abs(bitcast<f32>(texel.y) - z) > t.depth_tolerance * abs(z);
+        if !rejected {
+            sum = f32(texel.x & 0xffffu);
+            total = 1.0;
+            frames = texel_frames;
+        }
+    } else if (t.flags & TEMPORAL_FLAG_HISTORY) != 0u {
         let clip_w = dot_row(t.reprojection[2], c);
         var px: f32;
         var py: f32;

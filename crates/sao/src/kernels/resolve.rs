@@ -357,7 +357,8 @@ fn accumulate_row_isa<const L: usize, const K: u8>(
 /// tap the reference skips (zero weight, off the image, no history, a depth that disagrees)
 /// gets weight 0 here, which adds +0 to sums that are never −0 and leaves their bits alone;
 /// the history texels come in by plain loads where a block's taps all lie on the image and by
-/// masked gathers elsewhere, so that nothing outside `history` is read.
+/// masked gathers elsewhere, so that nothing outside `history` is read; a still camera's
+/// block reads its own 8 texels, two loads.
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA.
@@ -376,7 +377,9 @@ unsafe fn accumulate_row_avx2(
     row_next: &mut [HistoryTexel],
 ) -> usize {
     use crate::constants::TEMPORAL_MAX_FRAMES;
-    use crate::temporal::{MIN_HISTORY_WEIGHT, TEMPORAL_FLAG_HISTORY, TEMPORAL_FLAG_MOTION};
+    use crate::temporal::{
+        MIN_HISTORY_WEIGHT, TEMPORAL_FLAG_HISTORY, TEMPORAL_FLAG_MOTION, TEMPORAL_FLAG_STILL,
+    };
     use std::arch::x86_64::*;
     let w = row.len();
     let (iw, ih) = (t.size[0] as i32, t.size[1] as i32);
@@ -388,6 +391,7 @@ unsafe fn accumulate_row_avx2(
         _mm256_add_ps(_mm256_add_ps(xy, _mm256_mul_ps(splat(r[2]), c[2])), splat(r[3]))
     };
     let has_history = t.flags & TEMPORAL_FLAG_HISTORY != 0;
+    let still = t.flags & TEMPORAL_FLAG_STILL != 0;
     let use_motion = t.flags & TEMPORAL_FLAG_MOTION != 0;
     let orthographic = u.is_orthographic();
     let pi = u.proj_info;
@@ -419,7 +423,37 @@ unsafe fn accumulate_row_avx2(
         let mut sum = zero;
         let mut total = zero;
         let mut frames = max_frames;
-        if has_history {
+        if still {
+            // Each pixel's own texel, weight 1, against its own z: the block's 8 texels are
+            // two plain loads, split into packed words and z bits.
+            let mut taps = TapSums { sum, total, frames };
+            let test = DepthTest {
+                expected_z: zs,
+                limit: _mm256_mul_ps(splat(t.depth_tolerance), _mm256_andnot_ps(sign, zs)),
+            };
+            let texels = &history[y * w + xb..][..8];
+            // SAFETY: 8 texels of 8 bytes are two __m256i.
+            let (lo, hi) = unsafe {
+                let at = texels.as_ptr().cast::<__m256i>();
+                (
+                    _mm256_permutevar8x32_epi32(_mm256_loadu_si256(at), split),
+                    _mm256_permutevar8x32_epi32(_mm256_loadu_si256(at.add(1)), split),
+                )
+            };
+            let own = (
+                _mm256_permute2x128_si256::<0x20>(lo, hi),
+                _mm256_permute2x128_si256::<0x31>(lo, hi),
+            );
+            // Background lanes read too (inside the image); their result is replaced below.
+            blend_tap(
+                &mut taps,
+                &test,
+                own,
+                _mm256_castsi256_ps(_mm256_set1_epi32(-1)),
+                one,
+            );
+            (sum, total, frames) = (taps.sum, taps.total, taps.frames);
+        } else if has_history {
             let clip_w = dot(&r[2], c);
             let (px, py) = if use_motion {
                 // As the reference: no vectors move nothing.
