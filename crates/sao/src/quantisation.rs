@@ -226,7 +226,7 @@ pub struct ConditionUniforms {
     /// The step: metres ([`DepthStep::Linear`]) or disparity pixels
     /// ([`DepthStep::Disparity`]); 0 for none.
     pub step: f32,
-    /// [`DepthStep::Disparity`]'s Δd / (f·B) ([`disparity_scale`]): the step in depth at
+    /// [`DepthStep::Disparity`]'s Δd / (f·B), one f32 division: the step in depth at
     /// depth z is z² times this; 0 otherwise.
     pub disparity_scale: f32,
     /// Padding to 16 bytes.
