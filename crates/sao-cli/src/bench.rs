@@ -42,7 +42,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: bool,
     /// Temporal accumulation on (a still camera: every frame blends into the history), to
-    /// time its pass.
+    /// time its pass. A still camera reads each pixel's own history texel; a moving one
+    /// reprojects four, which costs about three times as much (docs/PERFORMANCE.md).
     #[arg(long)]
     pub temporal: bool,
     /// What runs (`--no-mip` shows what the pyramid buys).
