@@ -104,7 +104,16 @@ fn a_still_camera_reads_each_pixels_own_history() {
     let u = SaoUniforms::new(&s, &p, w as u32, h as u32, DepthFormat::Linear);
     let view = Camera::look_at(DVec3::new(1.0, 2.0, 3.0), DVec3::ZERO, p).view;
     let uniforms = |previous: DMat4, previous_p: &Projection, motion: bool| {
-        TemporalUniforms::new(&s, (view, &p), previous, previous_p, w as u32, h as u32, true, motion)
+        TemporalUniforms::new(
+            &s,
+            (view, &p),
+            previous,
+            previous_p,
+            w as u32,
+            h as u32,
+            true,
+            motion,
+        )
     };
     // Only the same view and projection, without motion vectors, is still.
     let still = uniforms(view, &p, false);
@@ -131,7 +140,11 @@ fn a_still_camera_reads_each_pixels_own_history() {
         sao::temporal::accumulate_with(isa, &u, &still, &z, None, &history, &mut out, &mut v, &mut next);
         for i in 0..w * h {
             let now = current[i] as f32 / 255.0;
-            let (previous, frames) = if i % 7 == 3 { (now, 0) } else { (history[i].visibility(), 4) };
+            let (previous, frames) = if i % 7 == 3 {
+                (now, 0)
+            } else {
+                (history[i].visibility(), 4)
+            };
             let alpha = 1.0 / (frames + 1) as f32;
             let want = (previous + (now - previous) * alpha).min(1.0);
             assert_eq!(out[i], want, "{isa} pixel {i}");
