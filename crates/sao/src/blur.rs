@@ -2,7 +2,8 @@
 //! `SAO_blur.pix`, the slides' "Horizontal/Vertical bilateral blur").
 //!
 //! Each tap at offset `r·stride` along the axis weighs `(0.3 + g[|r|])·max(0, 1 −
-//! 2000·sharpness·|key_r − key|)`; the result is `Σ w·A / (Σ w + 0.0001)`. Background and
+//! 2000·sharpness·|key_r − key|)`, the centre `g[0]` alone (as the reference's
+//! `SAO_blur.pix`); the result is `Σ w·A / (Σ w + 0.0001)`. Background and
 //! guard-band pixels (key 1) pass through; taps outside the image clamp to its edge; the key
 //! travels with the value. A blur radius of 0 copies its input: DESIGN's sum at radius 0
 //! would darken every pixel by the factor w/(w + 0.0001), which "no blur" should not do.
