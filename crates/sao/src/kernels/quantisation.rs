@@ -145,10 +145,9 @@ fn fit_row<const V: usize, const K: u8>(
     };
     let blocks = last >= first + L;
     let done = if blocks { last } else { first };
+    let whole = if blocks { (last - first) / L } else { 0 };
     let overlap = (blocks && (last - first) % L != 0).then(|| last - L);
-    let starts = (first..(done + 1).saturating_sub(L).max(first))
-        .step_by(L)
-        .chain(overlap);
+    let starts = (0..whole).map(|b| first + b * L).chain(overlap);
     for xb in starts {
         let c: &[f32; L] = centre[xb..xb + L].try_into().unwrap();
         let mut v = if column {
