@@ -190,18 +190,25 @@ pub(crate) fn ramp_pixel(depth: &[f32], width: usize, (x, y): (usize, usize), st
 }
 
 /// A sweep's images: its lines of lanes (a band's rows transposed, or the last strip's
-/// columns beside NaN; other strips are read in place), the risers between each line and the
-/// one before, the forward pass's run ends, and the estimates of a band's rows.
+/// columns beside NaN; other strips are read in place), its per-line state, and the
+/// estimates of a band's rows.
 #[derive(Debug, Clone, Default)]
 struct Sweep {
     lines: Vec<Lanes>,
-    edges: Vec<Lanes>,
-    risers: Vec<Lanes>,
-    distances: Vec<[i32; LANES]>,
+    ends: SweepEnds,
     estimates: Vec<Lanes>,
 }
 
-impl Sweep {
+/// A sweep's per-line state: the risers between each line and the one before, and the
+/// forward pass's run ends.
+#[derive(Debug, Clone, Default)]
+struct SweepEnds {
+    edges: Vec<Lanes>,
+    risers: Vec<Lanes>,
+    distances: Vec<[i32; LANES]>,
+}
+
+impl SweepEnds {
     /// Sweeps `lines` lines of 16 values of `data`, `stride` apart, with the kernels of
     /// `isa`, into `estimates` (one per line).
     fn run(&mut self, isa: Isa, step: &DepthStep, lines: (&[f32], usize, usize), estimates: &mut [Lanes]) {
@@ -213,6 +220,13 @@ impl Sweep {
         ramp_sweep_fast(isa, lines, step, ends, estimates);
     }
 
+    /// Lanes' worth of the images' capacity.
+    fn capacity(&self) -> usize {
+        self.edges.capacity() + self.risers.capacity() + self.distances.capacity()
+    }
+}
+
+impl Sweep {
     /// Sweeps strip `strip`'s rows into `estimates`: in place in `depth`, or where the strip
     /// is narrower than 16 columns copied into `lines` with NaN beside the image.
     fn columns(
@@ -227,22 +241,16 @@ impl Sweep {
         let x0 = strip * LANES;
         let n = LANES.min(width - x0);
         if n == LANES {
-            return self.run(isa, step, (&depth[x0..], width, height), estimates);
+            return self.ends.run(isa, step, (&depth[x0..], width, height), estimates);
         }
-        let mut lines = std::mem::take(&mut self.lines);
-        lines.clear();
-        lines.extend(depth.chunks_exact(width).map(|row| {
+        self.lines.clear();
+        self.lines.extend(depth.chunks_exact(width).map(|row| {
             let mut lanes = [f32::NAN; LANES];
             lanes[..n].copy_from_slice(&row[x0..x0 + n]);
             lanes
         }));
-        self.run(
-            isa,
-            step,
-            (bytemuck::cast_slice(&lines), LANES, height),
-            estimates,
-        );
-        self.lines = lines;
+        let lines = (bytemuck::cast_slice(&self.lines), LANES, height);
+        self.ends.run(isa, step, lines, estimates);
     }
 
     /// Sweeps band `band`'s rows (one line per x, the rows in the lanes, NaN below the image)
@@ -263,19 +271,11 @@ impl Sweep {
         // Every lane of every line is written below: no fill first.
         self.lines.resize(width, [f32::NAN; LANES]);
         band_lines_fast(isa, band_depth, width, &mut self.lines);
-        let mut estimates = std::mem::take(&mut self.estimates);
-        estimates.resize(width, [0.0; LANES]);
-        let lines = std::mem::take(&mut self.lines);
-        self.run(
-            isa,
-            step,
-            (bytemuck::cast_slice(&lines), LANES, width),
-            &mut estimates,
-        );
-        self.lines = lines;
+        self.estimates.resize(width, [0.0; LANES]);
+        let lines = (bytemuck::cast_slice(&self.lines), LANES, width);
+        self.ends.run(isa, step, lines, &mut self.estimates);
         let band_columns = (columns, height, y0);
-        band_combine_fast(isa, &estimates, band_depth, width, band_columns, band_out);
-        self.estimates = estimates;
+        band_combine_fast(isa, &self.estimates, band_depth, width, band_columns, band_out);
     }
 }
 
@@ -287,13 +287,7 @@ pub(crate) struct Sweeps(Vec<Sweep>);
 impl Sweeps {
     /// The bytes the images hold.
     pub(crate) fn bytes(&self) -> usize {
-        let lanes = |s: &Sweep| {
-            s.lines.capacity()
-                + s.edges.capacity()
-                + s.risers.capacity()
-                + s.distances.capacity()
-                + s.estimates.capacity()
-        };
+        let lanes = |s: &Sweep| s.lines.capacity() + s.ends.capacity() + s.estimates.capacity();
         self.0.iter().map(|s| 4 * LANES * lanes(s)).sum()
     }
 }
