@@ -584,6 +584,46 @@ fn issue_17_exr_that_claims_more_pixels_than_it_holds_allocates_little() {
     }
 }
 
+/// Issue 17, found by CI's `decode_exr` run: a 994-byte EXR of one ZIP scan line whose
+/// data window claims 83,886,104 columns (335 MB of f32, within the 512 MiB limit) made exr
+/// allocate the whole decoded block before it inflated a chunk of a few dozen bytes. A chunk
+/// too short to decode to its block is now refused before exr sees it.
+#[test]
+fn issue_17_exr_chunk_that_cannot_inflate_to_its_block_allocates_little() {
+    let bytes = include_bytes!("data/fuzz/exr-chunk-claims-335mb.exr");
+    let (result, largest) = largest_allocation(|| decode(Format::Exr, bytes));
+    assert_error(result, "Truncated", "bytes cannot hold the 335544416 bytes");
+    assert!(largest < 16 << 20, "largest allocation {largest} bytes");
+    // The bound on each method's expansion refuses no valid file: zeros, the data that
+    // compresses most, still read back under every method exr writes, in f32 and f16.
+    let (w, h) = (1031, 300);
+    for compression in [
+        Compression::Uncompressed,
+        Compression::RLE,
+        Compression::ZIP1,
+        Compression::ZIP16,
+        Compression::PIZ,
+        Compression::PXR24,
+        Compression::B44,
+        Compression::B44A,
+        Compression::DWAA(None),
+        Compression::DWAB(None),
+    ] {
+        let encoding = Encoding {
+            compression,
+            ..Encoding::UNCOMPRESSED
+        };
+        for samples in [
+            FlatSamples::F32(vec![0.0; w * h]),
+            FlatSamples::F16(vec![f16::ZERO; w * h]),
+        ] {
+            let bytes = one_channel_exr((w, h), "Z", samples, encoding);
+            let img = decode(Format::Exr, &bytes).unwrap_or_else(|e| panic!("{compression:?}: {e}"));
+            assert!(img.data.iter().all(|&v| v == 0.0), "{compression:?}");
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // PNG
 

@@ -1,8 +1,12 @@
 //! OpenEXR: one channel of the first layer that has `Z`, else `R`, else `Y` (f16, f32 or
 //! u32 samples, read as f32); written as a single f32 channel, ZIP-compressed.
 
-use std::io::{BufRead, Seek, SeekFrom, Write};
+use std::io::{BufRead, Read, Seek, SeekFrom, Write};
 
+use exr::block::chunk::CompressedBlock;
+use exr::block::reader::Reader;
+use exr::compression::Compression;
+use exr::math::Vec2;
 use exr::prelude::{
     AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, ReadChannels, ReadLayers,
     ReadSpecificChannel, SmallVec, WritableImage,
@@ -88,21 +92,105 @@ impl Blocks {
     }
 }
 
+/// `f()`, or an error if exr panics in it: the crate is fuzzed, but a decoder bug must
+/// still not take the process down.
+fn unpanicked<T>(f: impl FnOnce() -> T) -> Result<T, FormatError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| FormatError::Invalid {
+        format: Format::Exr,
+        detail: "the EXR decoder failed on this file".into(),
+    })
+}
+
+/// The most decoded bytes that one stored byte can become under `compression`, or `None`
+/// where exr decodes nothing (it refuses the method before allocating).
+///
+/// Upper bounds, so that no valid file is refused: raw data is as long as its pixels; RLE's
+/// two bytes repeat one byte at most 128 times; deflate (ZIP) expands at most 1032:1, and
+/// PXR24 widens its deflated 24-bit floats to 32; PIZ's Huffman code repeats a 16-bit value
+/// at most 255 times per code of at least 9 bits (about 453:1, bounded here by deflate's);
+/// B44 stores a 4x4 block of 32 bytes in 3 at least; DWA deflates RLE data (1032 x 64).
+fn max_expansion(compression: Compression) -> Option<usize> {
+    use Compression::*;
+    match compression {
+        Uncompressed => Some(1),
+        RLE => Some(64),
+        ZIP1 | ZIP16 | PIZ => Some(1032),
+        PXR24 => Some(1032 * 4 / 3),
+        B44 | B44A => Some(11),
+        DWAA(_) | DWAB(_) => Some(1032 * 64),
+        HTJ2K32 | HTJ2K256 => None,
+    }
+}
+
+/// Reads the chunks of `layer` that the decode will read and refuses the file if one is too
+/// short to decode to the block of pixels it stands for.
+///
+/// exr allocates each block's decoded size before it inflates the block, so without this a
+/// file of a few hundred bytes whose header claims a very wide image (within [`Limits`])
+/// would cost hundreds of MiB for a chunk that cannot hold them (found by the `decode_exr`
+/// fuzz target). A chunk is read as it is stored, so this costs the file's bytes, one chunk
+/// at a time.
+fn check_chunks_hold_their_pixels<R: Read + Seek>(
+    chunks: Reader<R>,
+    layer: usize,
+) -> Result<(), FormatError> {
+    let header = chunks.headers()[layer].clone();
+    let Some(expansion) = max_expansion(header.compression) else {
+        return Ok(());
+    };
+    // The chunks that the decode below reads: the layer's full-resolution level.
+    let wanted = chunks
+        .filter_chunks(false, |_, tile, block| {
+            block.layer == layer && tile.level_index == Vec2(0, 0)
+        })
+        .map_err(from_exr)?;
+    for chunk in wanted {
+        let chunk = chunk.map_err(from_exr)?;
+        let stored = match &chunk.compressed_block {
+            CompressedBlock::ScanLine(b) => b.compressed_pixels_le.len(),
+            CompressedBlock::Tile(b) => b.compressed_pixels_le.len(),
+            // The layer is flat; exr refuses deep chunks in it itself.
+            CompressedBlock::DeepScanLine(_) | CompressedBlock::DeepTile(_) => continue,
+        };
+        let tile = header
+            .get_block_data_indices(&chunk.compressed_block)
+            .map_err(from_exr)?;
+        let block = header
+            .get_absolute_block_pixel_coordinates(tile)
+            .map_err(from_exr)?;
+        let needed = block.size.area().saturating_mul(header.channels.bytes_per_pixel);
+        if stored.saturating_mul(expansion) < needed {
+            return Err(FormatError::Truncated {
+                format: Format::Exr,
+                detail: format!(
+                    "a chunk of {stored} bytes cannot hold the {needed} bytes of its {}x{} \
+                     pixels ({} compression)",
+                    block.size.width(),
+                    block.size.height(),
+                    header.compression,
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Result<DepthMap, FormatError> {
     let start = reader.stream_position()?;
     // Header first: pick the channel and check the size before any pixel is decoded.
-    let meta = exr::meta::MetaData::read_from_buffered(&mut *reader, false).map_err(from_exr)?;
-    let (name, size) = meta
-        .headers
+    let chunks = exr::block::read(&mut *reader, false).map_err(from_exr)?;
+    let (layer, name, size) = chunks
+        .headers()
         .iter()
-        .filter(|h| !h.deep)
-        .find_map(|h| {
+        .enumerate()
+        .filter(|(_, h)| !h.deep)
+        .find_map(|(i, h)| {
             CHANNELS.iter().find_map(|want| {
                 h.channels
                     .list
                     .iter()
                     .any(|c| c.name.eq(want))
-                    .then_some((*want, h.layer_size))
+                    .then_some((i, *want, h.layer_size))
             })
         })
         .ok_or_else(|| FormatError::Unsupported {
@@ -110,6 +198,7 @@ pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Resu
             detail: "no flat layer has a Z, R or Y channel".into(),
         })?;
     limits.check(size.width() as u64, size.height() as u64)?;
+    unpanicked(|| check_chunks_hold_their_pixels(chunks, layer))??;
     reader.seek(SeekFrom::Start(start))?;
     let read = || {
         exr::prelude::read()
@@ -131,13 +220,7 @@ pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Resu
             .non_parallel()
             .from_buffered(&mut *reader)
     };
-    // The exr crate is fuzzed, but a decoder bug must still not take the process down.
-    let image = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
-        .map_err(|_| FormatError::Invalid {
-            format: Format::Exr,
-            detail: "the EXR decoder failed on this file".into(),
-        })?
-        .map_err(from_exr)?;
+    let image = unpanicked(read)?.map_err(from_exr)?;
     let layer = image.layer_data;
     let (w, h) = (layer.size.width(), layer.size.height());
     let data = layer
@@ -190,6 +273,35 @@ mod tests {
         let mut out = Cursor::new(Vec::new());
         Image::from_layer(layer).write().to_buffered(&mut out).unwrap();
         out.into_inner()
+    }
+
+    #[test]
+    fn a_chunk_too_short_for_its_pixels_is_refused_before_it_is_inflated() {
+        // A valid ZIP file of 3x2, then its data window widened to 2,000,000 columns: the
+        // image is within the limits, but its one chunk of a few dozen bytes cannot inflate
+        // to the 16 MB that the two rows now claim (exr would allocate them first).
+        let image = DepthMap::new(3, 2, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+        let mut bytes = Cursor::new(Vec::new());
+        encode(&mut bytes, &image, "Z").unwrap();
+        let mut bytes = bytes.into_inner();
+        assert_eq!(
+            decode(&mut Cursor::new(&bytes), &Limits::default()).unwrap().data,
+            image.data
+        );
+
+        let tag = b"dataWindow\0box2i\0\x10\0\0\0";
+        let at = bytes.windows(tag.len()).position(|w| w == tag).unwrap() + tag.len();
+        let x_max = at + 8; // after x_min and y_min
+        assert_eq!(bytes[x_max..x_max + 4], 2i32.to_le_bytes());
+        bytes[x_max..x_max + 4].copy_from_slice(&1_999_999i32.to_le_bytes());
+
+        let e = decode(&mut Cursor::new(&bytes), &Limits::default()).unwrap_err();
+        assert!(matches!(e, FormatError::Truncated { .. }), "{e:?}");
+        let text = e.to_string();
+        assert!(
+            text.contains("bytes cannot hold the 16000000 bytes of its 2000000x2 pixels"),
+            "{text}"
+        );
     }
 
     #[test]
