@@ -166,8 +166,31 @@ impl Engine {
         depth: &sao::DepthImage<'_>,
         projection: &sao::Projection,
     ) -> anyhow::Result<&[f32]> {
+        self.run(depth, projection, None)
+    }
+
+    /// [`Engine::compute`] for one frame of a sequence (`sao::Sao::compute_frame`): with
+    /// temporal accumulation, `frame`'s view matrix reprojects the history.
+    pub fn compute_frame(
+        &mut self,
+        depth: &sao::DepthImage<'_>,
+        projection: &sao::Projection,
+        frame: &sao::Frame<'_>,
+    ) -> anyhow::Result<&[f32]> {
+        self.run(depth, projection, Some(frame))
+    }
+
+    fn run(
+        &mut self,
+        depth: &sao::DepthImage<'_>,
+        projection: &sao::Projection,
+        frame: Option<&sao::Frame<'_>>,
+    ) -> anyhow::Result<&[f32]> {
         match &mut self.inner {
-            Inner::Cpu(sao) => Ok(sao.compute(depth, projection)?),
+            Inner::Cpu(sao) => Ok(match frame {
+                Some(f) => sao.compute_frame(depth, projection, f)?,
+                None => sao.compute(depth, projection)?,
+            }),
             #[cfg(feature = "gpu")]
             Inner::Gpu {
                 gpu,
@@ -176,7 +199,11 @@ impl Engine {
                 timings,
                 wall,
             } => {
-                let frame = gpu.compute(depth, projection, settings).map_err(|e| match e {
+                let frame = match frame {
+                    Some(f) => gpu.compute_frame(depth, projection, settings, f),
+                    None => gpu.compute(depth, projection, settings),
+                }
+                .map_err(|e| match e {
                     sao_wgpu::Error::Sao(e) => anyhow::Error::new(e),
                     other => anyhow::anyhow!("GPU backend: {other}"),
                 })?;

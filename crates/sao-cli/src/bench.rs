@@ -41,11 +41,17 @@ pub struct BenchArgs {
     /// Print a JSON array instead of the Markdown table.
     #[arg(long)]
     pub json: bool,
-    /// Temporal accumulation on (a still camera: every frame blends into the history), to
-    /// time its pass. A still camera reads each pixel's own history texel; a moving one
+    /// Temporal accumulation on, to time its pass: every frame blends into the history. A
+    /// still camera reads each pixel's own history texel; a moving one (`--moving`)
     /// reprojects four, which costs about three times as much (docs/PERFORMANCE.md).
     #[arg(long)]
     pub temporal: bool,
+    /// A moving camera: it turns by 0.5° about the scene's target from each frame to the
+    /// next, back and forth between two poses, and each frame gives its view matrix, so that
+    /// temporal accumulation reprojects its history (without `--temporal` only the depth
+    /// changes).
+    #[arg(long)]
+    pub moving: bool,
     /// What runs (`--no-mip` shows what the pyramid buys).
     #[command(flatten)]
     pub settings: SettingsArgs,
@@ -75,6 +81,8 @@ pub struct BenchRow {
     pub half_res: bool,
     /// Whether temporal accumulation ran (`--temporal`).
     pub temporal: bool,
+    /// Whether the camera moved from frame to frame (`--moving`).
+    pub moving: bool,
     /// Median of pass 1, ms.
     pub csz_ms: f64,
     /// Median of pass 2, ms.
@@ -97,18 +105,41 @@ pub struct BenchRow {
     pub ns_per_px: f64,
 }
 
-/// Times `frames` frames after a warm-up: the medians of the five passes and of the frame
-/// total, the worst total, then the medians of the upsample and the accumulation.
+/// How far the camera of `--moving` turns from one frame to the next, degrees (its help
+/// says so too): about what a player's camera turns in a frame at 60 Hz while looking round
+/// slowly.
+pub const MOVING_DEGREES: f64 = 0.5;
+
+/// One pose of the camera: the depth seen from it and, for a moving camera, its view matrix.
+pub struct Pose<'a> {
+    /// The depth seen from the pose.
+    pub depth: sao::DepthImage<'a>,
+    /// The view matrix, given to the engine with each frame (`None`: a still camera's
+    /// `compute`).
+    pub view: Option<glam::Mat4>,
+}
+
+/// Times `frames` frames after a warm-up, cycling through `poses`: the medians of the five
+/// passes and of the frame total, the worst total, then the medians of the upsample and the
+/// accumulation.
 pub fn measure(
     engine: &mut Engine,
-    depth: &sao::DepthImage<'_>,
+    poses: &[Pose<'_>],
     projection: &sao::Projection,
     frames: u32,
 ) -> anyhow::Result<[f64; 9]> {
-    engine.compute(depth, projection)?;
+    let frame = |engine: &mut Engine, i: u32| -> anyhow::Result<()> {
+        let pose = &poses[i as usize % poses.len()];
+        match pose.view {
+            Some(view) => engine.compute_frame(&pose.depth, projection, &sao::Frame::new(view, i))?,
+            None => engine.compute(&pose.depth, projection)?,
+        };
+        Ok(())
+    };
+    frame(engine, 0)?;
     let mut passes: [Vec<f64>; 8] = Default::default();
-    for _ in 0..frames {
-        engine.compute(depth, projection)?;
+    for i in 1..=frames {
+        frame(engine, i)?;
         let t = engine.timings();
         for (v, d) in passes.iter_mut().zip([
             t.csz,
@@ -165,14 +196,23 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
     let preset = a.settings.preset_name();
     let mut rows = Vec::new();
     for &size in a.sizes.iter() {
-        let (frame, view) = scenes::builtin_frame(size)?;
-        let depth = frame.depth_image();
+        let degrees: &[f64] = if a.moving { &[0.0, MOVING_DEGREES] } else { &[0.0] };
+        let frames = scenes::builtin_frames(size, degrees)?;
+        let poses: Vec<Pose<'_>> = frames
+            .iter()
+            .map(|(frame, view)| Pose {
+                depth: frame.depth_image(),
+                view: a.moving.then(|| view.view.as_mat4()),
+            })
+            .collect();
+        // The orbit keeps the camera's intrinsics: one projection serves both poses.
+        let projection = frames[0].1.projection;
         for &radius in a.radii.iter() {
             let settings = sao::Settings { radius, ..base };
             settings.validate().map_err(|e| settings_error(&e))?;
             for factory in &factories {
                 let mut engine = factory.engine(settings)?;
-                let m = measure(&mut engine, &depth, &view.projection, a.frames)?;
+                let m = measure(&mut engine, &poses, &projection, a.frames)?;
                 rows.push(BenchRow {
                     size: size.to_string(),
                     radius,
@@ -184,6 +224,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
                     mip: settings.use_mip,
                     half_res: settings.half_resolution,
                     temporal: settings.temporal,
+                    moving: a.moving,
                     csz_ms: m[0],
                     pyramid_ms: m[1],
                     ao_ms: m[2],
@@ -209,8 +250,13 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         let devices: Vec<String> = factories.iter().map(Factory::describe).collect();
         writeln!(
             out,
-            "median of {} frames after a warm-up; worst = the slowest frame's total; GPU totals are submit to done, its passes timestamps; {}",
+            "median of {} frames after a warm-up; camera {}; worst = the slowest frame's total; GPU totals are submit to done, its passes timestamps; {}",
             a.frames,
+            if a.moving {
+                format!("moving ({MOVING_DEGREES}° a frame)")
+            } else {
+                "still".to_string()
+            },
             devices.join("; ")
         )?;
     }
@@ -393,6 +439,48 @@ mod tests {
     }
 
     #[test]
+    fn a_moving_camera_gives_each_frame_its_pose_and_view() {
+        let size: Size = "48x27".parse().unwrap();
+        let frames = scenes::builtin_frames(size, &[0.0, MOVING_DEGREES]).unwrap();
+        let poses: Vec<Pose<'_>> = frames
+            .iter()
+            .map(|(frame, view)| Pose {
+                depth: frame.depth_image(),
+                view: Some(view.view.as_mat4()),
+            })
+            .collect();
+        let projection = frames[0].1.projection;
+        let settings = sao::Settings {
+            temporal: true,
+            ..sao::Settings::pc()
+        };
+        let mut engine = Engine::new(Backend::Cpu, settings).unwrap();
+        measure(&mut engine, &poses, &projection, 3).unwrap();
+        // The warm-up and three frames: poses 0, 1, 0, 1, numbered 0 to 3; then one more.
+        let mut sao = sao::Sao::new(settings).unwrap();
+        let frame = |i: usize| sao::Frame::new(poses[i % 2].view.unwrap(), i as u32);
+        for i in 0..4 {
+            sao.compute_frame(&poses[i % 2].depth, &projection, &frame(i))
+                .unwrap();
+        }
+        let want = sao
+            .compute_frame(&poses[0].depth, &projection, &frame(4))
+            .unwrap();
+        let got = engine
+            .compute_frame(&poses[0].depth, &projection, &frame(4))
+            .unwrap();
+        assert!(got == want);
+        // A still camera's history differs (its frames are all pose 0, its own texels).
+        let mut still = Engine::new(Backend::Cpu, settings).unwrap();
+        let pose = [Pose {
+            depth: poses[0].depth,
+            view: None,
+        }];
+        measure(&mut still, &pose, &projection, 3).unwrap();
+        assert!(still.compute(&poses[0].depth, &projection).unwrap() != want);
+    }
+
+    #[test]
     fn the_settings_line_names_every_setting() {
         let mut s = sao::Settings::console();
         s.use_mip = false;
@@ -415,6 +503,7 @@ mod tests {
             mip: true,
             half_res: false,
             temporal: false,
+            moving: false,
             csz_ms: 0.1,
             pyramid_ms: 0.1,
             ao_ms: 1.0,
@@ -439,6 +528,7 @@ mod tests {
             "mip",
             "half_res",
             "temporal",
+            "moving",
             "csz_ms",
             "pyramid_ms",
             "ao_ms",

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::args::{BackendArgs, FalloffArg, List, PresetArg, QuietArgs, SizeArgs};
 use crate::backend::Factory;
-use crate::bench::measure;
+use crate::bench::{measure, Pose};
 use crate::output::{median, Table};
 use crate::scenes::progress_bar;
 use crate::usage;
@@ -236,7 +236,11 @@ impl Mode {
         let mut engine = factory.engine(settings)?;
         match self {
             Mode::Single | Mode::HalfRes => {
-                let m = measure(&mut engine, depth, projection, 3)?;
+                let still = [Pose {
+                    depth: *depth,
+                    view: None,
+                }];
+                let m = measure(&mut engine, &still, projection, 3)?;
                 Ok((engine.compute(depth, projection)?.to_vec(), m[5]))
             }
             Mode::Temporal(n) => {

@@ -18,13 +18,18 @@ use crate::args::Size;
 use crate::backend::Factory;
 use crate::output::Table;
 
-/// The built-in scene ray-cast at `size` with its default camera: window depth and the
-/// projection (for `bench`).
-pub fn builtin_frame(size: Size) -> anyhow::Result<(Frame, View)> {
+/// The built-in scene ray-cast at `size` with its default camera orbited by each of
+/// `degrees` about its target: window depth and the view (for `bench`).
+pub fn builtin_frames(size: Size, degrees: &[f64]) -> anyhow::Result<Vec<(Frame, View)>> {
     let (scene, camera) = Scene::builtin();
     let tracer = Tracer::new(&scene);
-    let view = camera.view(size.width, size.height)?;
-    Ok((sao_scene::render(&tracer, &view), view))
+    degrees
+        .iter()
+        .map(|&d| {
+            let view = camera.orbited(d).view(size.width, size.height)?;
+            Ok((sao_scene::render(&tracer, &view), view))
+        })
+        .collect()
 }
 
 /// A progress bar on stderr when it is a terminal and `quiet` is off; hidden otherwise.

@@ -89,7 +89,10 @@ fn bench_table() {
     );
     assert!(lines[1].starts_with("| ----"), "{text}");
     assert!(lines[2].starts_with("| 32x16"), "{text}");
-    assert!(text.contains("median of 1 frames"), "{text}");
+    assert!(
+        text.contains("median of 1 frames after a warm-up; camera still;"),
+        "{text}"
+    );
     // size, radius, backend, samples, then the five passes, upsample, temporal, total, worst
     // and ns/px.
     let cells: Vec<&str> = lines[2].trim_matches('|').split('|').map(str::trim).collect();
@@ -145,6 +148,36 @@ fn bench_times_half_resolution_and_temporal_accumulation() {
     assert!(passes.iter().all(|&t| t > 0.0), "{r}");
     let sum: f64 = passes.iter().sum();
     assert!((sum - ms("total_ms")).abs() <= 1e-9 * sum.max(1.0), "{r}");
+}
+
+#[test]
+fn bench_times_a_moving_camera_and_says_so() {
+    let s = setup("bench-moving");
+    let args = [
+        "bench",
+        "--sizes",
+        "64x36",
+        "--radii",
+        "1",
+        "--frames",
+        "2",
+        "--temporal",
+        "--moving",
+    ];
+    let out = s.sao(&args).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("camera moving (0.5° a frame)"), "{text}");
+    let out = s.sao(&[&args[..], &["--json"]].concat()).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &v[0];
+    assert_eq!(
+        (r["temporal"].as_bool(), r["moving"].as_bool()),
+        (Some(true), Some(true)),
+        "{r}"
+    );
+    assert!(r["temporal_ms"].as_f64().unwrap() > 0.0, "{r}");
 }
 
 #[test]

@@ -16,7 +16,7 @@
 use glam::DVec3;
 use sao::{Frame as SaoFrame, Sao, Settings};
 use sao_scene::ground_truth::{self, TruthSettings};
-use sao_scene::{render, Camera, Frame, Scene, Tracer, View};
+use sao_scene::{render, Frame, Scene, Tracer, View};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -77,16 +77,6 @@ fn parse() -> Res<Args> {
         vec![0, n / 3, 2 * n / 3, n]
     });
     Ok(a)
-}
-
-/// The built-in camera turned about the vertical through its target.
-fn orbit(camera: &Camera, degrees: f64) -> Camera {
-    let (eye, target) = (DVec3::from_array(camera.eye), DVec3::from_array(camera.target));
-    let r = glam::DQuat::from_rotation_y(degrees.to_radians());
-    Camera {
-        eye: (target + r * (eye - target)).to_array(),
-        ..*camera
-    }
 }
 
 /// World position of pixel i of a frame (None for background).
@@ -166,7 +156,7 @@ fn main() -> Res<()> {
     let mut maes: Vec<(u32, f64, f64)> = Vec::new();
     for t in 0..a.frames {
         let angle = a.degrees * t as f64 / (a.frames - 1) as f64;
-        let view = orbit(&camera, angle).view(w, h)?;
+        let view = camera.orbited(angle).view(w, h)?;
         let frame = render(&tracer, &view);
         let depth = frame.depth_image();
         let vs = single.compute(&depth, &view.projection)?.to_vec();

@@ -218,6 +218,18 @@ impl Camera {
         Ok(())
     }
 
+    /// The camera with its eye turned by `degrees` about the axis through the target along
+    /// `up` (right-handed): an orbit that keeps the target and the distance, for camera
+    /// paths.
+    pub fn orbited(&self, degrees: f64) -> Camera {
+        let (eye, target) = (DVec3::from_array(self.eye), DVec3::from_array(self.target));
+        let turn = glam::DQuat::from_axis_angle(DVec3::from_array(self.up).normalize(), degrees.to_radians());
+        Camera {
+            eye: (target + turn * (eye - target)).to_array(),
+            ..*self
+        }
+    }
+
     /// World-to-view matrix (right-handed, looking down −Z, +Y up), f64.
     pub fn view_matrix(&self) -> DMat4 {
         let eye = DVec3::from_array(self.eye);
@@ -290,6 +302,21 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_orbit_keeps_the_target_and_the_distance() {
+        let camera = Camera::look_at([1.0, 2.0, 7.0], [1.0, 2.0, 3.0], 60.0);
+        let turned = camera.orbited(90.0);
+        assert_eq!(
+            (turned.target, turned.up, turned.fov_y_degrees),
+            (camera.target, camera.up, 60.0)
+        );
+        // +z of the target turns to +x about +y.
+        for (got, want) in turned.eye.iter().zip([5.0, 2.0, 3.0]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", turned.eye);
+        }
+        assert_eq!(camera.orbited(0.0).eye, camera.eye);
+    }
 
     #[test]
     fn json_round_trip_and_defaults() {
