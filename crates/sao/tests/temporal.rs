@@ -546,14 +546,18 @@ fn the_accumulation_kernels_equal_the_reference_on_random_input() {
     // Widths that leave a tail past the vectors; a perspective and an orthographic camera;
     // reprojected or by motion vectors; with and without a history; a camera that moved
     // (taps between texels, some off the image) or stood still (taps on texel centres up to
-    // rounding, so that neighbouring lanes' x0 and y0 differ by one now and then).
-    for (w, h, ortho, motion, with_history, still) in [
-        (67usize, 35usize, false, false, true, false),
-        (130, 41, false, true, true, false),
-        (45, 23, true, false, true, false),
-        (40, 16, false, false, false, false),
-        (99, 37, false, false, true, true),
-        (53, 29, true, false, true, true),
+    // rounding, so that neighbouring lanes' x0 and y0 differ by one now and then); random
+    // depth, or a smooth slanted surface, whose reprojected taps run along a row pair in
+    // most blocks.
+    for (w, h, ortho, motion, with_history, still, smooth) in [
+        (67usize, 35usize, false, false, true, false, false),
+        (130, 41, false, true, true, false, false),
+        (45, 23, true, false, true, false, false),
+        (40, 16, false, false, false, false, false),
+        (99, 37, false, false, true, true, false),
+        (53, 29, true, false, true, true, false),
+        (83, 31, false, false, true, false, true),
+        (64, 24, true, false, true, false, true),
     ] {
         let p = if ortho { orthographic } else { perspective(w, h) };
         let s = temporal();
@@ -578,9 +582,11 @@ fn the_accumulation_kernels_equal_the_reference_on_random_input() {
             motion,
         );
         let z: Vec<f32> = (0..w * h)
-            .map(|_| {
+            .map(|i| {
                 if rng.next_f32() < 0.05 {
                     -2e6
+                } else if smooth {
+                    -3.0 - 0.01 * (i % w) as f32 - 0.02 * (i / w) as f32
                 } else {
                     -2.0 - 3.0 * rng.next_f32()
                 }
@@ -622,7 +628,7 @@ fn the_accumulation_kernels_equal_the_reference_on_random_input() {
         for isa in isas_under_test() {
             assert!(
                 run(isa) == want,
-                "{isa} {w}x{h}, orthographic {ortho}, motion {motion}, still {still}"
+                "{isa} {w}x{h}, orthographic {ortho}, motion {motion}, still {still}, smooth {smooth}"
             );
         }
     }
