@@ -4,12 +4,30 @@
 
 use crate::{read_visibility, setup, stderr};
 
+/// How many times a run that could not reach the X server is tried in all.
+const DISPLAY_TRIES: u32 = 3;
+
 /// Runs `sao view` with `args` in `s`; `None` (after saying so) when there is no GPU adapter
 /// and `SAO_REQUIRE_GPU` is not 1.
+///
+/// A run that could not connect to the display is tried again, up to [`DISPLAY_TRIES`] times
+/// in all, saying so: under Xvfb on a loaded CI machine a connection has once been refused
+/// ("Failed to open connection to X server") while the other windows opened, and winit caches
+/// that failure for the life of the process, so only a new process can try again. Any other
+/// failure is returned at once.
 fn view(s: &crate::Setup, args: &[&str]) -> Option<std::process::Output> {
     let mut all = vec!["view"];
     all.extend_from_slice(args);
-    let out = s.sao(&all).env("XDG_RUNTIME_DIR", s.path()).output().unwrap();
+    let run = || s.sao(&all).env("XDG_RUNTIME_DIR", s.path()).output().unwrap();
+    let mut out = run();
+    for _ in 1..DISPLAY_TRIES {
+        if out.status.success() || !stderr(&out).contains("cannot open a window") {
+            break;
+        }
+        eprintln!("retrying: {}", stderr(&out).trim());
+        std::thread::sleep(std::time::Duration::from_secs(1));
+        out = run();
+    }
     if !out.status.success() && stderr(&out).starts_with("sao: opening the GPU") {
         assert!(
             std::env::var("SAO_REQUIRE_GPU").as_deref() != Ok("1"),
