@@ -22,7 +22,8 @@ pub enum IsaKind {
     Portable,
     /// AVX2 with FMA, 8 lanes.
     Avx2,
-    /// AVX-512 (F, BW, CD, DQ, VL) with FMA, 16 lanes.
+    /// AVX-512 (F, BW, CD, DQ, VL) with AVX2 and FMA, 16 lanes (the passes that have no
+    /// AVX-512 kernel of their own run the AVX2 one).
     Avx512,
 }
 
@@ -61,6 +62,7 @@ impl IsaKind {
             #[cfg(target_arch = "x86_64")]
             IsaKind::Avx512 => {
                 std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx2")
                     && std::arch::is_x86_feature_detected!("fma")
                     && std::arch::is_x86_feature_detected!("avx512bw")
                     && std::arch::is_x86_feature_detected!("avx512cd")
@@ -177,9 +179,13 @@ mod tests {
         let Ok(cpuinfo) = std::fs::read_to_string("/proc/cpuinfo") else {
             return;
         };
-        let avx512 = ["avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"]
-            .iter()
-            .all(|f| cpuinfo.contains(f));
+        let flags = |names: &[&str]| {
+            let line = cpuinfo.lines().find(|l| l.starts_with("flags")).unwrap_or("");
+            names.iter().all(|f| line.split_whitespace().any(|w| w == *f))
+        };
+        let avx2 = flags(&["avx2", "fma"]);
+        let avx512 = avx2 && flags(&["avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"]);
+        assert_eq!(IsaKind::Avx2.is_available(), avx2);
         assert_eq!(IsaKind::Avx512.is_available(), avx512);
     }
 }

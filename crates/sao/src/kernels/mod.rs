@@ -25,7 +25,9 @@
 //!   `falloff_factors!`, the falloff kernels on vectors of either instruction set;
 //! - [`csz`], [`pyramid`], [`obscurance`], [`blur`]: each pass's lane kernels, generic over
 //!   the lane count L and the flavour K, and its entries (re-exported here); [`resolve`] the
-//!   upsample and the accumulation, [`quantisation`] quantised depth's treads and line fits;
+//!   upsample and the accumulation (whose AVX2 rows the AVX-512 flavour runs too: an
+//!   AVX-512 [`Isa`] is detected with AVX2 and FMA), [`quantisation`] quantised depth's
+//!   treads and line fits;
 //! - [`avx2`]: the AVX2 intrinsics (the obscurance taps and store, the blur block, the 8-bit
 //!   packing);
 //! - [`avx512`]: the AVX-512 intrinsics, one file per pass.

@@ -6,7 +6,7 @@
 //! same, in the same order, so the bits are.
 
 #[cfg(target_arch = "x86_64")]
-use super::AVX2;
+use super::{AVX2, AVX512};
 use crate::constants::{BACKGROUND_Z, KEY_MAX};
 use crate::key::{pack_key, pack_visibility};
 use crate::temporal::{accumulate_row, HistoryTexel, TemporalUniforms};
@@ -38,8 +38,9 @@ fn upsample_row<const L: usize, const K: u8>(
         &half_keys[j1 * hw..(j1 + 1) * hw],
     );
     #[cfg(target_arch = "x86_64")]
-    if K == AVX2 && rows_ok {
-        // SAFETY: K = AVX2 only inside `dispatch!`'s AVX2 wrapper (AVX2 and FMA detected).
+    if (K == AVX2 || K == AVX512) && rows_ok {
+        // SAFETY: K = AVX2 or AVX512 only inside `dispatch!`'s wrappers of those sets, whose
+        // detection both include AVX2 and FMA.
         let done = unsafe { upsample_row_avx2(u, (v0, v1), (k0, k1), z, fy, row, row_u8) };
         upsample_span(u, half, half_keys, z, y, done, row, row_u8);
         return;
@@ -344,8 +345,9 @@ fn accumulate_row_isa<const L: usize, const K: u8>(
 ) {
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if K == AVX2 {
-        // SAFETY: K = AVX2 only inside `dispatch!`'s AVX2 wrapper (AVX2 and FMA detected).
+    if K == AVX2 || K == AVX512 {
+        // SAFETY: K = AVX2 or AVX512 only inside `dispatch!`'s wrappers of those sets, whose
+        // detection both include AVX2 and FMA.
         done = unsafe { accumulate_row_avx2(u, t, history, motion, z, y, row, row_u8, row_next) };
     }
     accumulate_row(u, t, history, motion, z, (done, y), row, row_u8, row_next);
