@@ -8,7 +8,7 @@ use crate::key::{pack_visibility, unpack_visibility};
 use crate::pixel::blur::{blur_pixel, tap_weight, Axis};
 use crate::uniforms::SaoUniforms;
 
-use super::{BlurOutput, ROW_CHUNK, ROW_REACH};
+use super::BlurOutput;
 
 #[cfg(target_arch = "x86_64")]
 use super::{avx2, avx512, AVX2, AVX512};
@@ -78,63 +78,6 @@ fn blur_weights(radius: usize) -> [f32; 2 * MAX_BLUR_RADIUS as usize + 1] {
     weights
 }
 
-/// The horizontal blur of the `w`-pixel row at `row` in L-pixel blocks from x = 0: tap k of
-/// the pixel at x reads `x − back + k·stride` clamped to the row (as [`blur_pixel`]), from
-/// the row's values and keys converted to f32, edge-replicated, once per chunk of blocks
-/// rather than once per tap; per pixel [`blur_block`]'s operations. Returns the first x not
-/// done (the row's last `w mod L` pixels).
-#[inline(always)]
-fn blur_row_h_lanes<const L: usize, const K: u8, O: BlurOutput>(
-    vis: &[u8],
-    keys: &[u16],
-    (row, w, stride, back): (usize, usize, usize, usize),
-    weights: &[f32],
-    edge: f32,
-    out: &mut [O],
-) -> usize {
-    assert!((weights.len() - 1) * stride == 2 * back && 2 * back <= ROW_REACH && ROW_CHUNK.is_multiple_of(L));
-    let (vis, keys, out) = (&vis[row..row + w], &keys[row..row + w], &mut out[..w]);
-    let mut fv = [0.0f32; ROW_CHUNK + ROW_REACH];
-    let mut fk = [0.0f32; ROW_CHUNK + ROW_REACH];
-    let mut x = 0;
-    while x + L <= w {
-        let blocks = ((w - x) / L).min(ROW_CHUNK / L);
-        // Row positions x − back ..= x + L·blocks − 1 + back, clamped to the row.
-        for i in 0..L * blocks + 2 * back {
-            let p = (x + i).saturating_sub(back).min(w - 1);
-            fv[i] = vis[p] as f32;
-            fk[i] = keys[p] as f32;
-        }
-        for b in 0..blocks {
-            let at = L * b;
-            let key_c: &[f32; L] = fk[at + back..][..L].try_into().expect("L keys");
-            let mut sum = [0.0f32; L];
-            let mut total = [0.0f32; L];
-            for (k, &wk) in weights.iter().enumerate() {
-                let tv: &[f32; L] = fv[at + k * stride..][..L].try_into().expect("L values");
-                let tk: &[f32; L] = fk[at + k * stride..][..L].try_into().expect("L keys");
-                for l in 0..L {
-                    let weight = wk * (-edge).mul_add((tk[l] - key_c[l]).abs(), 1.0).max(0.0);
-                    sum[l] = weight.mul_add(tv[l], sum[l]);
-                    total[l] += weight;
-                }
-            }
-            let mut v = [0.0f32; L];
-            for l in 0..L {
-                let blurred = sum[l] / ((total[l] + BLUR_WEIGHT_EPSILON) * 255.0);
-                v[l] = if key_c[l] == KEY_MAX as f32 {
-                    fv[at + back + l] / 255.0
-                } else {
-                    blurred
-                };
-            }
-            store_lanes::<L, K, O>(&v, &mut out[x + at..x + at + L]);
-        }
-        x += L * blocks;
-    }
-    x
-}
-
 /// Blur of row `y` into `out`, lanes over x; pixels whose taps would clamp take the scalar
 /// [`blur_pixel`].
 #[inline(always)]
@@ -180,15 +123,18 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
         };
     } else if K == AVX2 && axis == Axis::Horizontal {
         // (The portable lanes stay per block: there each multiply-add is a libm call, and
-        // the converted row costs more than it saves.)
-        x = blur_row_h_lanes::<L, K, O>(
-            vis,
-            keys,
-            (row, w, stride, reach),
-            &weights[..2 * radius + 1],
-            edge,
-            out,
-        );
+        // a converted row costs more than it saves.)
+        // SAFETY: instantiated only inside the AVX2 wrapper (features detected, L = 8).
+        x = unsafe {
+            avx2::blur_row_h_avx2::<O>(
+                vis,
+                keys,
+                (row, w, stride, reach),
+                &weights[..2 * radius + 1],
+                edge,
+                out,
+            )
+        };
     }
     while x < lo {
         out[x] = O::from_visibility(blur_pixel(u, vis, keys, axis, x, y));
@@ -271,8 +217,8 @@ dispatch! {
 }
 
 /// The vertical blur of row `y` into `first` and, with `second`, of row `y + stride` into
-/// it: two rows whose taps share all rows but one, so AVX-512 loads and converts each
-/// shared row once for both and runs their two sums side by side.
+/// it: two rows whose taps share all rows but one, so AVX-512 and AVX2 load and convert
+/// each shared row once for both and run their two sums side by side.
 #[inline(always)]
 fn blur_rows_v<const L: usize, const K: u8, O: BlurOutput>(
     u: &SaoUniforms,
@@ -287,7 +233,7 @@ fn blur_rows_v<const L: usize, const K: u8, O: BlurOutput>(
         return blur_row::<L, K, O>(u, vis, keys, Axis::Vertical, y, first);
     };
     #[cfg(target_arch = "x86_64")]
-    if K == AVX512 && u.blur_radius > 0 {
+    if (K == AVX512 || K == AVX2) && u.blur_radius > 0 {
         let (w, h) = (u.width(), u.height());
         let radius = u.blur_radius as isize;
         let taps = 2 * radius as usize + 1;
@@ -299,17 +245,15 @@ fn blur_rows_v<const L: usize, const K: u8, O: BlurOutput>(
             *row =
                 (y as isize + (k as isize - radius) * stride as isize).clamp(0, h as isize - 1) as usize * w;
         }
-        // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16).
+        let (rows, weights, edge) = (&rows[..taps + 1], &weights[..taps], u.blur_edge_per_key);
+        // SAFETY: instantiated only inside the AVX-512 or the AVX2 wrapper, as K says
+        // (features detected).
         let done = unsafe {
-            avx512::blur_pair_v_avx512::<O>(
-                vis,
-                keys,
-                &rows[..taps + 1],
-                &weights[..taps],
-                u.blur_edge_per_key,
-                first,
-                second,
-            )
+            if K == AVX512 {
+                avx512::blur_pair_v_avx512::<O>(vis, keys, rows, weights, edge, first, second)
+            } else {
+                avx2::blur_pair_v_avx2::<O>(vis, keys, rows, weights, edge, first, second)
+            }
         };
         for x in done..w {
             first[x] = O::from_visibility(blur_pixel(u, vis, keys, Axis::Vertical, x, y));
