@@ -1,14 +1,16 @@
 //! AVX2 (with FMA) intrinsics where the compiler leaves the lane loops slow: the obscurance
 //! taps (gathers, variable shifts) and the interior store, the blur's block of 8 pixels and
-//! its rows ([`blur`]), and the 8-bit packing. Same operations, same order, multiply-adds fused exactly where the
+//! its rows ([`blur`]), the pyramid's rows ([`pyramid`]), and the 8-bit packing. Same operations, same order, multiply-adds fused exactly where the
 //! reference fuses them. The lane kernels call these only inside `dispatch!`'s AVX2 wrapper
 //! (K = AVX2, L = 8).
 
 use std::arch::x86_64::*;
 
 mod blur;
+mod pyramid;
 
 pub(super) use blur::{blur_pair_v_avx2, blur_row_h_avx2};
+pub(super) use pyramid::downsample_row_avx2;
 
 use super::{Levels, TapLanes, TapOutput, HORIZON};
 use crate::constants::{BACKGROUND_Z, BLUR_WEIGHT_EPSILON, EPSILON, KEY_MAX, LOG_MAX_OFFSET, MAX_MIP_LEVEL};
