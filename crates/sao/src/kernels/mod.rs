@@ -25,8 +25,8 @@
 //!   `falloff_factors!`, the falloff kernels on vectors of either instruction set;
 //! - [`csz`], [`pyramid`], [`obscurance`], [`blur`]: each pass's lane kernels, generic over
 //!   the lane count L and the flavour K, and its entries (re-exported here); [`resolve`] the
-//!   upsample and the accumulation (whose AVX2 rows the AVX-512 flavour runs too: an
-//!   AVX-512 [`Isa`] is detected with AVX2 and FMA), [`quantisation`] quantised depth's
+//!   upsample (whose AVX2 row the AVX-512 flavour runs too: an AVX-512 [`Isa`] is
+//!   detected with AVX2 and FMA) and the accumulation, [`quantisation`] quantised depth's
 //!   treads and line fits;
 //! - [`avx2`]: the AVX2 intrinsics (the obscurance taps and store, the blur block and, in
 //!   `avx2/blur.rs`, the horizontal rows and vertical row pairs, the 8-bit packing);

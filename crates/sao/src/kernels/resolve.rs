@@ -6,7 +6,7 @@
 //! same, in the same order, so the bits are.
 
 #[cfg(target_arch = "x86_64")]
-use super::{AVX2, AVX512};
+use super::{avx512, AVX2, AVX512};
 use crate::constants::{BACKGROUND_Z, KEY_MAX};
 use crate::key::{pack_key, pack_visibility};
 use crate::temporal::{accumulate_row, HistoryTexel, TemporalUniforms};
@@ -345,9 +345,11 @@ fn accumulate_row_isa<const L: usize, const K: u8>(
 ) {
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if K == AVX2 || K == AVX512 {
-        // SAFETY: K = AVX2 or AVX512 only inside `dispatch!`'s wrappers of those sets, whose
-        // detection both include AVX2 and FMA.
+    if K == AVX512 {
+        // SAFETY: K = AVX512 only inside `dispatch!`'s AVX-512 wrapper (features detected).
+        done = unsafe { avx512::accumulate_row_avx512(u, t, history, motion, z, y, row, row_u8, row_next) };
+    } else if K == AVX2 {
+        // SAFETY: K = AVX2 only inside `dispatch!`'s AVX2 wrapper (AVX2 and FMA detected).
         done = unsafe { accumulate_row_avx2(u, t, history, motion, z, y, row, row_u8, row_next) };
     }
     accumulate_row(u, t, history, motion, z, (done, y), row, row_u8, row_next);
