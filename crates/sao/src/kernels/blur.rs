@@ -108,32 +108,19 @@ fn blur_row<const L: usize, const K: u8, O: BlurOutput>(
         Axis::Vertical => (0, w),
     };
     let mut x = 0;
+    // (The portable lanes stay per block: there each multiply-add is a libm call, and a
+    // converted row costs more than it saves.)
     #[cfg(target_arch = "x86_64")]
-    if K == AVX512 && axis == Axis::Horizontal {
-        // SAFETY: instantiated only inside the AVX-512 wrapper (features detected, L = 16).
+    if axis == Axis::Horizontal && (K == AVX512 || K == AVX2) {
+        let (shape, taps) = ((row, w, stride, reach), &weights[..2 * radius + 1]);
+        // SAFETY: instantiated only inside the AVX-512 or the AVX2 wrapper, as K says
+        // (features detected).
         x = unsafe {
-            avx512::blur_row_h_avx512::<O>(
-                vis,
-                keys,
-                (row, w, stride, reach),
-                &weights[..2 * radius + 1],
-                edge,
-                out,
-            )
-        };
-    } else if K == AVX2 && axis == Axis::Horizontal {
-        // (The portable lanes stay per block: there each multiply-add is a libm call, and
-        // a converted row costs more than it saves.)
-        // SAFETY: instantiated only inside the AVX2 wrapper (features detected, L = 8).
-        x = unsafe {
-            avx2::blur_row_h_avx2::<O>(
-                vis,
-                keys,
-                (row, w, stride, reach),
-                &weights[..2 * radius + 1],
-                edge,
-                out,
-            )
+            if K == AVX512 {
+                avx512::blur_row_h_avx512::<O>(vis, keys, shape, taps, edge, out)
+            } else {
+                avx2::blur_row_h_avx2::<O>(vis, keys, shape, taps, edge, out)
+            }
         };
     }
     while x < lo {
