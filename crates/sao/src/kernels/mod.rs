@@ -157,6 +157,46 @@ impl BlurOutput for f32 {
     }
 }
 
+/// One row of the level below as the pyramid's intrinsics copy it (`downsample_row_avx2`,
+/// `downsample_row_avx512`): how many texels the row holds (and sources, unless there are
+/// none to write), the column offset `py & 1`, and the source rows of its even and its odd
+/// texels (`sample_of`'s clamp, for a 1-row level).
+#[cfg(target_arch = "x86_64")]
+struct DownsampleRow {
+    texels: usize,
+    with_sources: bool,
+    ox: usize,
+    rows: (usize, usize),
+}
+
+#[cfg(target_arch = "x86_64")]
+impl DownsampleRow {
+    /// Row `py` below the `sw`×`sh` level of `src_len` values (and `inherited` sources);
+    /// `None` where a source row would lie outside them.
+    fn new(
+        src_len: usize,
+        inherited: Option<&[u32]>,
+        (sw, sh): (usize, usize),
+        py: usize,
+        (z_row, source_row): (usize, usize),
+    ) -> Option<DownsampleRow> {
+        let with_sources = source_row > 0;
+        let texels = if with_sources {
+            z_row.min(source_row)
+        } else {
+            z_row
+        };
+        let (ra, rb) = (2 * py, (2 * py + 1).min(sh.saturating_sub(1)));
+        let fits = ra < sh && rb * sw + sw <= src_len && inherited.is_none_or(|s| s.len() >= src_len);
+        fits.then_some(DownsampleRow {
+            texels,
+            with_sources,
+            ox: py & 1,
+            rows: (ra, rb),
+        })
+    }
+}
+
 /// Pixels of a row the horizontal blurs' intrinsics convert to f32 at a time, and the most
 /// its taps add to a chunk (both sides).
 #[cfg(target_arch = "x86_64")]

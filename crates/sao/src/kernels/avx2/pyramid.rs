@@ -4,6 +4,8 @@
 
 use std::arch::x86_64::*;
 
+use crate::kernels::DownsampleRow;
+
 /// The even elements of the 16 32-bit values at `p`, in order: the low 64 bits of each
 /// pair's lane survive `shuffle_ps`, then the 64-bit quarters are put back in order.
 ///
@@ -36,18 +38,16 @@ pub(in crate::kernels) unsafe fn downsample_row_avx2(
     z_row: &mut [f32],
     source_row: &mut [u32],
 ) -> usize {
-    let with_sources = !source_row.is_empty();
-    let dw = if with_sources {
-        z_row.len().min(source_row.len())
-    } else {
-        z_row.len()
-    };
-    let ox = py & 1;
-    // Rows of the even and the odd texels (sample_of's clamp, for a 1-row level).
-    let (ra, rb) = (2 * py, (2 * py + 1).min(sh - 1));
-    if ra >= sh || rb * sw + sw > src.len() || inherited.is_some_and(|s| s.len() < src.len()) {
+    let lengths = (z_row.len(), source_row.len());
+    let Some(DownsampleRow {
+        texels: dw,
+        with_sources,
+        ox,
+        rows: (ra, rb),
+    }) = DownsampleRow::new(src.len(), inherited, (sw, sh), py, lengths)
+    else {
         return 0;
-    }
+    };
     const ODD_LANES: i32 = 0b1010_1010;
     // pack_source(sx, sy) for lane j of the block at x: sx = 2(x + j) + ox, sy = ra or rb.
     let rows = _mm256_blend_epi32::<ODD_LANES>(

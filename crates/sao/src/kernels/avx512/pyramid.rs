@@ -3,6 +3,8 @@
 
 use std::arch::x86_64::*;
 
+use crate::kernels::DownsampleRow;
+
 /// The first texels of row `py` of the level below the `sw`×`sh` level `src`, 16 at a
 /// time while their samples need no clamp: texel x copies `(2x + (py & 1), 2py + (x & 1))`,
 /// so a block is the even columns of two rows, interleaved. Sources likewise from
@@ -20,18 +22,16 @@ pub(in crate::kernels) unsafe fn downsample_row_avx512(
     z_row: &mut [f32],
     source_row: &mut [u32],
 ) -> usize {
-    let with_sources = !source_row.is_empty();
-    let dw = if with_sources {
-        z_row.len().min(source_row.len())
-    } else {
-        z_row.len()
-    };
-    let ox = py & 1;
-    // Rows of the even and the odd texels (sample_of's clamp, for a 1-row level).
-    let (ra, rb) = (2 * py, (2 * py + 1).min(sh - 1));
-    if ra >= sh || rb * sw + sw > src.len() || inherited.is_some_and(|s| s.len() < src.len()) {
+    let lengths = (z_row.len(), source_row.len());
+    let Some(DownsampleRow {
+        texels: dw,
+        with_sources,
+        ox,
+        rows: (ra, rb),
+    }) = DownsampleRow::new(src.len(), inherited, (sw, sh), py, lengths)
+    else {
         return 0;
-    }
+    };
     let evens = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
     let odd_lanes: __mmask16 = 0xAAAA;
     let lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
