@@ -87,7 +87,8 @@ pub(in crate::kernels) unsafe fn accumulate_row_avx512(
 ) -> usize {
     let w = row.len();
     let (iw, ih) = (t.size[0] as i32, t.size[1] as i32);
-    if z.len() < w || row_u8.len() < w || row_next.len() < w || history.len() < (iw * ih) as usize {
+    let texels = t.size[0] as usize * t.size[1] as usize;
+    if z.len() < w || row_u8.len() < w || row_next.len() < w || history.len() < texels {
         return 0;
     }
     let splat = |v: f32| _mm512_set1_ps(v);
@@ -104,9 +105,8 @@ pub(in crate::kernels) unsafe fn accumulate_row_avx512(
     let r = &t.reprojection;
     let sy = y as f32 + 0.5;
     let cy = sy * pi[1] + pi[3];
-    let lane = _mm512_setr_ps(
-        0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
-    );
+    let lane_index = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let lane = _mm512_cvtepi32_ps(lane_index);
     let max_frames = _mm512_set1_epi32(TEMPORAL_MAX_FRAMES as i32);
     let mut xb = 0;
     while xb + 16 <= w {
@@ -190,7 +190,7 @@ pub(in crate::kernels) unsafe fn accumulate_row_avx512(
             // Then each tap row is four plain loads (texels from x0 and from x0 + 1).
             if reads != 0 {
                 let first = reads.trailing_zeros() as usize;
-                let d = _mm512_sub_epi32(x0, _mm512_cvttps_epi32(lane));
+                let d = _mm512_sub_epi32(x0, lane_index);
                 let (mut ds, mut ys) = ([0i32; 16], [0i32; 16]);
                 // SAFETY: 16 i32 into arrays of 16.
                 unsafe {
