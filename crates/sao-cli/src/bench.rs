@@ -119,6 +119,25 @@ pub struct Pose<'a> {
     pub view: Option<glam::Mat4>,
 }
 
+impl<'a> Pose<'a> {
+    /// A still camera's pose: the depth alone.
+    pub fn still(depth: sao::DepthImage<'a>) -> Pose<'a> {
+        Pose { depth, view: None }
+    }
+}
+
+/// The poses of `frames` (each ray-cast depth and its view), with their view matrices where
+/// the camera is `moving`.
+fn poses(frames: &[(sao_scene::Frame, sao_scene::View)], moving: bool) -> Vec<Pose<'_>> {
+    frames
+        .iter()
+        .map(|(frame, view)| Pose {
+            depth: frame.depth_image(),
+            view: moving.then(|| view.view.as_mat4()),
+        })
+        .collect()
+}
+
 /// Times `frames` frames after a warm-up, cycling through `poses`: the medians of the five
 /// passes and of the frame total, the worst total, then the medians of the upsample and the
 /// accumulation.
@@ -198,13 +217,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
     for &size in a.sizes.iter() {
         let degrees: &[f64] = if a.moving { &[0.0, MOVING_DEGREES] } else { &[0.0] };
         let frames = scenes::builtin_frames(size, degrees)?;
-        let poses: Vec<Pose<'_>> = frames
-            .iter()
-            .map(|(frame, view)| Pose {
-                depth: frame.depth_image(),
-                view: a.moving.then(|| view.view.as_mat4()),
-            })
-            .collect();
+        let poses = poses(&frames, a.moving);
         // The orbit keeps the camera's intrinsics: one projection serves both poses.
         let projection = frames[0].1.projection;
         for &radius in a.radii.iter() {
@@ -442,13 +455,7 @@ mod tests {
     fn a_moving_camera_gives_each_frame_its_pose_and_view() {
         let size: Size = "48x27".parse().unwrap();
         let frames = scenes::builtin_frames(size, &[0.0, MOVING_DEGREES]).unwrap();
-        let poses: Vec<Pose<'_>> = frames
-            .iter()
-            .map(|(frame, view)| Pose {
-                depth: frame.depth_image(),
-                view: Some(view.view.as_mat4()),
-            })
-            .collect();
+        let poses = poses(&frames, true);
         let projection = frames[0].1.projection;
         let settings = sao::Settings {
             temporal: true,
@@ -472,10 +479,7 @@ mod tests {
         assert!(got == want);
         // A still camera's history differs (its frames are all pose 0, its own texels).
         let mut still = Engine::new(Backend::Cpu, settings).unwrap();
-        let pose = [Pose {
-            depth: poses[0].depth,
-            view: None,
-        }];
+        let pose = [Pose::still(poses[0].depth)];
         measure(&mut still, &pose, &projection, 3).unwrap();
         assert!(still.compute(&poses[0].depth, &projection).unwrap() != want);
     }

@@ -236,10 +236,7 @@ impl Mode {
         let mut engine = factory.engine(settings)?;
         match self {
             Mode::Single | Mode::HalfRes => {
-                let still = [Pose {
-                    depth: *depth,
-                    view: None,
-                }];
+                let still = [Pose::still(*depth)];
                 let m = measure(&mut engine, &still, projection, 3)?;
                 Ok((engine.compute(depth, projection)?.to_vec(), m[5]))
             }
