@@ -387,16 +387,33 @@ fn check_accessor(accessor: &gltf::Accessor<'_>, buffers: &[Vec<u8>], path: &Pat
         ));
     }
     let size = accessor.size();
-    let stride = view.stride().unwrap_or(size).max(size);
     let count = accessor.count();
-    let needed = if count == 0 {
-        Some(0)
-    } else {
-        (count - 1)
-            .checked_mul(stride)
-            .and_then(|b| b.checked_add(size))
-            .and_then(|b| b.checked_add(accessor.offset()))
-    };
+    // glTF requires count ≥ 1, and the gltf crate's reader computes `count - 1` unchecked
+    // (a panic where overflow checks are on); it also only `debug_assert`s the stride.
+    if count == 0 {
+        return Err(gltf_data(
+            path,
+            format!(
+                "accessor {} ({what}) has no elements (glTF requires count ≥ 1)",
+                accessor.index()
+            ),
+        ));
+    }
+    let stride = view.stride().unwrap_or(size);
+    if stride < size {
+        return Err(gltf_data(
+            path,
+            format!(
+                "accessor {} ({what}): buffer view {} strides {stride} bytes, less than its {size}-byte elements",
+                accessor.index(),
+                view.index()
+            ),
+        ));
+    }
+    let needed = (count - 1)
+        .checked_mul(stride)
+        .and_then(|b| b.checked_add(size))
+        .and_then(|b| b.checked_add(accessor.offset()));
     if needed.is_none_or(|n| n > view.length()) {
         return Err(gltf_data(
             path,

@@ -491,6 +491,44 @@ fn issue_17_gltf_accessors_of_the_wrong_type_are_errors() {
     }
 }
 
+/// Issue 17, found by `fuzz/scene_gltf` in CI: an accessor of `count: 0` (glTF requires at
+/// least one element) reached the gltf crate's reader, which works out the accessor's end
+/// from `count - 1` unchecked, a panic where overflow checks are on. A buffer view that
+/// strides less than its accessor's element is refused for the same reason (the reader
+/// only `debug_assert`s it).
+#[test]
+fn issue_17_gltf_accessor_of_no_elements_or_overlapping_ones_is_an_error() {
+    let opts = LoadOptions::default();
+    let found = include_bytes!("data/fuzz/gltf-accessor-of-no-elements.gltf");
+    let e = Scene::load_gltf_slice(found, None, Path::new("ci.gltf"), &opts).unwrap_err();
+    assert!(
+        matches!(e, SceneError::GltfData { .. }) && e.to_string().contains("no elements"),
+        "{e}"
+    );
+
+    let bin = base64::engine::general_purpose::STANDARD.encode([0u8; 48]);
+    for (position_count, index_count, stride, wanted) in [
+        (0, 3, "", "no elements"),
+        (3, 0, "", "no elements"),
+        (3, 3, r#", "byteStride": 4"#, "strides 4 bytes"),
+    ] {
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "buffers": [{{"byteLength": 48, "uri": "data:application/octet-stream;base64,{bin}"}}],
+            "bufferViews": [{{"buffer": 0, "byteLength": 36{stride}}}, {{"buffer": 0, "byteOffset": 36, "byteLength": 12}}],
+            "accessors": [
+                {{"bufferView": 0, "componentType": 5126, "count": {position_count}, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]}},
+                {{"bufferView": 1, "componentType": 5125, "count": {index_count}, "type": "SCALAR"}}],
+            "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+            "nodes": [{{"mesh": 0}}]}}"#
+        );
+        let e = Scene::load_gltf_slice(json.as_bytes(), None, Path::new("t.gltf"), &opts).unwrap_err();
+        assert!(
+            matches!(e, SceneError::GltfData { .. }) && e.to_string().contains(wanted),
+            "{position_count} {index_count} {stride:?}: {e}"
+        );
+    }
+}
+
 /// Issue 17, found by `fuzz/scene_obj`: tobj multiplied a face's normal index by 3
 /// unchecked, a panic where overflow checks are on (tests, debug builds).
 #[test]
