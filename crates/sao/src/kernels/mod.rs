@@ -6,8 +6,8 @@
 //! [`crate::blur`] run for every pixel), and is compiled three times: plain, with AVX2 (L = 8)
 //! and with AVX-512 (L = 16), chosen at run time ([`Isa::best`]; an [`Isa`] value is proof of
 //! detection). The compiler turns the lane loops into vector instructions; where it does not
-//! do that well (the taps' gathers and the blur rows, and on AVX-512 CSZ, the pyramid rows
-//! and the obscurance block set-up) [`avx2`] and [`avx512`] write the same
+//! do that well (the obscurance block set-up and its taps' gathers, the blur rows, the
+//! pyramid rows, and on AVX-512 CSZ) [`avx2`] and [`avx512`] write the same
 //! operations with intrinsics. Nothing reassociates floating-point operations, and
 //! multiply-adds are fused exactly where the reference fuses them (`mul_add`), so every path
 //! gives the reference's bits, which the tests check. Where the pyramid's rotated-grid rule
@@ -28,8 +28,9 @@
 //!   upsample (whose AVX2 row the AVX-512 flavour runs too: an AVX-512 [`Isa`] is
 //!   detected with AVX2 and FMA) and the accumulation, [`quantisation`] quantised depth's
 //!   treads and line fits;
-//! - [`avx2`]: the AVX2 intrinsics (the obscurance taps and store, the blur block and, in
-//!   `avx2/blur.rs`, the horizontal rows and vertical row pairs, the 8-bit packing);
+//! - [`avx2`]: the AVX2 intrinsics (in `avx2/obscurance.rs` the obscurance block set-up,
+//!   taps and store; the blur block and, in `avx2/blur.rs`, the horizontal rows and
+//!   vertical row pairs; the pyramid rows in `avx2/pyramid.rs`; the 8-bit packing);
 //! - [`avx512`]: the AVX-512 intrinsics, one file per pass.
 //!
 //! Imports flow one way: the passes call the entries; the lane kernels call the intrinsics;

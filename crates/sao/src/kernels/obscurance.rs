@@ -2,8 +2,8 @@
 //! by two rows, each pixel with the operations of [`crate::pixel::obscurance`]'s
 //! `quad_visibility` lane-wise (positions, fine derivatives, normals, disk, rotation, taps,
 //! quad filter) and its store; the row's tail and the pixels near the image's edges go
-//! through the scalar functions themselves; [`super::avx2`] takes the taps and the store,
-//! [`super::avx512`] the whole block.
+//! through the scalar functions themselves; [`super::avx2`] and [`super::avx512`] take the
+//! whole block (the horizon estimator's, only its taps).
 
 use crate::constants::{BACKGROUND_Z, KEY_MAX, MAX_DISK_RADIUS, QUAD_FILTER_MAX_DZ};
 use crate::key::{pack_key, pack_visibility};
@@ -222,8 +222,8 @@ fn quad_rows<const L: usize, const K: u8, const FALLOFF: u32>(
             c: c[r],
             n,
         };
-        // (AVX-512 blocks take `avx512::quad_rows_avx512` instead of this function, but for
-        // the horizon estimator.)
+        // (AVX-512 and AVX2 blocks take `quad_rows_avx512` and `quad_rows_avx2` instead of
+        // this function, but for the horizon estimator.)
         let frames = (FALLOFF == HORIZON).then(|| SliceLanes::new(u, taps, &lanes, &rotation));
         let out = match K {
             #[cfg(target_arch = "x86_64")]
@@ -314,6 +314,12 @@ fn obscurance_quad_row<const L: usize, const K: u8, const FALLOFF: u32>(
             // the block lies inside the image (x0 + L ≤ w, y0 + 1 < h).
             AVX512 if FALLOFF != HORIZON => unsafe {
                 avx512::quad_rows_avx512::<L, FALLOFF>(u, taps, zs, &levels, x0, y0)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: K = AVX2 only inside the AVX2 wrapper (AVX2 and FMA detected, L = 8);
+            // the block lies inside the image.
+            AVX2 if FALLOFF != HORIZON => unsafe {
+                avx2::quad_rows_avx2::<L, FALLOFF>(u, taps, zs, &levels, x0, y0)
             },
             _ => quad_rows::<L, K, FALLOFF>(u, taps, zs, &levels, x0, y0),
         };
