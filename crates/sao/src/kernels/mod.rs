@@ -279,7 +279,49 @@ macro_rules! falloff_factors {
     }};
 }
 
-// The two macros above are in scope in the modules below.
+/// [`crate::pixel::obscurance::cos_sin_turns`]`(`[`crate::pixel::obscurance::pixel_turns`]`)`'s
+/// hash and polynomials on a vector of lanes, in the same operations and order, written once
+/// for both instruction sets: from the lanes' columns `$xs` and the row `$yv` (i32 vectors)
+/// and the frame's turn, the quadrant (an i32 vector, 0..=3) and the sine and cosine of the
+/// angle within it. The set's integer add, xor, mullo, and, sub and splat, `$quadrant_of`
+/// (the shift right by 30), `$to_f32`, and its float add, mul and splat; the caller picks
+/// and signs the pair by quadrant with its own masks.
+#[cfg(target_arch = "x86_64")]
+macro_rules! rotation_lanes {
+    (
+        ($xs:expr, $yv:expr, $frame_turns:expr),
+        [$add_i:ident, $xor_i:ident, $mullo_i:ident, $and_i:ident, $sub_i:ident, $splat_i:ident],
+        ($quadrant_of:expr, $to_f32:ident),
+        [$add:ident, $mul:ident, $splat:ident]
+    ) => {{
+        use $crate::constants::{
+            HASH_MULTIPLIER, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
+        };
+        let (xs, yv) = ($xs, $yv);
+        let hash = $xor_i($add_i(xs, $add_i(xs, xs)), $add_i(yv, $mullo_i(xs, yv)));
+        let turns = $add_i(
+            $mullo_i(hash, $splat_i(HASH_MULTIPLIER as i32)),
+            $splat_i($frame_turns as i32),
+        );
+        let shifted = $add_i(turns, $splat_i(1 << 29));
+        let quadrant = ($quadrant_of)(shifted);
+        let offset = $sub_i($and_i(shifted, $splat_i(0x3FFF_FFFF)), $splat_i(1 << 29));
+        let t = $mul($to_f32(offset), $splat(TURN_TO_RADIANS));
+        let t2 = $mul(t, t);
+        let one = $splat(1.0);
+        let horner = |k: [f32; 4]| {
+            let p = $add($splat(k[2]), $mul(t2, $splat(k[3])));
+            let p = $add($splat(k[1]), $mul(t2, p));
+            let p = $add($splat(k[0]), $mul(t2, p));
+            $add(one, $mul(t2, p))
+        };
+        let sin_t = $mul(t, horner(ROTATION_SIN_COEFFICIENTS));
+        let cos_t = horner(ROTATION_COS_COEFFICIENTS);
+        (quadrant, sin_t, cos_t)
+    }};
+}
+
+// The three macros above are in scope in the modules below.
 
 mod blur;
 mod csz;

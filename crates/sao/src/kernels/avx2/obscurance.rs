@@ -6,8 +6,7 @@ use std::arch::x86_64::*;
 
 use super::{bytes_avx2, round_unit_range_avx2, unit_scaled_avx2};
 use crate::constants::{
-    BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL,
-    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
+    BACKGROUND_Z, EPSILON, KEY_MAX, LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
 };
 use crate::kernels::{Levels, TapLanes, TapOutput, HORIZON};
 use crate::pixel::horizon::MAX_ARMS;
@@ -70,9 +69,6 @@ pub(in crate::kernels) unsafe fn quad_rows_avx2<const L: usize, const F: u32>(
     let dx: [[__m256; 3]; 2] =
         std::array::from_fn(|r| std::array::from_fn(|k| _mm256_sub_ps(odd(c[r][k]), even(c[r][k]))));
 
-    let [s3, s5, s7, s9] = ROTATION_SIN_COEFFICIENTS.map(|v| _mm256_set1_ps(v));
-    let [c2, c4, c6, c8] = ROTATION_COS_COEFFICIENTS.map(|v| _mm256_set1_ps(v));
-    let turn = _mm256_set1_ps(TURN_TO_RADIANS);
     let bg_z = _mm256_set1_ps(BACKGROUND_Z);
     let background = z.map(|z| _mm256_cmp_ps::<_CMP_LE_OQ>(z, bg_z));
     let mut a = [one; 2];
@@ -104,31 +100,19 @@ pub(in crate::kernels) unsafe fn quad_rows_avx2<const L: usize, const F: u32>(
         let disk = _mm256_min_ps(disk, _mm256_set1_ps(MAX_DISK_RADIUS));
 
         // cos_sin_turns(pixel_turns(u, x, y)), lane-wise.
-        let yv = _mm256_set1_epi32(y as i32);
-        let hash = _mm256_xor_si256(
-            _mm256_add_epi32(xs, _mm256_add_epi32(xs, xs)),
-            _mm256_add_epi32(yv, _mm256_mullo_epi32(xs, yv)),
+        let (quadrant, sin_t, cos_t) = rotation_lanes!(
+            (xs, _mm256_set1_epi32(y as i32), u.frame_turns),
+            [
+                _mm256_add_epi32,
+                _mm256_xor_si256,
+                _mm256_mullo_epi32,
+                _mm256_and_si256,
+                _mm256_sub_epi32,
+                _mm256_set1_epi32
+            ],
+            (|v| _mm256_srli_epi32::<30>(v), _mm256_cvtepi32_ps),
+            [_mm256_add_ps, _mm256_mul_ps, _mm256_set1_ps]
         );
-        let turns = _mm256_add_epi32(
-            _mm256_mullo_epi32(hash, _mm256_set1_epi32(HASH_MULTIPLIER as i32)),
-            _mm256_set1_epi32(u.frame_turns as i32),
-        );
-        let shifted = _mm256_add_epi32(turns, _mm256_set1_epi32(1 << 29));
-        let quadrant = _mm256_srli_epi32::<30>(shifted);
-        let offset = _mm256_sub_epi32(
-            _mm256_and_si256(shifted, _mm256_set1_epi32(0x3FFF_FFFF)),
-            _mm256_set1_epi32(1 << 29),
-        );
-        let t = _mm256_mul_ps(_mm256_cvtepi32_ps(offset), turn);
-        let t2 = _mm256_mul_ps(t, t);
-        let horner = |k: [__m256; 4]| {
-            let p = _mm256_add_ps(k[2], _mm256_mul_ps(t2, k[3]));
-            let p = _mm256_add_ps(k[1], _mm256_mul_ps(t2, p));
-            let p = _mm256_add_ps(k[0], _mm256_mul_ps(t2, p));
-            _mm256_add_ps(one, _mm256_mul_ps(t2, p))
-        };
-        let sin_t = _mm256_mul_ps(t, horner([s3, s5, s7, s9]));
-        let cos_t = horner([c2, c4, c6, c8]);
         // Lanes where bit `b` of `v` is set, as an all-ones mask.
         let bit = |v: __m256i, b: i32| {
             let b = _mm256_set1_epi32(b);

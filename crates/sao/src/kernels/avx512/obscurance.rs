@@ -5,8 +5,7 @@ use std::arch::x86_64::*;
 
 use super::round_unit_range_avx512;
 use crate::constants::{
-    BACKGROUND_Z, EPSILON, HASH_MULTIPLIER, KEY_MAX, LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL,
-    QUAD_FILTER_MAX_DZ, ROTATION_COS_COEFFICIENTS, ROTATION_SIN_COEFFICIENTS, TURN_TO_RADIANS,
+    BACKGROUND_Z, EPSILON, KEY_MAX, LOG_MAX_OFFSET, MAX_DISK_RADIUS, MAX_MIP_LEVEL, QUAD_FILTER_MAX_DZ,
 };
 use crate::kernels::{Levels, TapLanes, TapOutput, HORIZON};
 use crate::pixel::horizon::MAX_ARMS;
@@ -60,9 +59,6 @@ pub(in crate::kernels) unsafe fn quad_rows_avx512<const L: usize, const F: u32>(
     let dx: [[__m512; 3]; 2] =
         std::array::from_fn(|r| std::array::from_fn(|k| _mm512_sub_ps(odd(c[r][k]), even(c[r][k]))));
 
-    let [s3, s5, s7, s9] = ROTATION_SIN_COEFFICIENTS.map(|v| _mm512_set1_ps(v));
-    let [c2, c4, c6, c8] = ROTATION_COS_COEFFICIENTS.map(|v| _mm512_set1_ps(v));
-    let turn = _mm512_set1_ps(TURN_TO_RADIANS);
     let sign = _mm512_set1_epi32(i32::MIN);
     let bg_z = _mm512_set1_ps(BACKGROUND_Z);
     let background = z.map(|z| _mm512_cmp_ps_mask::<_CMP_LE_OQ>(z, bg_z));
@@ -95,31 +91,19 @@ pub(in crate::kernels) unsafe fn quad_rows_avx512<const L: usize, const F: u32>(
         let disk = _mm512_min_ps(disk, _mm512_set1_ps(MAX_DISK_RADIUS));
 
         // cos_sin_turns(pixel_turns(u, x, y)), lane-wise.
-        let yv = _mm512_set1_epi32(y as i32);
-        let hash = _mm512_xor_si512(
-            _mm512_add_epi32(xs, _mm512_add_epi32(xs, xs)),
-            _mm512_add_epi32(yv, _mm512_mullo_epi32(xs, yv)),
+        let (quadrant, sin_t, cos_t) = rotation_lanes!(
+            (xs, _mm512_set1_epi32(y as i32), u.frame_turns),
+            [
+                _mm512_add_epi32,
+                _mm512_xor_si512,
+                _mm512_mullo_epi32,
+                _mm512_and_si512,
+                _mm512_sub_epi32,
+                _mm512_set1_epi32
+            ],
+            (|v| _mm512_srli_epi32::<30>(v), _mm512_cvtepi32_ps),
+            [_mm512_add_ps, _mm512_mul_ps, _mm512_set1_ps]
         );
-        let turns = _mm512_add_epi32(
-            _mm512_mullo_epi32(hash, _mm512_set1_epi32(HASH_MULTIPLIER as i32)),
-            _mm512_set1_epi32(u.frame_turns as i32),
-        );
-        let shifted = _mm512_add_epi32(turns, _mm512_set1_epi32(1 << 29));
-        let quadrant = _mm512_srli_epi32::<30>(shifted);
-        let offset = _mm512_sub_epi32(
-            _mm512_and_si512(shifted, _mm512_set1_epi32(0x3FFF_FFFF)),
-            _mm512_set1_epi32(1 << 29),
-        );
-        let t = _mm512_mul_ps(_mm512_cvtepi32_ps(offset), turn);
-        let t2 = _mm512_mul_ps(t, t);
-        let horner = |k: [__m512; 4]| {
-            let p = _mm512_add_ps(k[2], _mm512_mul_ps(t2, k[3]));
-            let p = _mm512_add_ps(k[1], _mm512_mul_ps(t2, p));
-            let p = _mm512_add_ps(k[0], _mm512_mul_ps(t2, p));
-            _mm512_add_ps(one, _mm512_mul_ps(t2, p))
-        };
-        let sin_t = _mm512_mul_ps(t, horner([s3, s5, s7, s9]));
-        let cos_t = horner([c2, c4, c6, c8]);
         let odd_q = _mm512_test_epi32_mask(quadrant, _mm512_set1_epi32(1));
         let neg_cos = _mm512_test_epi32_mask(
             _mm512_add_epi32(quadrant, _mm512_set1_epi32(1)),
