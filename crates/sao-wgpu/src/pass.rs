@@ -8,7 +8,7 @@ use glam::{DMat4, Mat4};
 use sao::constants::{MAX_MIP_LEVEL, WORKGROUP_SIZE};
 use sao::obscurance::{spiral_taps, SpiralTap};
 use sao::quantisation::{ConditionUniforms, DepthStep};
-use sao::temporal::{frame_view, TemporalUniforms};
+use sao::temporal::{frame_view, TemporalUniforms, TEMPORAL_FLAG_STILL};
 use sao::upsample::{half_size, half_uniforms};
 use sao::{DepthFormat, Projection, SaoUniforms, Settings};
 
@@ -1640,11 +1640,15 @@ impl SaoPass {
                         attachment(&history[write].view, wgpu::Color::TRANSPARENT),
                     ],
                 );
+                let still = state
+                    .last_temporal
+                    .is_some_and(|t| t.flags & TEMPORAL_FLAG_STILL != 0);
                 p.temporal.record(
                     ctx,
                     &mut pass,
                     (&groups[read], [u_offset, t_offset]),
                     motion_group,
+                    still,
                 );
             }
             recorded = Some((view, write));

@@ -1748,7 +1748,8 @@ fn sao_pipelines_are_compiled_on_first_use() {
             "sao.blur_h.r4",
             "sao.blur_v.r4",
             "sao.upsample",
-            "sao.temporal"
+            "sao.temporal.reproject",
+            "sao.temporal.still"
         ]
     );
     let e = pipelines

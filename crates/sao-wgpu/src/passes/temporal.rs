@@ -18,13 +18,18 @@ use super::{
 /// Format of the history textures: [`sao::HistoryTexel`] as (packed, z bits).
 pub(crate) const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
-/// Layouts, pipeline (compiled on first use, i.e. only with temporal accumulation) and the
-/// dummy motion binding of the temporal pass.
+/// Labels of the pipelines: the reprojecting one, then the still camera's (the `STILL`
+/// override constant of `temporal.wgsl`).
+const LABELS: [&str; 2] = ["sao.temporal.reproject", "sao.temporal.still"];
+
+/// Layouts, pipelines (compiled on first use, i.e. only with temporal accumulation; one for a
+/// still camera, one that reprojects) and the dummy motion binding of the temporal pass.
 #[derive(Debug)]
 pub(crate) struct TemporalPass {
     layout: wgpu::BindGroupLayout,
     motion_layout: wgpu::BindGroupLayout,
-    pipeline: OnceLock<wgpu::RenderPipeline>,
+    /// By [`LABELS`]' order: reprojecting, still.
+    pipelines: [OnceLock<wgpu::RenderPipeline>; 2],
     /// Bound as the motion vectors when the caller has none (the shader reads them only with
     /// `TEMPORAL_FLAG_MOTION`).
     no_motion: wgpu::BindGroup,
@@ -67,22 +72,24 @@ impl TemporalPass {
         TemporalPass {
             layout,
             motion_layout,
-            pipeline: OnceLock::new(),
+            pipelines: Default::default(),
             no_motion,
         }
     }
 
-    /// The pipeline, compiled on first use.
-    pub(crate) fn prepare(&self, ctx: &Ctx) -> &wgpu::RenderPipeline {
-        self.pipeline.get_or_init(|| {
+    /// The pipeline for a still camera (`TEMPORAL_FLAG_STILL`) or the reprojecting one,
+    /// compiled on first use.
+    pub(crate) fn pipeline(&self, ctx: &Ctx, still: bool) -> &wgpu::RenderPipeline {
+        let i = usize::from(still);
+        self.pipelines[i].get_or_init(|| {
             let module = fullscreen_shader(&ctx.device, "sao.temporal", include_str!("temporal.wgsl"));
             fullscreen_pipeline(
                 ctx,
-                "sao.temporal",
+                LABELS[i],
                 &[&self.layout, &self.motion_layout],
                 &module,
                 "temporal",
-                &[],
+                &[("STILL", f64::from(u8::from(still)))],
                 &[
                     color_target(VISIBILITY_FORMAT, wgpu::ColorWrites::RED),
                     color_target(HISTORY_FORMAT, wgpu::ColorWrites::ALL),
@@ -91,10 +98,19 @@ impl TemporalPass {
         })
     }
 
+    /// Compiles both pipelines (a sequence may hold a still camera's frames and moving ones).
+    pub(crate) fn prepare(&self, ctx: &Ctx) {
+        for still in [false, true] {
+            self.pipeline(ctx, still);
+        }
+    }
+
     /// Labels of the pipelines compiled so far.
     pub(crate) fn compiled(&self, out: &mut Vec<&'static str>) {
-        if self.pipeline.get().is_some() {
-            out.push("sao.temporal");
+        for (slot, label) in self.pipelines.iter().zip(LABELS) {
+            if slot.get().is_some() {
+                out.push(label);
+            }
         }
     }
 
@@ -149,15 +165,17 @@ impl TemporalPass {
         )
     }
 
-    /// Records the pass; `offsets` pick the view's full-size and temporal uniforms.
+    /// Records the pass; `offsets` pick the view's full-size and temporal uniforms, `still`
+    /// whether they have `TEMPORAL_FLAG_STILL`.
     pub(crate) fn record(
         &self,
         ctx: &Ctx,
         pass: &mut wgpu::RenderPass<'_>,
         (group, offsets): (&wgpu::BindGroup, [u32; 2]),
         motion: &wgpu::BindGroup,
+        still: bool,
     ) {
-        pass.set_pipeline(self.prepare(ctx));
+        pass.set_pipeline(self.pipeline(ctx, still));
         pass.set_bind_group(0, group, &offsets);
         pass.set_bind_group(1, motion, &[]);
         pass.draw(0..3, 0..1);

@@ -17,6 +17,12 @@
 // A history texel (sao::HistoryTexel) is (visibility·65535 rounded | frames << 16, z bits).
 // The arithmetic is plain f32, as the CPU's (no fma here): dot products left to right.
 
+// A still camera (TEMPORAL_FLAG_STILL) has its own pipeline (temporal.rs): the branch it
+// takes is known when the pipeline is built, so the reprojection's code, registers and its
+// loop over four taps are not in the still camera's shader (a uniform branch still costs a
+// GPU the worst path's registers; llvmpipe paid for the whole reprojection, docs/PERFORMANCE.md).
+override STILL: bool = false;
+
 @group(0) @binding(0) var<uniform> u: SaoUniforms;
 @group(0) @binding(1) var<uniform> t: TemporalUniforms;
 @group(0) @binding(2) var full_z: texture_2d<f32>;
@@ -72,7 +78,7 @@ fn temporal(@builtin(position) frag: vec4<f32>) -> Accumulated {
     var sum = 0.0;
     var total = 0.0;
     var frames = TEMPORAL_MAX_FRAMES;
-    if (t.flags & TEMPORAL_FLAG_STILL) != 0u {
+    if STILL {
         // A still camera: the pixel's own texel, weight 1, against its own z.
         let texel = textureLoad(history, p, 0);
         let texel_frames = texel.x >> 16u;
