@@ -28,8 +28,9 @@ pub(crate) fn tap_weight(distance: usize) -> f32 {
     }
 }
 
-/// The blurred visibility of pixel (x, y): f32 in [0, 1], before 8-bit rounding.
-#[inline]
+/// The blurred visibility of pixel (x, y): f32 in [0, 1], before 8-bit rounding. Inlined, so
+/// that the fast path's edge pixels get FMA instructions in its `#[target_feature]` wrappers.
+#[inline(always)]
 pub(crate) fn blur_pixel(
     u: &SaoUniforms,
     visibility: &[u8],

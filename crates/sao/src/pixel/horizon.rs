@@ -183,7 +183,7 @@ pub(crate) fn visibility_from(u: &SaoUniforms, visible: f32, open: f32) -> f32 {
 /// The reference visibility of a pixel at `c` with normal `n` and rotation (cos φ, sin φ),
 /// whose tap vectors `tap_vector` gives: slices' frames, the taps' horizons per arm, the
 /// slices' integrals summed in slice order.
-#[inline]
+#[inline(always)]
 pub(crate) fn pixel_visibility(
     u: &SaoUniforms,
     taps: &[SpiralTap],

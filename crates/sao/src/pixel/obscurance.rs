@@ -173,8 +173,39 @@ fn pixel_position(u: &SaoUniforms, zs: &ZPyramid, x: i32, y: i32) -> [f32; 3] {
     u.position(x as f32 + 0.5, y as f32 + 0.5, z)
 }
 
+/// A pixel's spiral disk: its radius in pixels, times the cosine and sine of its rotation.
+struct Disk {
+    cos: f32,
+    sin: f32,
+    radius: f32,
+}
+
+/// The vector from `c`, pixel (x, y)'s position, to spiral tap `t`'s texel.
+#[inline(always)]
+fn spiral_tap_vector(
+    u: &SaoUniforms,
+    zs: &ZPyramid,
+    (x, y): (i32, i32),
+    disk: &Disk,
+    c: [f32; 3],
+    t: &SpiralTap,
+) -> [f32; 3] {
+    let px = x + tap_offset(t.x * disk.cos - t.y * disk.sin);
+    let py = y + tap_offset(t.y * disk.cos + t.x * disk.sin);
+    let ss_r = t.alpha * disk.radius;
+    let m = if u.flags & FLAG_USE_MIP != 0 {
+        mip_level(ss_r)
+    } else {
+        0
+    };
+    let (mx, my) = (px >> m, py >> m);
+    let z = zs.fetch(m, mx, my);
+    let (sx, sy) = zs.source_pixel(m, mx, my);
+    u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, z, c)
+}
+
 /// Unfiltered visibility of the pixel at (x, y) with position `c` and normal `n`.
-#[inline]
+#[inline(always)]
 pub(crate) fn pixel_visibility(
     u: &SaoUniforms,
     taps: &[SpiralTap],
@@ -192,23 +223,20 @@ pub(crate) fn pixel_visibility(
     // discontinuous function of these products, and a GPU that does not fuse (Mesa's
     // lavapipe) then picks the very same texels.
     let (disk_cos, disk_sin) = (disk * cos_phi, disk * sin_phi);
-    let use_mip = u.flags & FLAG_USE_MIP != 0;
-    let tap_vector = |t: &SpiralTap| {
-        let px = x + tap_offset(t.x * disk_cos - t.y * disk_sin);
-        let py = y + tap_offset(t.y * disk_cos + t.x * disk_sin);
-        let ss_r = t.alpha * disk;
-        let m = if use_mip { mip_level(ss_r) } else { 0 };
-        let (mx, my) = (px >> m, py >> m);
-        let z = zs.fetch(m, mx, my);
-        let (sx, sy) = zs.source_pixel(m, mx, my);
-        u.tap_vector(sx as f32 + 0.5, sy as f32 + 0.5, z, c)
+    let disk = Disk {
+        cos: disk_cos,
+        sin: disk_sin,
+        radius: disk,
     };
     if u.is_horizon() {
+        let tap_vector = |t: &SpiralTap| spiral_tap_vector(u, zs, (x, y), &disk, c, t);
         return horizon::pixel_visibility(u, taps, c, n, rotation, tap_vector);
     }
     let mut sum = 0.0f32;
     for t in taps {
-        let (vv, vn_b) = tap_dots(u, tap_vector(t), n);
+        // Called, not through a closure, so that it inlines where the fast path's tails
+        // run this (their multiply-adds then FMA instructions, not `fmaf` calls).
+        let (vv, vn_b) = tap_dots(u, spiral_tap_vector(u, zs, (x, y), &disk, c, t), n);
         let (a, b) = falloff_factors(u, vv, vn_b);
         sum = a.mul_add(b, sum);
     }
@@ -217,6 +245,7 @@ pub(crate) fn pixel_visibility(
 
 /// Computes one quad's four visibilities (row-major: (x0,y0), (x0+1,y0), (x0,y0+1),
 /// (x0+1,y0+1)) after the quad filter. Background pixels come out as 1.
+#[inline(always)]
 pub(crate) fn quad_visibility(
     u: &SaoUniforms,
     taps: &[SpiralTap],
@@ -301,7 +330,11 @@ pub(crate) fn store_pixel(
 
 /// Computes and stores the quads of one quad row from `x0` (even) to the interior's right
 /// edge, one [`quad_visibility`] at a time: the whole row on the reference path, the tail
-/// a SIMD block cannot cover on the fast path.
+/// a SIMD block cannot cover on the fast path. Inlined, as the functions it calls, so that in
+/// the fast path's `#[target_feature]` wrappers its multiply-adds are FMA instructions rather
+/// than calls to `fmaf` (the same bits, several times faster: a tail of 14 columns in 718 cost
+/// the Middlebury frames as much as a fifth of the obscurance's blocks).
+#[inline(always)]
 pub(crate) fn quads_from(
     u: &SaoUniforms,
     taps: &[SpiralTap],
