@@ -21,7 +21,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::constants::{ACOS_COEFFICIENTS, MAX_SLICES};
-use crate::pixel::obscurance::{tap_dots, SpiralTap};
+use crate::pixel::obscurance::{spiral_tap_vector, tap_dots, Disk, SpiralTap};
+use crate::pixel::pyramid::ZPyramid;
 use crate::uniforms::SaoUniforms;
 
 /// Most arms of the star (two per slice).
@@ -180,17 +181,22 @@ pub(crate) fn visibility_from(u: &SaoUniforms, visible: f32, open: f32) -> f32 {
     (1.0 - ratio).mul_add(-u.obscurance_scale, 1.0).max(0.0).min(1.0)
 }
 
-/// The reference visibility of a pixel at `c` with normal `n` and rotation (cos φ, sin φ),
-/// whose tap vectors `tap_vector` gives: slices' frames, the taps' horizons per arm, the
-/// slices' integrals summed in slice order.
+/// The reference visibility of pixel (x, y) at `c` with normal `n`, rotation (cos φ, sin φ)
+/// and spiral `disk` on the pyramid `zs`: slices' frames, the taps' horizons per arm, the
+/// slices' integrals summed in slice order. (The taps' vectors come from
+/// [`spiral_tap_vector`] called here rather than from a closure, which did not inline into
+/// the fast path's tails.)
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn pixel_visibility(
     u: &SaoUniforms,
     taps: &[SpiralTap],
+    zs: &ZPyramid,
+    (x, y): (i32, i32),
+    disk: &Disk,
     c: [f32; 3],
     n: [f32; 3],
     (cos_phi, sin_phi): (f32, f32),
-    tap_vector: impl Fn(&SpiralTap) -> [f32; 3],
 ) -> f32 {
     let view = view_vector(u, c);
     let arms = u.arms as usize;
@@ -209,7 +215,7 @@ pub(crate) fn pixel_visibility(
     let mut horizon = [0.0f32; MAX_ARMS];
     for (i, t) in taps.iter().enumerate() {
         let a = i % arms;
-        let (vv, vn_b) = tap_dots(u, tap_vector(t), n);
+        let (vv, vn_b) = tap_dots(u, spiral_tap_vector(u, zs, (x, y), disk, c, t), n);
         horizon[a] = raise(horizon[a], horizon_candidate(u, vv, vn_b));
     }
     let (mut visible, mut open) = (0.0f32, 0.0f32);

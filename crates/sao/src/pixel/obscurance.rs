@@ -174,15 +174,18 @@ fn pixel_position(u: &SaoUniforms, zs: &ZPyramid, x: i32, y: i32) -> [f32; 3] {
 }
 
 /// A pixel's spiral disk: its radius in pixels, times the cosine and sine of its rotation.
-struct Disk {
-    cos: f32,
-    sin: f32,
-    radius: f32,
+pub(crate) struct Disk {
+    /// The radius times the rotation's cosine.
+    pub cos: f32,
+    /// The radius times the rotation's sine.
+    pub sin: f32,
+    /// The radius.
+    pub radius: f32,
 }
 
 /// The vector from `c`, pixel (x, y)'s position, to spiral tap `t`'s texel.
 #[inline(always)]
-fn spiral_tap_vector(
+pub(crate) fn spiral_tap_vector(
     u: &SaoUniforms,
     zs: &ZPyramid,
     (x, y): (i32, i32),
@@ -229,8 +232,7 @@ pub(crate) fn pixel_visibility(
         radius: disk,
     };
     if u.is_horizon() {
-        let tap_vector = |t: &SpiralTap| spiral_tap_vector(u, zs, (x, y), &disk, c, t);
-        return horizon::pixel_visibility(u, taps, c, n, rotation, tap_vector);
+        return horizon::pixel_visibility(u, taps, zs, (x, y), &disk, c, n, rotation);
     }
     let mut sum = 0.0f32;
     for t in taps {
