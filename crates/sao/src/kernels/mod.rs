@@ -321,7 +321,33 @@ macro_rules! rotation_lanes {
     }};
 }
 
-// The three macros above are in scope in the modules below.
+/// [`crate::pixel::obscurance`]'s `normal_from_derivatives` on a vector of lanes, in the
+/// same operations and order, written once for both instruction sets: the normalised
+/// cross product of the fine derivatives `$dy` × `$dx` (three-vector arrays), (0, 0, 1) where
+/// its length is 0. The set's sub, mul, add, sqrt and div, and `$where_positive(len, v,
+/// fallback)`, `v` in the lanes where `len` > 0 and `fallback` elsewhere.
+#[cfg(target_arch = "x86_64")]
+macro_rules! normal_lanes {
+    (
+        ($dy:expr, $dx:expr),
+        [$sub:ident, $mul:ident, $add:ident, $sqrt:ident, $div:ident],
+        ($zero:expr, $one:expr),
+        $where_positive:expr
+    ) => {{
+        let ([ay, by, cy], [ax, bx, cx]) = ($dy, $dx);
+        let n0 = $sub($mul(by, cx), $mul(cy, bx));
+        let n1 = $sub($mul(cy, ax), $mul(ay, cx));
+        let n2 = $sub($mul(ay, bx), $mul(by, ax));
+        let len = $sqrt($add($add($mul(n0, n0), $mul(n1, n1)), $mul(n2, n2)));
+        [
+            ($where_positive)(len, $div(n0, len), $zero),
+            ($where_positive)(len, $div(n1, len), $zero),
+            ($where_positive)(len, $div(n2, len), $one),
+        ]
+    }};
+}
+
+// The four macros above are in scope in the modules below.
 
 mod blur;
 mod csz;

@@ -225,10 +225,9 @@ pub(crate) fn pixel_visibility(
     // disk: the disk scales the rotation once per pixel. Not fused: a tap's texel is a
     // discontinuous function of these products, and a GPU that does not fuse (Mesa's
     // lavapipe) then picks the very same texels.
-    let (disk_cos, disk_sin) = (disk * cos_phi, disk * sin_phi);
     let disk = Disk {
-        cos: disk_cos,
-        sin: disk_sin,
+        cos: disk * cos_phi,
+        sin: disk * sin_phi,
         radius: disk,
     };
     if u.is_horizon() {

@@ -78,20 +78,18 @@ pub(in crate::kernels) unsafe fn quad_rows_avx2<const L: usize, const F: u32>(
             // All background (sky): the taps' sums would be replaced by 1 anyway.
             continue;
         }
-        let ([ay, by, cy], [ax, bx, cx]) = (dy, dx[r]);
-        let n0 = _mm256_sub_ps(_mm256_mul_ps(by, cx), _mm256_mul_ps(cy, bx));
-        let n1 = _mm256_sub_ps(_mm256_mul_ps(cy, ax), _mm256_mul_ps(ay, cx));
-        let n2 = _mm256_sub_ps(_mm256_mul_ps(ay, bx), _mm256_mul_ps(by, ax));
-        let len = _mm256_sqrt_ps(_mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(n0, n0), _mm256_mul_ps(n1, n1)),
-            _mm256_mul_ps(n2, n2),
-        ));
-        let ok = _mm256_cmp_ps::<_CMP_GT_OQ>(len, zero);
-        let n = [
-            _mm256_blendv_ps(zero, _mm256_div_ps(n0, len), ok),
-            _mm256_blendv_ps(zero, _mm256_div_ps(n1, len), ok),
-            _mm256_blendv_ps(one, _mm256_div_ps(n2, len), ok),
-        ];
+        let n = normal_lanes!(
+            (dy, dx[r]),
+            [
+                _mm256_sub_ps,
+                _mm256_mul_ps,
+                _mm256_add_ps,
+                _mm256_sqrt_ps,
+                _mm256_div_ps
+            ],
+            (zero, one),
+            |len, v, fallback| _mm256_blendv_ps(fallback, v, _mm256_cmp_ps::<_CMP_GT_OQ>(len, zero))
+        );
         let disk = if ortho {
             _mm256_set1_ps(u.proj_scale * u.radius)
         } else {

@@ -69,20 +69,18 @@ pub(in crate::kernels) unsafe fn quad_rows_avx512<const L: usize, const F: u32>(
             // All background (sky): the taps' sums would be replaced by 1 anyway.
             continue;
         }
-        let ([ay, by, cy], [ax, bx, cx]) = (dy, dx[r]);
-        let n0 = _mm512_sub_ps(_mm512_mul_ps(by, cx), _mm512_mul_ps(cy, bx));
-        let n1 = _mm512_sub_ps(_mm512_mul_ps(cy, ax), _mm512_mul_ps(ay, cx));
-        let n2 = _mm512_sub_ps(_mm512_mul_ps(ay, bx), _mm512_mul_ps(by, ax));
-        let len = _mm512_sqrt_ps(_mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(n0, n0), _mm512_mul_ps(n1, n1)),
-            _mm512_mul_ps(n2, n2),
-        ));
-        let ok = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(len, zero);
-        let n = [
-            _mm512_mask_blend_ps(ok, zero, _mm512_div_ps(n0, len)),
-            _mm512_mask_blend_ps(ok, zero, _mm512_div_ps(n1, len)),
-            _mm512_mask_blend_ps(ok, one, _mm512_div_ps(n2, len)),
-        ];
+        let n = normal_lanes!(
+            (dy, dx[r]),
+            [
+                _mm512_sub_ps,
+                _mm512_mul_ps,
+                _mm512_add_ps,
+                _mm512_sqrt_ps,
+                _mm512_div_ps
+            ],
+            (zero, one),
+            |len, v, fallback| _mm512_mask_blend_ps(_mm512_cmp_ps_mask::<_CMP_GT_OQ>(len, zero), fallback, v)
+        );
         let disk = if ortho {
             _mm512_set1_ps(u.proj_scale * u.radius)
         } else {
