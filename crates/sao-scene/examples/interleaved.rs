@@ -54,6 +54,9 @@ fn main() -> Res<()> {
     let mode = args.first().cloned().unwrap_or_default();
     let value = |flag: &str| args.iter().position(|a| a == flag).and_then(|i| args.get(i + 1));
     let rounds: usize = value("--rounds").map_or(Ok(60), |r| r.parse())?;
+    if rounds == 0 {
+        return Err("--rounds must be at least 1".into());
+    }
     let (w, h) = match value("--size") {
         Some(s) => {
             let (w, h) = s.split_once('x').ok_or("--size wants WxH")?;
