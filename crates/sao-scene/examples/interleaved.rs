@@ -34,7 +34,7 @@ struct Variant {
     moving: bool,
     /// Pixels per frame, for `size`'s per-pixel figures.
     pixels: f64,
-    totals: Vec<f64>,
+    /// Each timed round's passes.
     timings: Vec<PassTimings>,
 }
 
@@ -78,7 +78,6 @@ fn main() -> Res<()> {
             poses,
             moving: false,
             pixels,
-            totals: vec![],
             timings: vec![],
         })
     };
@@ -120,6 +119,9 @@ fn main() -> Res<()> {
         }
         _ => return Err("MODE must be isa, radius, size or temporal".into()),
     }
+    if variants.is_empty() {
+        return Err("this CPU has no SIMD instruction set to compare (AVX2 or AVX-512)".into());
+    }
     // One warm-up frame each, then the rounds.
     for round in 0..=rounds {
         for v in &mut variants {
@@ -132,36 +134,23 @@ fn main() -> Res<()> {
                 v.sao.compute(&depth, &view.projection)?;
             }
             if round > 0 {
-                let t = v.sao.timings();
-                v.totals.push(ms(t.total()));
-                v.timings.push(t);
+                v.timings.push(v.sao.timings());
             }
         }
     }
     let per_mpx = mode == "size";
     let unit = if per_mpx { "ms/Mpx" } else { "ms" };
-    let first: Vec<f64> = variants[0]
-        .totals
-        .iter()
-        .map(|t| t / variants[0].pixels)
-        .collect();
+    // Each round's total, per megapixel for `size`; the ratios are of these, round by round.
+    let totals = |v: &Variant| -> Vec<f64> {
+        let scale = if per_mpx { 1e6 / v.pixels } else { 1.0 };
+        v.timings.iter().map(|t| ms(t.total()) * scale).collect()
+    };
+    let first = totals(&variants[0]);
     println!("{rounds} rounds, {} threads", rayon::current_num_threads());
     for v in &variants {
-        let scale = if per_mpx { 1e6 / v.pixels } else { 1.0 };
-        let scaled: Vec<f64> = v.totals.iter().map(|t| t * scale).collect();
+        let scaled = totals(v);
         let (p10, median) = spread(&scaled);
-        let ratios: Vec<f64> = v
-            .totals
-            .iter()
-            .zip(&first)
-            .map(|(t, f)| {
-                if per_mpx {
-                    t / v.pixels / f
-                } else {
-                    t / (f * variants[0].pixels)
-                }
-            })
-            .collect();
+        let ratios: Vec<f64> = scaled.iter().zip(&first).map(|(t, f)| t / f).collect();
         print!(
             "{:<18} total p10 {p10:7.3} {unit}, median {median:7.3} {unit}; / {}: median {:.3}",
             v.name,
