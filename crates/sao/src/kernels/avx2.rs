@@ -1,6 +1,6 @@
 //! AVX2 (with FMA) intrinsics where the compiler leaves the lane loops slow: the obscurance
 //! block set-up, taps (gathers, variable shifts) and interior store ([`obscurance`]), the blur's block of 8 pixels and
-//! its rows ([`blur`]), the pyramid's rows ([`pyramid`]), and the 8-bit packing. Same operations, same order, multiply-adds fused exactly where the
+//! its rows ([`blur`]), the pyramid's rows ([`pyramid`]), the conditioning's transposes ([`quantisation`]), and the 8-bit packing. Same operations, same order, multiply-adds fused exactly where the
 //! reference fuses them. The lane kernels call these only inside `dispatch!`'s AVX2 wrapper
 //! (K = AVX2, L = 8).
 
@@ -9,10 +9,12 @@ use std::arch::x86_64::*;
 mod blur;
 mod obscurance;
 mod pyramid;
+mod quantisation;
 
 pub(super) use blur::{blur_pair_v_avx2, blur_row_h_avx2};
 pub(super) use obscurance::{quad_rows_avx2, store_block_avx2, tap_sums_avx2};
 pub(super) use pyramid::downsample_row_avx2;
+pub(super) use quantisation::transpose16_avx2;
 
 use crate::constants::{BLUR_WEIGHT_EPSILON, KEY_MAX};
 

@@ -30,7 +30,8 @@
 //!   treads and line fits;
 //! - [`avx2`]: the AVX2 intrinsics (in `avx2/obscurance.rs` the obscurance block set-up,
 //!   taps and store; the blur block and, in `avx2/blur.rs`, the horizontal rows and
-//!   vertical row pairs; the pyramid rows in `avx2/pyramid.rs`; the 8-bit packing);
+//!   vertical row pairs; the pyramid rows in `avx2/pyramid.rs`; quantised depth's 16 × 16
+//!   transposes in `avx2/quantisation.rs`; the 8-bit packing);
 //! - [`avx512`]: the AVX-512 intrinsics, one file per pass.
 //!
 //! Imports flow one way: the passes call the entries; the lane kernels call the intrinsics;

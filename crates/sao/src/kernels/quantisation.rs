@@ -1,11 +1,14 @@
 //! Quantised depth's conditioning ([`crate::quantisation`]): the treads' sweeps, 16 lines at
-//! a time, with the transposes and the combination of a band of rows around them, and a row
-//! of one of the two line-fit passes 16 pixels at a time (the neighbours at each offset are
-//! a run of the row, or of another row, so the lanes need no gathers). The fits are the
+//! a time, with the transposes (in registers on AVX2 and AVX-512) and the combination of a
+//! band of rows around them, and a row of one of the two line-fit passes 16 pixels at a time
+//! (the neighbours at each offset are a run of the row, or of another row, so the lanes need
+//! no gathers). The fits are the
 //! reference's own ([`LineFits`], sixteen lanes instead of one, and [`within_step`]), so the
 //! bits are the reference's; pixels whose window leaves the image along a row go through
 //! [`fit_pixel_within`] itself.
 
+#[cfg(target_arch = "x86_64")]
+use super::{avx2, avx512, AVX2, AVX512};
 use crate::constants::CONDITION_RADIUS;
 use crate::quantisation::ramps::{combine, tread_values, Lanes, RunEnds, Steps, LANES};
 use crate::quantisation::{fit_lanes, fit_pixel_within, within_step, DepthStep};
@@ -58,21 +61,47 @@ fn ramp_sweep<const V: usize, const K: u8>(
     }
 }
 
+/// `dst[i][j] = src[j][i]`, in registers where the flavour has intrinsics for it.
+#[inline(always)]
+fn transpose16<const K: u8>(src: [&Lanes; LANES], dst: &mut [Lanes; LANES]) {
+    #[cfg(target_arch = "x86_64")]
+    if K == AVX512 {
+        // SAFETY: K = AVX512 only inside `dispatch!`'s AVX-512 wrapper (features detected).
+        return unsafe { avx512::transpose16_avx512(src, dst) };
+    } else if K == AVX2 {
+        // SAFETY: K = AVX2 only inside `dispatch!`'s AVX2 wrapper (AVX2 and FMA detected).
+        return unsafe { avx2::transpose16_avx2(src, dst) };
+    }
+    for (i, d) in dst.iter_mut().enumerate() {
+        for (j, s) in src.iter().enumerate() {
+            d[j] = s[i];
+        }
+    }
+}
+
 /// A band's rows as the lines of its row sweep, one per x with the rows in the lanes
 /// (`lines` holds `width` lines; NaN in the lanes of rows below the image).
 fn band_lines<const V: usize, const K: u8>(band_depth: &[f32], width: usize, lines: &mut [Lanes]) {
     let rows = (band_depth.len() / width).min(LANES);
     // Block by block of 16 × 16, so that the lines written stay in the L1 cache (a whole
-    // row at a time strode through all of them).
+    // row at a time strode through all of them). A band of 16 rows reads its blocks in
+    // place; a last band or block smaller than that goes through a tile with NaN beside it.
+    let mut tile = [[f32::NAN; LANES]; LANES];
     for (x0, block) in (0..width).step_by(LANES).zip(lines.chunks_mut(LANES)) {
-        for j in 0..rows {
-            let row = &band_depth[j * width + x0..][..block.len()];
-            for (line, &z) in block.iter_mut().zip(row) {
-                line[j] = z;
+        let n = block.len();
+        let row = |j: usize| &band_depth[j * width + x0..][..n];
+        match <&mut [Lanes; LANES]>::try_from(&mut *block) {
+            Ok(block) if rows == LANES => {
+                transpose16::<K>(std::array::from_fn(|j| row(j).try_into().unwrap()), block);
             }
-        }
-        for line in block.iter_mut() {
-            line[rows..].fill(f32::NAN);
+            _ => {
+                for (j, t) in tile.iter_mut().enumerate().take(rows) {
+                    t[..n].copy_from_slice(row(j));
+                }
+                let mut lines_t = [[f32::NAN; LANES]; LANES];
+                transpose16::<K>(std::array::from_fn(|j| &tile[j]), &mut lines_t);
+                block.copy_from_slice(&lines_t[..n]);
+            }
         }
     }
 }
@@ -89,14 +118,20 @@ fn band_combine<const V: usize, const K: u8>(
     band_out: &mut [f32],
 ) {
     let rows = band_out.len() / width;
+    let mut lines = [[f32::NAN; LANES]; LANES];
+    let mut block = [[f32::NAN; LANES]; LANES];
     for (strip, x0) in (0..width).step_by(LANES).enumerate() {
         let n = LANES.min(width - x0);
-        let mut block = [[f32::NAN; LANES]; LANES];
-        for (i, e) in estimates[x0..x0 + n].iter().enumerate() {
-            for j in 0..LANES {
-                block[j][i] = e[j];
+        // A last strip narrower than 16 keeps NaN in the lanes beside the image.
+        let src: &[Lanes; LANES] = match estimates[x0..].first_chunk() {
+            Some(whole) if n == LANES => whole,
+            _ => {
+                lines[..n].copy_from_slice(&estimates[x0..x0 + n]);
+                lines[n..].fill([f32::NAN; LANES]);
+                &lines
             }
-        }
+        };
+        transpose16::<K>(std::array::from_fn(|i| &src[i]), &mut block);
         for (j, row) in block.iter().enumerate().take(rows) {
             let at = j * width + x0;
             let column = &columns[strip * height + y0 + j];
