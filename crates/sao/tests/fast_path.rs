@@ -581,3 +581,84 @@ fn sao_isa_names_only_available_kernels() {
         assert_eq!(isa_chosen_under(junk), detected, "SAO_ISA={junk:?}");
     }
 }
+
+#[test]
+fn every_feature_combination_gives_the_same_bits_on_tiny_images() {
+    // Each preset with and without half resolution, temporal accumulation (three frames of
+    // a turning camera) and a depth step, on images from one pixel up to a few blocks: the
+    // sizes where edge fallbacks, partial blocks and one-texel pyramid levels meet. Every
+    // output stays a visibility and every path gives the reference's bits.
+    use glam::Mat4;
+    use sao::quantisation::DepthStep;
+    use sao::Frame as SeqFrame;
+    let presets = [
+        ("pc", Settings::pc()),
+        ("accurate", Settings::accurate()),
+        ("console", Settings::console()),
+        ("future", Settings::future()),
+    ];
+    let isas = isas_under_test();
+    for (w, h) in [
+        (1, 1),
+        (1, 5),
+        (2, 3),
+        (3, 2),
+        (5, 1),
+        (7, 8),
+        (9, 17),
+        (17, 9),
+        (33, 5),
+        (4, 33),
+    ] {
+        let p = perspective(w, h);
+        let mut rng = Rng((w * 131 + h * 7) as u64 | 1);
+        // A slanted plane in 1 cm steps with noise and a few holes.
+        let depth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                if rng.next_f32() < 0.05 {
+                    0.0
+                } else {
+                    ((2.0 + (i % w) as f32 * 0.07 + 0.5 * rng.next_f32()) / 0.01).round() * 0.01
+                }
+            })
+            .collect();
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+        for (name, preset) in presets {
+            for mask in 0..8u32 {
+                let s = Settings {
+                    half_resolution: mask & 1 != 0,
+                    temporal: mask & 2 != 0,
+                    depth_step: if mask & 4 != 0 {
+                        DepthStep::Linear { metres: 0.01 }
+                    } else {
+                        DepthStep::None
+                    },
+                    ..preset
+                };
+                let case = format!(
+                    "{w}x{h} {name} half {} temporal {} {:?}",
+                    s.half_resolution, s.temporal, s.depth_step
+                );
+                let run = |isa: Isa| -> Vec<u32> {
+                    let mut sao = Sao::new(s).unwrap();
+                    sao.set_isa(isa);
+                    let mut last = Vec::new();
+                    for f in 0..3u32 {
+                        let frame = SeqFrame::new(Mat4::from_rotation_y(0.01 * f as f32), f);
+                        let v = sao.compute_frame(&image, &p, &frame).unwrap();
+                        assert!(
+                            v.iter().all(|x| (0.0..=1.0).contains(x)),
+                            "{case} {isa}: out of range"
+                        );
+                        last = v.iter().map(|x| x.to_bits()).collect();
+                    }
+                    last
+                };
+                let want = run(Isa::REFERENCE);
+                for &isa in isas.iter().filter(|&&i| i != Isa::REFERENCE) {
+                    assert!(run(isa) == want, "{case}: {isa} differs from the reference");
+                }
+            }
+        }
+    }
+}
