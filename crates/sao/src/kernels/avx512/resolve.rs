@@ -67,8 +67,9 @@ impl Taps {
 /// A row of the accumulation, 16 pixels at a time; returns where it stopped (the caller
 /// finishes the row with `accumulate_pixel`). As `accumulate_row_avx2`: a tap the
 /// reference skips gets weight +0, which leaves sums that are never −0 alone; a still
-/// camera's block reads its own 16 texels, two loads; a moving one's taps come by masked
-/// gathers of exactly the texels read.
+/// camera's block reads its own 16 texels, two loads; a moving one's taps come by plain
+/// loads where they are a run of a row pair (stepping once at most), else by masked gathers
+/// of exactly the texels read.
 ///
 /// # Safety
 /// The CPU must have AVX-512 F/BW/CD/DQ/VL and FMA.
@@ -187,31 +188,47 @@ pub(in crate::kernels) unsafe fn accumulate_row_avx512(
             let wanted = |k: usize| on_screen & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(weights[k], zero);
             // Most blocks of a smooth surface under a moving camera reproject to one run:
             // x0 counting up by one lane to lane on one y0, its 2 × 17 texels on the image.
-            // Then each tap row is four plain loads (texels from x0 and from x0 + 1).
+            // Then each tap row is four plain loads (texels from x0 and from x0 + 1). Where
+            // the reprojection's scale is not 1 the run steps once, x0 − lane one more from
+            // some lane on: two more loads (from x0 + 2) and a blend per row.
             if reads != 0 {
-                let first = reads.trailing_zeros() as usize;
                 let d = _mm512_sub_epi32(x0, lane_index);
-                let (mut ds, mut ys) = ([0i32; 16], [0i32; 16]);
-                // SAFETY: 16 i32 into arrays of 16.
-                unsafe {
-                    _mm512_storeu_si512(ds.as_mut_ptr().cast(), d);
-                    _mm512_storeu_si512(ys.as_mut_ptr().cast(), y0);
-                }
-                let (start, top) = (ds[first], ys[first]);
-                let same = _mm512_cmpeq_epi32_mask(d, _mm512_set1_epi32(start))
-                    & _mm512_cmpeq_epi32_mask(y0, _mm512_set1_epi32(top));
-                if same & reads == reads && start >= 0 && start + 17 <= iw && top >= 0 && top + 2 <= ih {
+                let start = _mm512_mask_reduce_min_epi32(reads, d);
+                let top = _mm512_mask_reduce_min_epi32(reads, y0);
+                let stepped = _mm512_cmpeq_epi32_mask(d, _mm512_set1_epi32(start.wrapping_add(1)));
+                let on_run = _mm512_cmpeq_epi32_mask(d, _mm512_set1_epi32(start)) | stepped;
+                let one_row = _mm512_cmpeq_epi32_mask(y0, _mm512_set1_epi32(top));
+                let steps = stepped & reads != 0;
+                let texels = if steps { 18 } else { 17 };
+                if on_run & one_row & reads == reads
+                    && start >= 0
+                    && start <= iw - texels
+                    && top >= 0
+                    && top + 2 <= ih
+                {
                     for dy in 0..2 {
                         let at = (top + dy) as usize * iw as usize + start as usize;
-                        // SAFETY: texels at .. at + 17 of row top + dy lie in `history`
-                        // (checked just above; it holds iw·ih).
+                        // SAFETY: texels at .. at + 17 (at + 18 where the run steps) of row
+                        // top + dy lie in `history` (checked just above; it holds iw·ih).
                         let (left, right) = unsafe {
                             let p = history.as_ptr().add(at);
                             let load = |q: *const HistoryTexel| {
                                 let q = q.cast::<__m512i>();
                                 split(_mm512_loadu_si512(q), _mm512_loadu_si512(q.add(1)))
                             };
-                            (load(p), load(p.add(1)))
+                            let (a, b) = (load(p), load(p.add(1)));
+                            if steps {
+                                let c = load(p.add(2));
+                                let pick = |(u, v): (__m512i, __m512i), (s, t): (__m512i, __m512i)| {
+                                    (
+                                        _mm512_mask_blend_epi32(stepped, u, s),
+                                        _mm512_mask_blend_epi32(stepped, v, t),
+                                    )
+                                };
+                                (pick(a, b), pick(b, c))
+                            } else {
+                                (a, b)
+                            }
                         };
                         let k = 2 * dy as usize;
                         taps.blend(left, wanted(k), weights[k]);
