@@ -2,10 +2,9 @@
 //! a time, with the transposes (in registers on AVX2 and AVX-512) and the combination of a
 //! band of rows around them, and a row of one of the two line-fit passes 16 pixels at a time
 //! (the neighbours at each offset are a run of the row, or of another row, so the lanes need
-//! no gathers). The fits are the
-//! reference's own ([`LineFits`], sixteen lanes instead of one, and [`within_step`]), so the
-//! bits are the reference's; pixels whose window leaves the image along a row go through
-//! [`fit_pixel_within`] itself.
+//! no gathers). The fits are the reference's own ([`LineFits`], sixteen lanes instead of one,
+//! and [`within_step`]), so the bits are the reference's; pixels whose window leaves the
+//! image along a row go through [`fit_pixel_within`] itself.
 
 #[cfg(target_arch = "x86_64")]
 use super::{avx2, avx512, AVX2, AVX512};
