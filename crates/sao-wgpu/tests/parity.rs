@@ -2094,3 +2094,68 @@ fn issue_17_gpu_validation_rejects_what_the_cpu_rejects() {
     let image = DepthImage::new(&depth, 8, 8, DepthFormat::Window).unwrap();
     g.compute(&image, &standard(8, 8), &Settings::pc()).unwrap();
 }
+
+/// Every preset with and without half resolution, temporal accumulation (three frames of a
+/// turning camera) and a disparity step, on images from one pixel up to a few tiles: the
+/// sizes where one-texel pyramid levels, half-size images of one texel and partial
+/// workgroups meet. Every frame of every case against the CPU's, history included (the
+/// CPU's fast paths meet the reference on the same sizes in `fast_path.rs`).
+#[test]
+fn every_feature_combination_on_tiny_images() {
+    use sao::quantisation::DepthStep;
+    let Some(g) = gpu() else { return };
+    let anything = Expect {
+        occluded: 0.0,
+        lit: 0.0,
+    };
+    let focal_baseline = 30.0f32;
+    let disparity_step = DepthStep::Disparity {
+        pixels: 0.25,
+        focal_baseline,
+    };
+    for (w, h) in [(1, 1), (1, 5), (2, 3), (5, 1), (7, 8), (17, 9), (33, 5)] {
+        let p = standard(w, h);
+        // A slanted plane as quarter-pixel disparity, with a few holes.
+        let depth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let d = 12.0 - 0.31 * (i % w) as f32 - 0.17 * (i / w) as f32 + 0.05 * ((i * 37) % 7) as f32;
+                if i % 11 == 7 {
+                    0.0
+                } else {
+                    focal_baseline / ((d * 4.0).round() / 4.0)
+                }
+            })
+            .collect();
+        let image = DepthImage::new(&depth, w, h, DepthFormat::Linear).unwrap();
+        for (name, preset) in [
+            ("pc", Settings::pc()),
+            ("accurate", Settings::accurate()),
+            ("console", Settings::console()),
+        ] {
+            for half_resolution in [false, true] {
+                for temporal in [false, true] {
+                    for depth_step in [DepthStep::None, disparity_step] {
+                        let s = Settings {
+                            half_resolution,
+                            temporal,
+                            depth_step,
+                            ..preset
+                        };
+                        let case = format!(
+                            "{w}x{h} {name}, half {half_resolution}, temporal {temporal}, {depth_step:?}"
+                        );
+                        let (mut gpu, mut cpu) = (g.share(), Sao::new(s).unwrap());
+                        for f in 0..3u32 {
+                            let frame = Frame::new(Mat4::from_rotation_y(0.01 * f as f32), f);
+                            cpu.compute_frame(&image, &p, &frame).unwrap();
+                            let out = gpu
+                                .compute_frame_with_intermediates(&image, &p, &s, &frame)
+                                .unwrap_or_else(|e| panic!("{case}, frame {f}: {e}"));
+                            compare(&format!("{case}, frame {f}"), &out, &cpu, anything);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
