@@ -296,10 +296,11 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
             let what = if step.inverse {
                 format!(
                     "their reciprocals come in steps of {:e} (a sensor that quantises disparity, ",
-                    step.raw
+                    step.raw as f32
                 )
             } else {
-                format!("values come in steps of {} (", step.raw)
+                // As f32, the precision the step was found in: 0.01, not 0.009999999776482582.
+                format!("values come in steps of {} (", step.raw as f32)
             };
             eprintln!(
                 "sao: {}: {what}{how}); smoothed within the step (--depth-step none to keep them)",

@@ -461,7 +461,21 @@ fn npy_dtypes_in_both_byte_orders() {
     let f4 = [1.5f32, -2.0, 1e-7, 3.25, 1e20, 0.0];
     let f8 = [0.1f64, -2.5, 1e-300, 1e300, 7.0, 0.0];
     let u2 = [0u16, 1, 258, 32768, 65535, 1000];
+    // IEEE binary16 bits of 1.5, −2, 2⁻²⁴ (the smallest subnormal), 65504 (the largest),
+    // +∞ and −0.
+    let f2 = [0x3e00u16, 0xc000, 0x0001, 0x7bff, 0x7c00, 0x8000];
+    let f2_values = [1.5f32, -2.0, 5.960_464_5e-8, 65504.0, f32::INFINITY, -0.0];
     let cases: Vec<(&str, Vec<u8>, Vec<f32>)> = vec![
+        (
+            "<f2",
+            f2.iter().flat_map(|v| v.to_le_bytes()).collect(),
+            f2_values.to_vec(),
+        ),
+        (
+            ">f2",
+            f2.iter().flat_map(|v| v.to_be_bytes()).collect(),
+            f2_values.to_vec(),
+        ),
         (
             "<f4",
             f4.iter().flat_map(|v| v.to_le_bytes()).collect(),
@@ -494,18 +508,36 @@ fn npy_dtypes_in_both_byte_orders() {
         ),
     ];
     for (descr, body, want) in cases {
-        for shape in ["(2, 3)", "(2, 3, 1)"] {
+        // ML depth models' (1, H, W), (1, 1, H, W) and (H, W, 1) hold the same image.
+        for shape in ["(2, 3)", "(2, 3, 1)", "(1, 2, 3)", "(1, 1, 2, 3)", "(1, 2, 3, 1)"] {
             let img = decode(Format::Npy, &npy(1, &c_dict(descr, shape), &body)).unwrap();
             assert_eq!((img.width, img.height), (3, 2), "{descr} {shape}");
-            assert_eq!(img.data, want, "{descr} {shape}");
+            let same = img
+                .data
+                .iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{descr} {shape}: {:?}, want {want:?}", img.data);
         }
+    }
+    // A row or a column stays one: (1, 6) is 6 wide, (6, 1) 6 high.
+    let img = decode(Format::Npy, &npy(1, &c_dict("<f4", "(1, 6)"), &le_f4(&SIX))).unwrap();
+    assert_eq!((img.width, img.height), (6, 1));
+    let img = decode(Format::Npy, &npy(1, &c_dict("<f4", "(6, 1)"), &le_f4(&SIX))).unwrap();
+    assert_eq!((img.width, img.height), (1, 6));
+    for shape in ["(1, 2, 3, 3)", "(2, 1, 3)", "(6,)"] {
+        assert_error(
+            decode(Format::Npy, &npy(1, &c_dict("<f4", shape), &le_f4(&SIX))),
+            "Unsupported",
+            "want (height, width), with axes of length 1 around them at most",
+        );
     }
     // f8 beyond f32's range saturates to infinity, as `as f32` does.
     assert_eq!(1e300f64 as f32, f32::INFINITY);
     assert_error(
         decode(Format::Npy, &npy(1, &c_dict("<i4", "(2, 3)"), &[0; 24])),
         "Unsupported",
-        "dtype \"<i4\"; want f4, f8 or u2",
+        "dtype \"<i4\"; want f2, f4, f8 or u2",
     );
     assert_error(
         decode(Format::Npy, &npy(1, &c_dict("f4", "(2, 3)"), &[0; 24])),

@@ -18,7 +18,7 @@
 //! | `.exr` | f16/f32/u32 channel `Z`, else `R`, else `Y`, of the first layer that has one | one f32 channel (`Z` by default) |
 //! | `.pfm` | `Pf` (greyscale), either endianness, rows bottom to top | `Pf`, little-endian |
 //! | `.png` | 16-bit greyscale, raw values 0..=65535 | 8-bit or 16-bit greyscale of values in [0, 1] |
-//! | `.npy` | 2-D (or H×W×1) `f4`, `f8`, `u2`, either byte order, C or Fortran order | 2-D `<f4` |
+//! | `.npy` | 2-D `f2`, `f4`, `f8`, `u2` (axes of length 1 around them allowed), either byte order, C or Fortran order | 2-D `<f4` |
 //!
 //! Images are row-major with row 0 at the top, whatever order the file stores rows in.
 

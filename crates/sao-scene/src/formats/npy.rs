@@ -1,5 +1,7 @@
-//! NumPy `.npy` (format versions 1–3): a 2-D array, or H×W×1, of `f4`, `f8` or `u2` in
-//! either byte order and C or Fortran order, read as f32; written as 2-D little-endian `<f4`.
+//! NumPy `.npy` (format versions 1–3): a 2-D array of `f2`, `f4`, `f8` or `u2` in either
+//! byte order and C or Fortran order, read as f32; written as 2-D little-endian `<f4`. Axes
+//! of length 1 around the two are accepted, since ML depth models write (1, H, W),
+//! (1, 1, H, W) or (H, W, 1).
 
 use std::io::{BufRead, Write};
 
@@ -18,6 +20,7 @@ fn invalid(detail: impl Into<String>) -> FormatError {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Dtype {
+    F2,
     F4,
     F8,
     U2,
@@ -26,6 +29,7 @@ enum Dtype {
 impl Dtype {
     fn size(self) -> usize {
         match self {
+            Dtype::F2 => 2,
             Dtype::F4 => 4,
             Dtype::F8 => 8,
             Dtype::U2 => 2,
@@ -102,13 +106,14 @@ pub(crate) fn decode<R: BufRead>(reader: &mut R, limits: &Limits) -> Result<Dept
             _ => return Err(invalid(format!("dtype {descr:?} has no byte order"))),
         };
         let dtype = match code {
+            "f2" => Dtype::F2,
             "f4" => Dtype::F4,
             "f8" => Dtype::F8,
             "u2" => Dtype::U2,
             _ => {
                 return Err(FormatError::Unsupported {
                     format: Format::Npy,
-                    detail: format!("dtype {descr:?}; want f4, f8 or u2"),
+                    detail: format!("dtype {descr:?}; want f2, f4, f8 or u2"),
                 })
             }
         };
@@ -133,14 +138,21 @@ pub(crate) fn decode<R: BufRead>(reader: &mut R, limits: &Limits) -> Result<Dept
                 .map_err(|_| invalid(format!("shape {shape_text:?} has a bad dimension {s:?}")))
         })
         .collect::<Result<Vec<u64>, _>>()?;
-    let (height, width) = match dims[..] {
-        [h, w] | [h, w, 1] => (h, w),
-        _ => {
-            return Err(FormatError::Unsupported {
-                format: Format::Npy,
-                detail: format!("shape {shape_text}; want (height, width) or (height, width, 1)"),
-            })
-        }
+    // Axes of length 1 before and after (height, width) hold nothing: (1, H, W), (H, W, 1).
+    let mut core = &dims[..];
+    while core.len() > 2 && core[0] == 1 {
+        core = &core[1..];
+    }
+    while core.len() > 2 && core[core.len() - 1] == 1 {
+        core = &core[..core.len() - 1];
+    }
+    let &[height, width] = core else {
+        return Err(FormatError::Unsupported {
+            format: Format::Npy,
+            detail: format!(
+                "shape {shape_text}; want (height, width), with axes of length 1 around them at most"
+            ),
+        });
     };
     limits.check(width, height)?;
     let (w, h) = (width as usize, height as usize);
@@ -150,6 +162,8 @@ pub(crate) fn decode<R: BufRead>(reader: &mut R, limits: &Limits) -> Result<Dept
     let mut data = vec![0f32; n];
     for (i, b) in bytes.chunks_exact(size).enumerate() {
         let v = match (dtype, little) {
+            (Dtype::F2, true) => half::f16::from_le_bytes([b[0], b[1]]).to_f32(),
+            (Dtype::F2, false) => half::f16::from_be_bytes([b[0], b[1]]).to_f32(),
             (Dtype::F4, true) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
             (Dtype::F4, false) => f32::from_be_bytes([b[0], b[1], b[2], b[3]]),
             (Dtype::F8, _) => {
