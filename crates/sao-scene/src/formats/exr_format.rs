@@ -1,5 +1,6 @@
-//! OpenEXR: one channel of the first layer that has `Z`, else `R`, else `Y` (f16, f32 or
-//! u32 samples, read as f32); written as a single f32 channel, ZIP-compressed.
+//! OpenEXR: one channel of the first layer that has `Z`, else a depth layer's `Z` (Blender's
+//! multilayer `ViewLayer.Depth.Z`, `depth.Z`), else `R`, else `Y` (f16, f32 or u32 samples,
+//! read as f32); written as a single f32 channel, ZIP-compressed.
 
 use std::io::{BufRead, Read, Seek, SeekFrom, Write};
 
@@ -14,8 +15,31 @@ use exr::prelude::{
 
 use super::{DepthMap, Format, FormatError, Limits, CHUNK_BYTES};
 
-/// Channels tried, in order of preference.
-const CHANNELS: [&str; 3] = ["Z", "R", "Y"];
+/// How much `name` is wanted as the depth channel (lower is better), or `None`: `Z`, then
+/// `Z` of a layer named after depth (`ViewLayer.Depth.Z`; not `Normal.Z` or `Vector.Z`, which
+/// renderers write beside it), then `R`, then `Y`.
+fn channel_rank(name: &str) -> Option<u8> {
+    let depth_z = name
+        .strip_suffix(".Z")
+        .is_some_and(|layer| layer.to_ascii_lowercase().ends_with("depth"));
+    match name {
+        "Z" => Some(0),
+        _ if depth_z => Some(1),
+        "R" => Some(2),
+        "Y" => Some(3),
+        _ => None,
+    }
+}
+
+/// The channels of `header` as a short list for an error message.
+fn channel_names(header: &exr::meta::header::Header) -> String {
+    let names: Vec<String> = header.channels.list.iter().map(|c| c.name.to_string()).collect();
+    match names.len() {
+        0 => "none".into(),
+        n if n <= 8 => names.join(", "),
+        n => format!("{}, … ({n} in all)", names[..8].join(", ")),
+    }
+}
 
 /// What exr says, as `Error::Invalid`, when the file ends before the data it needs.
 const EXR_EOF: &str = "reference to missing bytes";
@@ -185,17 +209,16 @@ pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Resu
         .enumerate()
         .filter(|(_, h)| !h.deep)
         .find_map(|(i, h)| {
-            CHANNELS.iter().find_map(|want| {
-                h.channels
-                    .list
-                    .iter()
-                    .any(|c| c.name.eq(want))
-                    .then_some((i, *want, h.layer_size))
-            })
+            let names = h.channels.list.iter().map(|c| c.name.to_string());
+            let best = names.filter_map(|n| Some((channel_rank(&n)?, n))).min();
+            best.map(|(_, name)| (i, name, h.layer_size))
         })
         .ok_or_else(|| FormatError::Unsupported {
             format: Format::Exr,
-            detail: "no flat layer has a Z, R or Y channel".into(),
+            detail: format!(
+                "no flat layer has a Z, depth Z (such as ViewLayer.Depth.Z), R or Y channel (channels: {})",
+                chunks.headers().first().map_or("none".into(), channel_names)
+            ),
         })?;
     limits.check(size.width() as u64, size.height() as u64)?;
     unpanicked(|| check_chunks_hold_their_pixels(chunks, layer))??;
@@ -205,7 +228,7 @@ pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Resu
             .no_deep_data()
             .largest_resolution_level()
             .specific_channels()
-            .required(name)
+            .required(name.as_str())
             .collect_pixels(
                 |size: exr::math::Vec2<usize>, _| Blocks {
                     width: size.width(),
@@ -316,10 +339,33 @@ mod tests {
             let img = decode(&mut Cursor::new(two_channel(names)), &Limits::default()).unwrap();
             assert_eq!(img.data, vec![want; 6], "{names:?}");
         }
+        // Renderers' multilayer files: the depth layer's Z, and never a normal's or a motion
+        // vector's Z.
+        for (names, want) in [
+            (["ViewLayer.Combined.R", "ViewLayer.Depth.Z"], 2.0),
+            (["ViewLayer.Normal.Z", "ViewLayer.Depth.Z"], 2.0),
+            (["depth.Z", "R"], 1.0),
+            (["Z", "ViewLayer.Depth.Z"], 1.0),
+            (["ViewLayer.Vector.Z", "R"], 2.0),
+        ] {
+            let img = decode(&mut Cursor::new(two_channel(names)), &Limits::default()).unwrap();
+            assert_eq!(img.data, vec![want; 6], "{names:?}");
+        }
         let e = decode(&mut Cursor::new(two_channel(["G", "B"])), &Limits::default()).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unsupported EXR file: no flat layer has a Z, R or Y channel"
+            "unsupported EXR file: no flat layer has a Z, depth Z (such as ViewLayer.Depth.Z), R or Y \
+             channel (channels: B, G)"
+        );
+        let e = decode(
+            &mut Cursor::new(two_channel(["ViewLayer.Normal.Z", "ViewLayer.Normal.X"])),
+            &Limits::default(),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("(channels: ViewLayer.Normal.X, ViewLayer.Normal.Z)"),
+            "{e}"
         );
     }
 }

@@ -15,7 +15,7 @@
 //!
 //! | extension | reads | writes |
 //! |---|---|---|
-//! | `.exr` | f16/f32/u32 channel `Z`, else `R`, else `Y`, of the first layer that has one | one f32 channel (`Z` by default) |
+//! | `.exr` | f16/f32/u32 channel `Z`, else a depth layer's `Z` (`ViewLayer.Depth.Z`), else `R`, else `Y`, of the first layer that has one | one f32 channel (`Z` by default) |
 //! | `.pfm` | `Pf` (greyscale), either endianness, rows bottom to top | `Pf`, little-endian |
 //! | `.png` | 16-bit greyscale, raw values 0..=65535 | 8-bit or 16-bit greyscale of values in [0, 1] |
 //! | `.npy` | 2-D `f2`, `f4`, `f8`, `u2` (axes of length 1 around them allowed), either byte order, C or Fortran order | 2-D `<f4` |
