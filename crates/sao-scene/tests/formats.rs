@@ -689,22 +689,25 @@ fn png16_grey_is_read_as_big_endian_raw_values() {
 fn colour_and_8_bit_pngs_are_refused_naming_their_colour_type() {
     use png::{BitDepth, ColorType};
     let (w, h) = (2, 2);
-    let cases: [(ColorType, BitDepth, usize, &str); 7] = [
-        (ColorType::Rgb, BitDepth::Eight, 3, "Rgb8"),
-        (ColorType::Rgb, BitDepth::Sixteen, 6, "Rgb16"),
-        (ColorType::Rgba, BitDepth::Eight, 4, "Rgba8"),
-        (ColorType::GrayscaleAlpha, BitDepth::Eight, 2, "La8"),
-        (ColorType::GrayscaleAlpha, BitDepth::Sixteen, 4, "La16"),
-        (ColorType::Indexed, BitDepth::Eight, 1, "Rgb8"), // palettes are expanded to RGB
-        (ColorType::Grayscale, BitDepth::Eight, 1, "L8"),
+    // The reason names what is wrong: 8 bits, or 16 bits in more than one channel.
+    let coarse = " (8 bits is too coarse for depth)";
+    let channels = " (one channel: its value, not a colour or an alpha beside it)";
+    let cases: [(ColorType, BitDepth, usize, &str, &str); 7] = [
+        (ColorType::Rgb, BitDepth::Eight, 3, "Rgb8", coarse),
+        (ColorType::Rgb, BitDepth::Sixteen, 6, "Rgb16", channels),
+        (ColorType::Rgba, BitDepth::Eight, 4, "Rgba8", coarse),
+        (ColorType::GrayscaleAlpha, BitDepth::Eight, 2, "La8", coarse),
+        (ColorType::GrayscaleAlpha, BitDepth::Sixteen, 4, "La16", channels),
+        (ColorType::Indexed, BitDepth::Eight, 1, "Rgb8", coarse), // palettes are expanded to RGB
+        (ColorType::Grayscale, BitDepth::Eight, 1, "L8", coarse),
     ];
-    for (color, depth, bytes_per_pixel, name) in cases {
+    for (color, depth, bytes_per_pixel, name, why) in cases {
         let data: Vec<u8> = (0..w * h * bytes_per_pixel).map(|i| (i % 4) as u8).collect();
         let bytes = png_bytes(w as u32, h as u32, color, depth, &data);
         assert_error(
             decode(Format::Png, &bytes),
             "Unsupported",
-            &format!("unsupported PNG file: {name} image; a depth PNG must be 16-bit greyscale"),
+            &format!("unsupported PNG file: {name} image; a depth PNG must be 16-bit greyscale{why}"),
         );
     }
 }

@@ -86,11 +86,16 @@ pub(crate) fn decode<R: BufRead + Seek>(reader: &mut R, limits: &Limits) -> Resu
     let (w, h) = decoder.dimensions();
     let color = decoder.color_type();
     if color != ColorType::L16 {
+        let why = if color.bytes_per_pixel() == color.channel_count() {
+            " (8 bits is too coarse for depth)"
+        } else if color.channel_count() > 1 {
+            " (one channel: its value, not a colour or an alpha beside it)"
+        } else {
+            ""
+        };
         return Err(FormatError::Unsupported {
             format: Format::Png,
-            detail: format!(
-                "{color:?} image; a depth PNG must be 16-bit greyscale (8 bits is too coarse for depth)"
-            ),
+            detail: format!("{color:?} image; a depth PNG must be 16-bit greyscale{why}"),
         });
     }
     let buf = pixels(decoder)?;
