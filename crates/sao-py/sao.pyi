@@ -9,7 +9,7 @@ uint16; C- or F-ordered, any strides), read as float32 as the file codecs read i
 C-contiguous float32 array is used where it lies, without a copy.
 
 The camera keywords (one of ``fovy``, ``intrinsics``, ``ortho_height``, ``matrix``, plus
-``near``, ``far``, ``depth_kind``, ``depth_scale``, ``baseline``, ``doffs``) are the camera
+``near``, ``far``, ``depth_kind``, ``depth_scale``, ``baseline``, ``doffs``, ``camera_size``) are the camera
 JSON's keys (``read_camera``, ``read_calib`` return them as a dict to pass on with ``**``).
 The settings keywords are ``sao ao``'s flags; ``None`` takes the preset's value.
 
@@ -51,6 +51,7 @@ def ao(
     depth_scale: Optional[float] = 1.0,
     baseline: Optional[float] = None,
     doffs: Optional[float] = None,
+    camera_size: Optional[tuple[int, int]] = None,
     mask: Optional[npt.ArrayLike] = None,
     depth_step: Optional[_Step] = "auto",
     holes: Optional[Literal["background", "fill"]] = "background",
@@ -79,6 +80,9 @@ def ao(
         ``"zero-to-one"``; ``"neg-one-to-one"`` for OpenGL).
       near, far: clip planes, metres (``far`` may be ``"inf"`` or ``math.inf``); needed for
         window depth, default 0.1 and infinity otherwise.
+      camera_size: ``(width, height)`` the intrinsics are for (``read_calib`` gives it from
+        calib.txt): a depth map of another size is a ``ValueError``, since intrinsics in
+        pixels hold at one resolution.
 
     What the values are:
       depth_kind: ``"window"`` (a renderer's depth buffer in [0, 1], 1 = far, the default),
@@ -156,7 +160,8 @@ def read_camera(path: _Path) -> dict[str, object]:
 
 def read_calib(path: _Path) -> dict[str, object]:
     """A Middlebury ``calib.txt`` as keyword arguments for ``ao``: cam0's ``intrinsics``,
-    ``depth_kind="disparity"``, ``baseline`` (metres) and ``doffs``.
+    ``depth_kind="disparity"``, ``baseline`` (metres), ``doffs`` and, where the file gives
+    ``width=`` and ``height=``, ``camera_size``.
 
     Raises:
       ValueError: a missing or malformed line. OSError: the file could not be read.
@@ -203,6 +208,7 @@ class Sao:
         depth_scale: Optional[float] = 1.0,
         baseline: Optional[float] = None,
         doffs: Optional[float] = None,
+        camera_size: Optional[tuple[int, int]] = None,
         mask: Optional[npt.ArrayLike] = None,
         depth_step: Optional[_Step] = "auto",
         holes: Optional[Literal["background", "fill"]] = "background",

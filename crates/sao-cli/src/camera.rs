@@ -139,6 +139,8 @@ pub fn from_flags(a: &CameraArgs) -> CameraSpec {
         depth_scale: a.depth_scale,
         baseline: a.baseline,
         doffs: a.doffs,
+        width: None,
+        height: None,
     }
 }
 

@@ -513,6 +513,31 @@ mod real_data {
             let mean = v.iter().sum::<f32>() / v.len() as f32;
             assert!(mean > 0.5 && mean < 0.99, "mean visibility {mean}");
         }
+        // The full-size calib.txt beside the quarter-size map: its intrinsics are four times
+        // too long for it, which is an error naming both sizes, and nothing is written.
+        let full = std::fs::read_to_string(&calib)
+            .unwrap()
+            .replace("width= 718", "width= 2872")
+            .replace("height= 496", "height= 1984");
+        std::fs::write(s.join("full.txt"), full).unwrap();
+        let out = s
+            .sao(&[
+                "ao",
+                input.to_str().unwrap(),
+                "-o",
+                "full.png",
+                "--calib",
+                "full.txt",
+            ])
+            .output()
+            .unwrap();
+        let said = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{said}");
+        assert!(
+            said.contains("the camera is for 2872x1984 images but the depth map is 718x496"),
+            "{said}"
+        );
+        assert!(!s.join("full.png").exists());
     }
 
     /// Disparity rounded to ¼ px, as a stereo matcher gives it: `--depth-step auto` (the

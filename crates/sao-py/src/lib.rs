@@ -312,7 +312,8 @@ fn read_camera<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDic
     options::camera_kwargs(py, &spec)
 }
 
-/// A Middlebury `calib.txt` as keyword arguments (intrinsics, disparity, baseline, doffs).
+/// A Middlebury `calib.txt` as keyword arguments (intrinsics, disparity, baseline, doffs,
+/// and the size they are for where it says).
 #[pyfunction]
 fn read_calib<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
     let text = std::fs::read_to_string(&path)

@@ -29,7 +29,7 @@ pub const SETTINGS_KEYS: [&str; 14] = [
 ];
 
 /// Keywords that describe the camera and what the depth values are.
-pub const CAMERA_KEYS: [&str; 11] = [
+pub const CAMERA_KEYS: [&str; 12] = [
     "fovy",
     "intrinsics",
     "ortho_height",
@@ -41,6 +41,7 @@ pub const CAMERA_KEYS: [&str; 11] = [
     "depth_scale",
     "baseline",
     "doffs",
+    "camera_size",
 ];
 
 /// Keywords about one input: its mask, its quantisation and its holes.
@@ -283,6 +284,20 @@ pub fn camera(kw: &mut Kwargs<'_>) -> PyResult<CameraSpec> {
         None => None,
         Some(k) => Some(k.parse::<DepthKind>().map_err(PyValueError::new_err)?),
     };
+    let size = match kw.take("camera_size") {
+        None => None,
+        Some(v) => {
+            let bad = || PyValueError::new_err("camera_size must be (width, height), two whole numbers > 0");
+            let wh = numbers("camera_size", &v, 2).map_err(|_| bad())?;
+            if !wh
+                .iter()
+                .all(|&n| n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64)
+            {
+                return Err(bad());
+            }
+            Some([wh[0] as usize, wh[1] as usize])
+        }
+    };
     Ok(CameraSpec {
         model: models.pop(),
         near: kw.f64("near")?,
@@ -291,6 +306,8 @@ pub fn camera(kw: &mut Kwargs<'_>) -> PyResult<CameraSpec> {
         depth_scale: kw.f64("depth_scale")?,
         baseline: kw.f64("baseline")?,
         doffs: kw.f64("doffs")?,
+        width: size.map(|s| s[0]),
+        height: size.map(|s| s[1]),
     })
 }
 
@@ -351,6 +368,9 @@ pub fn camera_kwargs<'py>(py: Python<'py>, spec: &CameraSpec) -> PyResult<Bound<
     }
     if let Some(k) = spec.depth {
         d.set_item("depth_kind", k.name())?;
+    }
+    if let (Some(w), Some(h)) = (spec.width, spec.height) {
+        d.set_item("camera_size", (w, h))?;
     }
     Ok(d)
 }

@@ -98,6 +98,13 @@ def test_middlebury_equals_the_cli(tmp_path):
         "--calib", str(scene / "calib.txt"), "--mask", str(scene / "mask0nocc.png"), "--radius", "0.3",
     )
     assert np.array_equal(ours, theirs)
+    # The calibration is for this resolution only: half the map is an error, not a camera
+    # twice too long.
+    assert camera["camera_size"] == (disparity.shape[1], disparity.shape[0])
+    with pytest.raises(ValueError, match="the camera is for 718x496 images but the depth map is 359x248"):
+        sao.ao(disparity[::2, ::2], radius=0.3, **camera)
+    with pytest.raises(ValueError, match="camera_size must be"):
+        sao.ao(disparity, radius=0.3, **{**camera, "camera_size": (718.5, 496)})
 
 
 def test_files_round_trip(tmp_path):

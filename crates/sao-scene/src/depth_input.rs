@@ -193,6 +193,11 @@ enum Problem {
     NoBaseline,
     StepOfWindowDepth,
     FillWindowDepth,
+    /// The camera's intrinsics are for images of another size.
+    SizeMismatch {
+        camera: String,
+        image: (usize, usize),
+    },
 }
 
 impl CameraError {
@@ -251,6 +256,12 @@ impl CameraError {
                 "{} fill applies to linear, distance and disparity depth: window depth's clear value is background",
                 n("holes")
             ),
+            Problem::SizeMismatch { camera, image } => format!(
+                "the camera is for {camera} images but the depth map is {}x{}: intrinsics in pixels \
+                 hold at one resolution (Middlebury ships a calib.txt for each; use the one beside \
+                 this map)",
+                image.0, image.1
+            ),
             Problem::StepOfWindowDepth => format!(
                 "{} applies to linear, distance and disparity depth, not window depth",
                 n("depth_step")
@@ -277,6 +288,11 @@ pub struct CameraSpec {
     pub baseline: Option<f64>,
     /// Disparity offset between the two cameras' principal points, pixels.
     pub doffs: Option<f64>,
+    /// The image width the model is for (a calib.txt's `width=`): intrinsics in pixels hold
+    /// at one resolution, so an image of another width is an error.
+    pub width: Option<usize>,
+    /// The image height the model is for (a calib.txt's `height=`), as `width`.
+    pub height: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -382,12 +398,15 @@ impl CameraSpec {
             depth_scale: j.depth_scale,
             baseline: j.baseline,
             doffs: j.doffs,
+            width: None,
+            height: None,
         };
         Ok((spec, warnings))
     }
 
-    /// Parses a Middlebury `calib.txt`: cam0's intrinsics, the baseline (mm, made metres)
-    /// and doffs; the depth kind becomes disparity.
+    /// Parses a Middlebury `calib.txt`: cam0's intrinsics, the baseline (mm, made metres),
+    /// doffs, and the image size they are for where it says (`width=`, `height=`); the depth
+    /// kind becomes disparity.
     pub fn from_calib(text: &str) -> Result<CameraSpec, CameraError> {
         let value = |key: &str| -> Option<&str> {
             text.lines().find_map(|l| {
@@ -414,11 +433,22 @@ impl CameraSpec {
         if nums.len() != 9 {
             return Err(not_matrix());
         }
+        let size = |key: &str| -> Result<Option<usize>, CameraError> {
+            value(key)
+                .map(|v| {
+                    v.parse::<usize>().ok().filter(|&n| n > 0).ok_or_else(|| {
+                        CameraError::file(format!("{key}= {v:?} is not a whole number of pixels"))
+                    })
+                })
+                .transpose()
+        };
         Ok(CameraSpec {
             model: Some(Model::Intrinsics([nums[0], nums[4], nums[2], nums[5]])),
             depth: Some(DepthKind::Disparity),
             baseline: Some(number("baseline")? * 0.001),
             doffs: Some(number("doffs")?),
+            width: size("width")?,
+            height: size("height")?,
             ..CameraSpec::default()
         })
     }
@@ -433,6 +463,17 @@ impl CameraSpec {
             depth_scale: over.depth_scale.or(self.depth_scale),
             baseline: over.baseline.or(self.baseline),
             doffs: over.doffs.or(self.doffs),
+            // The size belongs to the model it came with.
+            width: if over.model.is_some() {
+                over.width
+            } else {
+                self.width
+            },
+            height: if over.model.is_some() {
+                over.height
+            } else {
+                self.height
+            },
         }
     }
 
@@ -441,6 +482,14 @@ impl CameraSpec {
     /// metric depth); what is still missing or contradictory is an error.
     pub fn resolve(&self, width: usize, height: usize) -> Result<DepthCamera, CameraError> {
         let err = |p| Err(CameraError(p));
+        let differs = |said: Option<usize>, is: usize| said.is_some_and(|n| n != is);
+        if differs(self.width, width) || differs(self.height, height) {
+            let dim = |n: Option<usize>| n.map_or("?".to_string(), |n| n.to_string());
+            return err(Problem::SizeMismatch {
+                camera: format!("{}x{}", dim(self.width), dim(self.height)),
+                image: (width, height),
+            });
+        }
         let depth = self.depth.unwrap_or(DepthKind::Window);
         let window = depth.is_window();
         let reversed = depth == DepthKind::WindowReversed;
@@ -956,6 +1005,27 @@ mod tests {
                 .to_string(),
             "no baseline= line"
         );
+        // The size it gives is the only one its intrinsics fit: a quarter-size map with the
+        // full-size calib.txt is an error, not a camera four times too long.
+        assert_eq!((s.width, s.height), (Some(1920), None));
+        assert!(s.resolve(1920, 1080).is_ok());
+        let e = s.resolve(480, 270).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the camera is for 1920x? images but the depth map is 480x270: intrinsics in pixels \
+             hold at one resolution (Middlebury ships a calib.txt for each; use the one beside \
+             this map)"
+        );
+        let sized = CameraSpec::from_calib(&format!("{text}height=1080\n")).unwrap();
+        assert!(sized.resolve(1920, 1081).is_err());
+        // Intrinsics given over it bring no size of their own.
+        let over = CameraSpec {
+            model: Some(Model::Intrinsics([500.0, 500.0, 240.0, 135.0])),
+            ..CameraSpec::default()
+        };
+        assert!(sized.overridden_by(&over).resolve(480, 270).is_ok());
+        let e = CameraSpec::from_calib(&format!("{text}height=0\n")).unwrap_err();
+        assert_eq!(e.to_string(), "height= \"0\" is not a whole number of pixels");
     }
 
     #[test]
