@@ -443,6 +443,28 @@ mod real_data {
         // Kinect depth is quantised in 1/z: found, and smoothed without a hand-set bias.
         let (v, said) = run("tum.png", &[]);
         assert!(said.contains("their reciprocals come in steps of"), "{said}");
+        assert!(!said.contains("warning"), "{said}");
+        // Its raw values read as metres without the scale: a warning that names the flag,
+        // and the run goes on with the values as given.
+        let o = s
+            .sao(&[
+                "ao",
+                input.to_str().unwrap(),
+                "-o",
+                "unscaled.png",
+                "--depth",
+                "linear",
+                "--intrinsics",
+                "525,525,319.5,239.5",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("warning: ") && stderr(&o).contains("give --depth-scale 0.001"),
+            "{}",
+            stderr(&o)
+        );
         let (raw, _) = run("raw.png", &["--depth-step", "none"]);
         let (m, m_raw) = (mean(&v), mean(&raw));
         assert!(

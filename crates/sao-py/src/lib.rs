@@ -18,7 +18,7 @@ use numpy::PyArray2;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sao_scene::depth_input::{CameraSpec, DepthCamera, Holes, StepChoice};
+use sao_scene::depth_input::{CameraSpec, DepthCamera, Holes, Spelling, StepChoice};
 use sao_scene::formats::{self, DepthMap, FormatError, Limits, PngDepth, WriteOptions};
 
 use crate::options::{Kwargs, CAMERA_KEYS, INPUT_KEYS, SETTINGS_KEYS};
@@ -67,6 +67,15 @@ impl Input {
             holes,
             mask,
         })
+    }
+
+    /// A `UserWarning` where the values look like millimetres read as metres
+    /// (`CameraSpec::unit_warning`).
+    fn warn_units(&self, py: Python<'_>, raw: &[f32]) -> PyResult<()> {
+        if let Some(w) = self.camera.unit_warning(raw, Spelling::Keys) {
+            py.import("warnings")?.call_method1("warn", (w,))?;
+        }
+        Ok(())
     }
 }
 
@@ -135,6 +144,7 @@ impl PySao {
         let input = Input::take(&mut kw, (height, width))?;
         kw.finish()?;
         let raw = depth.as_slice()?;
+        input.warn_units(py, raw)?;
         let visibility = py.detach(|| frame(&mut *self.lock()?, raw, width, height, &input))?;
         arrays::image(py, visibility, width, height)
     }
@@ -234,6 +244,7 @@ fn ao<'py>(
     let input = Input::take(&mut kw, (height, width))?;
     kw.finish()?;
     let raw = depth.as_slice()?;
+    input.warn_units(py, raw)?;
     let visibility = py.detach(|| {
         let mut sao = sao::Sao::new(settings).map_err(|e| options::settings_error(&e))?;
         frame(&mut sao, raw, width, height, &input)

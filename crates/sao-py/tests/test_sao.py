@@ -71,6 +71,9 @@ def test_tum_equals_the_cli(tmp_path):
     assert ours.dtype == np.float32 and ours.shape == (480, 640)
     assert np.array_equal(ours, theirs)
     assert 0.3 < ours.mean() < 1.0
+    # The raw values read as metres, without depth_scale: a warning naming the keyword.
+    with pytest.warns(UserWarning, match="give depth_scale 0.001"):
+        sao.ao(depth, depth_kind="linear", intrinsics=TUM_INTRINSICS, radius=0.3)
     # Holes filled for the taps, the same way.
     filled = sao.ao(depth, depth_kind="linear", depth_scale=0.0002, intrinsics=TUM_INTRINSICS, radius=0.3, holes="fill")
     theirs = cli(

@@ -317,6 +317,10 @@ struct CameraJson {
     doffs: Option<f64>,
 }
 
+/// Whole-number linear depth with a median above this many metres, and no scale given, is
+/// most likely millimetres ([`CameraSpec::unit_warning`]).
+pub const WHOLE_METRES_WARNING: f32 = 100.0;
+
 /// Parses a far plane: metres > 0, or `inf`.
 pub fn parse_far(s: &str) -> Result<f64, String> {
     if s.eq_ignore_ascii_case("inf") || s.eq_ignore_ascii_case("infinity") {
@@ -450,6 +454,37 @@ impl CameraSpec {
             width: size("width")?,
             height: size("height")?,
             ..CameraSpec::default()
+        })
+    }
+
+    /// A warning where linear or distance values look like millimetres read as metres: no
+    /// `depth_scale` given, every measured value of an even sample of `raw` (the file's
+    /// values) a whole number, and their median over [`WHOLE_METRES_WARNING`] (a 16-bit
+    /// sensor storing metres would resolve no finer than a metre). `None` otherwise; the
+    /// values are used as given either way.
+    pub fn unit_warning(&self, raw: &[f32], spelling: Spelling) -> Option<String> {
+        let metric = matches!(self.depth, Some(DepthKind::Linear | DepthKind::Distance));
+        if self.depth_scale.is_some() || !metric {
+            return None;
+        }
+        let stride = (raw.len() / 4096).max(1);
+        let mut sample: Vec<f32> = raw
+            .iter()
+            .step_by(stride)
+            .copied()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        if sample.is_empty() || sample.iter().any(|v| v.fract() != 0.0) {
+            return None;
+        }
+        sample.sort_unstable_by(f32::total_cmp);
+        let median = sample[sample.len() / 2];
+        (median > WHOLE_METRES_WARNING).then(|| {
+            format!(
+                "the values are whole numbers with a median of {median}, read as metres: if they are \
+                 millimetres give {} 0.001 (TUM's 16-bit PNGs, value/5000 metres: 0.0002)",
+                spelling.name("depth_scale")
+            )
         })
     }
 
@@ -984,6 +1019,43 @@ mod tests {
         let merged = s.overridden_by(&over);
         assert_eq!(merged.model, Some(Model::Fovy(40.0)));
         assert_eq!(merged.depth, Some(DepthKind::Distance));
+    }
+
+    #[test]
+    fn whole_numbers_far_away_without_a_scale_are_warned_about() {
+        let linear = CameraSpec {
+            model: Some(Model::Fovy(60.0)),
+            depth: Some(DepthKind::Linear),
+            ..CameraSpec::default()
+        };
+        // A 16-bit sensor's millimetres, with holes.
+        let mm: Vec<f32> = (0..1000)
+            .map(|i| if i % 7 == 0 { 0.0 } else { 800.0 + i as f32 })
+            .collect();
+        let w = linear.unit_warning(&mm, Spelling::Flags).unwrap();
+        assert!(
+            w.contains("median of 1300") && w.contains("--depth-scale 0.001"),
+            "{w}"
+        );
+        assert!(linear
+            .unit_warning(&mm, Spelling::Keys)
+            .unwrap()
+            .contains("depth_scale 0.001"));
+        // A scale given, metres, fractions, or window depth: nothing to say.
+        let scaled = CameraSpec {
+            depth_scale: Some(1.0),
+            ..linear.clone()
+        };
+        assert_eq!(scaled.unit_warning(&mm, Spelling::Flags), None);
+        let metres: Vec<f32> = (0..1000).map(|i| (1 + i % 9) as f32).collect();
+        assert_eq!(linear.unit_warning(&metres, Spelling::Flags), None);
+        let fractions: Vec<f32> = mm.iter().map(|v| v + 0.5).collect();
+        assert_eq!(linear.unit_warning(&fractions, Spelling::Flags), None);
+        let window = CameraSpec {
+            depth: None,
+            ..linear.clone()
+        };
+        assert_eq!(window.unit_warning(&mm, Spelling::Flags), None);
     }
 
     #[test]
