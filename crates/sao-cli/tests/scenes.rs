@@ -157,6 +157,37 @@ fn render_errors() {
         "{}",
         stderr(&out)
     );
+    // Each error of the chain once: the system's message is not repeated after the path's.
+    let said = stderr(&out);
+    assert_eq!(said.matches("No such file").count(), 1, "{said}");
+    // A glTF that needs an extension the loader lacks: named, once.
+    std::fs::write(
+        s.join("draco.gltf"),
+        r#"{"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_compression"],
+            "extensionsRequired": ["KHR_draco_mesh_compression"]}"#,
+    )
+    .unwrap();
+    let out = s
+        .sao(&[
+            "render",
+            "draco.gltf",
+            "--eye",
+            "0,0,1",
+            "--target",
+            "0,0,0",
+            "--fovy",
+            "50",
+            "-o",
+            "r",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        stderr(&out).trim_end(),
+        "sao: loading scene draco.gltf: draco.gltf: invalid glTF: extensionsRequired[0] = \
+         \"KHR_draco_mesh_compression\": Unsupported extension"
+    );
     std::fs::write(s.join("bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
     let out = s
         .sao(&[
@@ -166,6 +197,12 @@ fn render_errors() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("bad.obj"), "{}", stderr(&out));
+    assert_eq!(
+        stderr(&out).matches("out of bounds").count(),
+        1,
+        "{}",
+        stderr(&out)
+    );
     assert!(
         !s.join("r").exists(),
         "no output directory for a scene that did not load"

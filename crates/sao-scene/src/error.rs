@@ -2,7 +2,9 @@
 //!
 //! Every error that comes from a file names the file (`path`), and OBJ parse errors the line
 //! the parser was reading, as ripgrep's `ignore` wraps its errors with `WithPath` and
-//! `WithLineNumber`.
+//! `WithLineNumber`. A parser's or the system's error is part of the message and kept as a
+//! field, not returned again by `source()`, so that a chain printed whole (`anyhow`'s `{:#}`)
+//! says it once.
 
 use std::path::PathBuf;
 
@@ -11,13 +13,12 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum SceneError {
     /// A file could not be read.
-    #[error("reading {path}: {source}")]
+    #[error("reading {path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// What the operating system said.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file's extension names no format this crate reads.
     #[error("{path}: unknown scene format (expected .gltf, .glb or .obj)")]
@@ -26,13 +27,12 @@ pub enum SceneError {
         path: PathBuf,
     },
     /// The glTF parser rejected the file (bad JSON, bad GLB container, failed validation).
-    #[error("{path}: invalid glTF: {source}")]
+    #[error("{path}: invalid glTF: {}", gltf_detail(error))]
     Gltf {
         /// The file.
         path: PathBuf,
         /// The parser's error.
-        #[source]
-        source: gltf::Error,
+        error: gltf::Error,
     },
     /// The glTF parsed but its data is inconsistent: a buffer shorter than declared, an
     /// accessor outside its buffer view, an index past the vertex count.
@@ -53,7 +53,7 @@ pub enum SceneError {
         what: String,
     },
     /// The OBJ parser rejected the file.
-    #[error("{path}{}: invalid OBJ: {source}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    #[error("{path}{}: invalid OBJ: {error}", line.map(|l| format!(":{l}")).unwrap_or_default())]
     Obj {
         /// The file.
         path: PathBuf,
@@ -62,8 +62,7 @@ pub enum SceneError {
         /// line (or the next object's first).
         line: Option<usize>,
         /// The parser's error.
-        #[source]
-        source: tobj::LoadError,
+        error: tobj::LoadError,
     },
     /// A file the scene names (a glTF buffer, an OBJ `mtllib`) is not one the loader reads: an
     /// absolute path or one that leaves the scene's directory, or not a regular file.
@@ -96,7 +95,7 @@ pub enum SceneError {
     },
     /// A camera's JSON form could not be parsed.
     #[error("camera JSON: {0}")]
-    CameraJson(#[from] serde_json::Error),
+    CameraJson(serde_json::Error),
     /// A camera parameter is out of range.
     #[error("camera: {name} must be {requirement}, got {value}")]
     Camera {
@@ -120,3 +119,22 @@ pub enum SceneError {
 
 /// `Result` with [`SceneError`].
 pub type Result<T, E = SceneError> = std::result::Result<T, E>;
+
+impl From<serde_json::Error> for SceneError {
+    fn from(e: serde_json::Error) -> SceneError {
+        SceneError::CameraJson(e)
+    }
+}
+
+/// A glTF parser error without the "invalid glTF:" its validation errors start with (the
+/// variant says it) and the `;` after each.
+fn gltf_detail(e: &gltf::Error) -> String {
+    match e {
+        gltf::Error::Validation(problems) => problems
+            .iter()
+            .map(|(path, error)| format!("{path}: {error}"))
+            .collect::<Vec<_>>()
+            .join("; "),
+        other => other.to_string(),
+    }
+}

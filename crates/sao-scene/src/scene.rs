@@ -217,10 +217,10 @@ impl Scene {
     }
 }
 
-fn io_error(path: &Path, source: std::io::Error) -> SceneError {
+fn io_error(path: &Path, error: std::io::Error) -> SceneError {
     SceneError::Io {
         path: path.to_owned(),
-        source,
+        error,
     }
 }
 
@@ -483,9 +483,9 @@ fn gltf_from_slice(
     // process down.
     let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes))
         .map_err(|_| gltf_data(path, "the glTF parser failed on this file".into()))?;
-    let gltf::Gltf { document, blob } = parsed.map_err(|source| SceneError::Gltf {
+    let gltf::Gltf { document, blob } = parsed.map_err(|error| SceneError::Gltf {
         path: path.to_owned(),
-        source,
+        error,
     })?;
     let buffers = gltf_buffers(&document, blob, base_dir, path)?;
     let mut ctx = GltfCtx {
@@ -742,13 +742,13 @@ fn obj_from_reader(
     if let Some(e) = refused.into_inner() {
         return Err(e);
     }
-    let (models, materials) = result.map_err(|source| SceneError::Obj {
+    let (models, materials) = result.map_err(|error| SceneError::Obj {
         path: path.to_owned(),
-        line: match source {
+        line: match error {
             tobj::LoadError::OpenFileFailed | tobj::LoadError::InvalidLoadOptionConfig => None,
             _ => Some(counter.line().max(1)),
         },
-        source,
+        error,
     })?;
     // A missing or broken .mtl only costs the material names.
     let materials = materials.unwrap_or_default();
@@ -780,7 +780,7 @@ fn obj_from_reader(
                     return Err(SceneError::Obj {
                         path: path.to_owned(),
                         line: None,
-                        source: tobj::LoadError::FaceVertexOutOfBounds,
+                        error: tobj::LoadError::FaceVertexOutOfBounds,
                     })
                 }
             }

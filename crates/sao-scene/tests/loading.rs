@@ -154,7 +154,7 @@ fn bad_obj_is_a_typed_error_with_a_line() {
         matches!(
             e,
             SceneError::Obj {
-                source: tobj::LoadError::FaceVertexOutOfBounds,
+                error: tobj::LoadError::FaceVertexOutOfBounds,
                 ..
             }
         ),

@@ -8,7 +8,7 @@ pub enum Error {
     Gpu(#[from] sao_wgpu::Error),
     /// The SAO settings are invalid.
     #[error("invalid SAO settings: {0}")]
-    Settings(#[from] sao::SettingsError),
+    Settings(sao::SettingsError),
     /// The scene has nothing to draw.
     #[error("the scene has no triangles")]
     EmptyScene,
@@ -28,3 +28,11 @@ pub enum Error {
 
 /// `Result` with the viewer's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
+
+// The settings error is part of the message, not a `source()` as well (a chain printed whole
+// says it once).
+impl From<sao::SettingsError> for Error {
+    fn from(e: sao::SettingsError) -> Self {
+        Error::Settings(e)
+    }
+}

@@ -9,10 +9,10 @@ use thiserror::Error;
 pub enum Error {
     /// No adapter could be found (no GPU, no driver, or `WGPU_BACKEND` ruled them out).
     #[error("no wgpu adapter found: {0}")]
-    NoAdapter(#[from] wgpu::RequestAdapterError),
+    NoAdapter(wgpu::RequestAdapterError),
     /// The adapter refused to create a device.
     #[error("could not create a wgpu device: {0}")]
-    RequestDevice(#[from] wgpu::RequestDeviceError),
+    RequestDevice(wgpu::RequestDeviceError),
     /// The device lacks a capability SAO needs; `limit` names it.
     #[error("{limit} is {available}, SAO needs {required}")]
     Unsupported {
@@ -62,10 +62,36 @@ pub enum Error {
     DeviceLost(String),
     /// Mapping a buffer for readback failed.
     #[error("buffer mapping failed: {0}")]
-    Map(#[from] wgpu::BufferAsyncError),
+    Map(wgpu::BufferAsyncError),
     /// Waiting for the device failed.
     #[error("waiting for the GPU failed: {0}")]
-    Poll(#[from] wgpu::PollError),
+    Poll(wgpu::PollError),
+}
+
+// wgpu's errors are part of the messages above, not `source()`s as well, so that a chain
+// printed whole says each once.
+impl From<wgpu::RequestAdapterError> for Error {
+    fn from(e: wgpu::RequestAdapterError) -> Self {
+        Error::NoAdapter(e)
+    }
+}
+
+impl From<wgpu::RequestDeviceError> for Error {
+    fn from(e: wgpu::RequestDeviceError) -> Self {
+        Error::RequestDevice(e)
+    }
+}
+
+impl From<wgpu::BufferAsyncError> for Error {
+    fn from(e: wgpu::BufferAsyncError) -> Self {
+        Error::Map(e)
+    }
+}
+
+impl From<wgpu::PollError> for Error {
+    fn from(e: wgpu::PollError) -> Self {
+        Error::Poll(e)
+    }
 }
 
 impl From<sao::DepthError> for Error {
