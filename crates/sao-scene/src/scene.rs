@@ -2,8 +2,9 @@
 //!
 //! A [`Scene`] is a flat list of world-space triangles (metres, +Y up by convention), each
 //! tagged with the object it came from. glTF node transforms are applied (the whole hierarchy,
-//! as `parent · child`); OBJ polygons are fan-triangulated and negative (relative) indices
-//! resolved by `tobj`. Nothing else of the file is kept: no materials, normals or textures,
+//! as `parent · child`), and positions may be `KHR_mesh_quantization`'s 8- and 16-bit
+//! integers; OBJ polygons are fan-triangulated and negative (relative) indices resolved by
+//! `tobj`. Nothing else of the file is kept: no materials, normals or textures,
 //! since ambient obscurance depends on geometry alone. Triangles are double-sided.
 
 use std::io::{BufRead, BufReader, Read};
@@ -452,6 +453,61 @@ fn check_accessor_type(
     Ok(())
 }
 
+/// Extensions a file may require that this loader reads although the gltf crate does not
+/// know them: `KHR_mesh_quantization` only widens the component types that vertex
+/// attributes may have (8- and 16-bit positions, as gltfpack and glTF-Transform write them),
+/// which [`read_quantized_positions`] reads.
+const READ_EXTENSIONS: [&str; 1] = ["KHR_mesh_quantization"];
+
+/// The gltf crate's parse and validation, with [`READ_EXTENSIONS`] taken off the required
+/// list first (the crate refuses every extension it does not know).
+fn gltf_parse(bytes: &[u8]) -> gltf::Result<gltf::Gltf> {
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes)?;
+    let mut json = document.into_json();
+    json.extensions_required
+        .retain(|e| !READ_EXTENSIONS.contains(&e.as_str()));
+    let document = gltf::Document::from_json(json)?;
+    Ok(gltf::Gltf { document, blob })
+}
+
+/// The positions of an integer POSITION accessor that [`check_accessor`] and
+/// [`check_accessor_type`] passed, `KHR_mesh_quantization`'s 8- and 16-bit components as the
+/// extension defines them (normalized: `max(c / (2ⁿ⁻¹ − 1), −1)` signed, `c / (2ⁿ − 1)`
+/// unsigned; else the integer itself); the node's transform scales them back after.
+fn read_quantized_positions(accessor: &gltf::Accessor<'_>, buffers: &[Vec<u8>]) -> Option<Vec<Vec3>> {
+    let view = accessor.view()?;
+    let data = buffers.get(view.buffer().index())?;
+    let size = accessor.size();
+    let stride = view.stride().unwrap_or(size);
+    let start = view.offset() + accessor.offset();
+    let component = size / 3;
+    let normalized = accessor.normalized();
+    let value = |b: &[u8]| -> f32 {
+        match (accessor.data_type(), normalized) {
+            (DataType::I8, false) => b[0] as i8 as f32,
+            (DataType::U8, false) => b[0] as f32,
+            (DataType::I16, false) => i16::from_le_bytes([b[0], b[1]]) as f32,
+            (DataType::U16, false) => u16::from_le_bytes([b[0], b[1]]) as f32,
+            (DataType::I8, true) => (b[0] as i8 as f32 / 127.0).max(-1.0),
+            (DataType::U8, true) => b[0] as f32 / 255.0,
+            (DataType::I16, true) => (i16::from_le_bytes([b[0], b[1]]) as f32 / 32767.0).max(-1.0),
+            (DataType::U16, true) => u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0,
+            _ => f32::NAN,
+        }
+    };
+    (0..accessor.count())
+        .map(|i| {
+            let at = start + i * stride;
+            let e = data.get(at..at + size)?;
+            Some(Vec3::new(
+                value(&e[..component]),
+                value(&e[component..2 * component]),
+                value(&e[2 * component..]),
+            ))
+        })
+        .collect()
+}
+
 struct GltfCtx<'a> {
     buffers: &'a [Vec<u8>],
     path: &'a Path,
@@ -481,7 +537,7 @@ fn gltf_from_slice(
     // The gltf crate's validation indexes arrays with the file's indices unchecked (a
     // POSITION accessor index past the accessors panics): a parser bug must not take the
     // process down.
-    let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes))
+    let parsed = std::panic::catch_unwind(|| gltf_parse(bytes))
         .map_err(|_| gltf_data(path, "the glTF parser failed on this file".into()))?;
     let gltf::Gltf { document, blob } = parsed.map_err(|error| SceneError::Gltf {
         path: path.to_owned(),
@@ -597,7 +653,14 @@ fn gltf_primitive(
         &pos_accessor,
         path,
         "POSITION",
-        &[DataType::F32],
+        // f32, or KHR_mesh_quantization's integers.
+        &[
+            DataType::F32,
+            DataType::I8,
+            DataType::U8,
+            DataType::I16,
+            DataType::U16,
+        ],
         Dimensions::Vec3,
     )?;
     if let Some(ix) = primitive.indices() {
@@ -606,8 +669,13 @@ fn gltf_primitive(
         check_accessor_type(&ix, path, "indices", &unsigned, Dimensions::Scalar)?;
     }
     let reader = primitive.reader(|b| ctx.buffers.get(b.index()).map(|v| &v[..]));
-    let positions: Vec<Vec3> = match reader.read_positions() {
-        Some(it) => it.map(|p| world.transform_point3(Vec3::from(p))).collect(),
+    let read = if pos_accessor.data_type() == DataType::F32 {
+        reader.read_positions().map(|it| it.map(Vec3::from).collect())
+    } else {
+        read_quantized_positions(&pos_accessor, ctx.buffers)
+    };
+    let positions: Vec<Vec3> = match read {
+        Some(p) => p.into_iter().map(|p: Vec3| world.transform_point3(p)).collect(),
         None => return Err(gltf_data(path, format!("{name}: POSITION could not be read"))),
     };
     if positions.iter().any(|p| !p.is_finite()) {

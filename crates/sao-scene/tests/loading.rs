@@ -460,6 +460,92 @@ fn issue_17_gltf_position_accessor_out_of_range_is_an_error() {
 /// Issue 17, found by `fuzz/scene_gltf`: a POSITION accessor of VEC2 (or indices that are
 /// not unsigned scalars) reached the gltf crate's reader, which only `debug_assert`s that
 /// the element size is what it reads.
+/// `KHR_mesh_quantization` (gltfpack's and glTF-Transform's output): 8- and 16-bit positions,
+/// normalized or not, placed by their node's transform, load as the float mesh they stand
+/// for; an extension the loader does not read is still refused by name.
+#[test]
+fn quantized_gltf_positions_load_as_the_mesh_they_encode() {
+    use base64::Engine;
+    // One triangle (0, 0, 0), (1, 0, 0), (0, 1, 0) four ways: the component type, whether
+    // normalized, the node's scale that brings it back, the bytes of one vertex's components
+    // and the buffer view's stride (vertex attributes align to 4 bytes).
+    /// Component type, normalized, node scale, each vertex's bytes, stride.
+    type Case<'a> = (u32, bool, f32, [&'a [u8]; 3], usize);
+    let cases: [Case; 4] = [
+        (
+            5123,
+            false,
+            1.0 / 1000.0,
+            [
+                &[0, 0, 0, 0, 0, 0],
+                &[0xe8, 3, 0, 0, 0, 0],
+                &[0, 0, 0xe8, 3, 0, 0],
+            ],
+            8,
+        ),
+        (
+            5122,
+            true,
+            1.0,
+            [
+                &[0, 0, 0, 0, 0, 0],
+                &[0xff, 0x7f, 0, 0, 0, 0],
+                &[0, 0, 0xff, 0x7f, 0, 0],
+            ],
+            8,
+        ),
+        (5121, true, 1.0, [&[0, 0, 0], &[255, 0, 0], &[0, 255, 0]], 4),
+        (5120, false, 0.01, [&[0, 0, 0], &[100, 0, 0], &[0, 100, 0]], 4),
+    ];
+    for (component, normalized, scale, vertices, stride) in cases {
+        let mut bin = Vec::new();
+        for v in vertices {
+            bin.extend_from_slice(v);
+            bin.resize(bin.len().div_ceil(stride) * stride, 0);
+        }
+        let len = bin.len();
+        let uri = base64::engine::general_purpose::STANDARD.encode(&bin);
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["KHR_mesh_quantization"],
+            "extensionsRequired": ["KHR_mesh_quantization"],
+            "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{uri}"}}],
+            "bufferViews": [{{"buffer": 0, "byteLength": {len}, "byteStride": {stride}}}],
+            "accessors": [{{"bufferView": 0, "componentType": {component}, "normalized": {normalized},
+                "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}}],
+            "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+            "nodes": [{{"mesh": 0, "scale": [{scale}, {scale}, {scale}], "translation": [0, 0, -2]}}]}}"#
+        );
+        let path = Path::new("quantized.gltf");
+        let scene = Scene::load_gltf_slice(json.as_bytes(), None, path, &LoadOptions::default())
+            .unwrap_or_else(|e| panic!("component type {component}: {e}"));
+        assert_eq!(scene.triangle_count(), 1);
+        let want = [
+            Vec3::new(0.0, 0.0, -2.0),
+            Vec3::new(1.0, 0.0, -2.0),
+            Vec3::new(0.0, 1.0, -2.0),
+        ];
+        for (got, want) in scene.triangles()[0].iter().zip(want) {
+            assert!(
+                (*got - want).abs().max_element() < 1e-6,
+                "component type {component}: {got} vs {want}"
+            );
+        }
+    }
+    let json = r#"{"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_compression"],
+        "extensionsRequired": ["KHR_draco_mesh_compression"]}"#;
+    let e = Scene::load_gltf_slice(
+        json.as_bytes(),
+        None,
+        Path::new("d.gltf"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "d.gltf: invalid glTF: extensionsRequired[0] = \"KHR_draco_mesh_compression\": Unsupported extension"
+    );
+}
+
 #[test]
 fn issue_17_gltf_accessors_of_the_wrong_type_are_errors() {
     let bin = base64::engine::general_purpose::STANDARD.encode([0u8; 36]);
