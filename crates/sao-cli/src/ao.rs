@@ -260,7 +260,7 @@ fn process(job: &Job, shared: &Shared, engine: &mut Engine) -> anyhow::Result<()
         .overridden_by(&shared.flags);
     let resolved = camera::resolve(&spec, map.width, map.height)
         .with_context(|| format!("depth map {}", job.input.display()))?;
-    if let Some(w) = spec.unit_warning(&map.data, depth_input::Spelling::Flags) {
+    if let Some(w) = spec.value_warning(&map.data, depth_input::Spelling::Flags) {
         eprintln!("sao: warning: {}: {w}", job.input.display());
     }
     if let Some(m) = &shared.mask {

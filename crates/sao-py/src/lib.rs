@@ -69,10 +69,10 @@ impl Input {
         })
     }
 
-    /// A `UserWarning` where the values look like millimetres read as metres
-    /// (`CameraSpec::unit_warning`).
-    fn warn_units(&self, py: Python<'_>, raw: &[f32]) -> PyResult<()> {
-        if let Some(w) = self.camera.unit_warning(raw, Spelling::Keys) {
+    /// A `UserWarning` where the values look like another unit or Z convention than they are
+    /// read as: millimetres read as metres, reversed-Z read as standard (`CameraSpec::value_warning`).
+    fn warn_values(&self, py: Python<'_>, raw: &[f32]) -> PyResult<()> {
+        if let Some(w) = self.camera.value_warning(raw, Spelling::Keys) {
             py.import("warnings")?.call_method1("warn", (w,))?;
         }
         Ok(())
@@ -144,7 +144,7 @@ impl PySao {
         let input = Input::take(&mut kw, (height, width))?;
         kw.finish()?;
         let raw = depth.as_slice()?;
-        input.warn_units(py, raw)?;
+        input.warn_values(py, raw)?;
         let visibility = py.detach(|| frame(&mut *self.lock()?, raw, width, height, &input))?;
         arrays::image(py, visibility, width, height)
     }
@@ -244,7 +244,7 @@ fn ao<'py>(
     let input = Input::take(&mut kw, (height, width))?;
     kw.finish()?;
     let raw = depth.as_slice()?;
-    input.warn_units(py, raw)?;
+    input.warn_values(py, raw)?;
     let visibility = py.detach(|| {
         let mut sao = sao::Sao::new(settings).map_err(|e| options::settings_error(&e))?;
         frame(&mut sao, raw, width, height, &input)

@@ -318,8 +318,41 @@ struct CameraJson {
 }
 
 /// Whole-number linear depth with a median above this many metres, and no scale given, is
-/// most likely millimetres ([`CameraSpec::unit_warning`]).
+/// most likely millimetres ([`CameraSpec::value_warning`]).
 pub const WHOLE_METRES_WARNING: f32 = 100.0;
+
+/// Window depth with at least this fraction of its values at the other Z convention's clear
+/// value, and none at its own, most likely is that convention ([`CameraSpec::value_warning`]).
+pub const CLEAR_VALUE_WARNING: f64 = 0.01;
+
+/// [`CameraSpec::value_warning`] for window depth of `kind`.
+fn clear_value_warning(kind: DepthKind, raw: &[f32], spelling: Spelling) -> Option<String> {
+    let reversed = kind == DepthKind::WindowReversed;
+    let (own, other) = if reversed { (0.0, 1.0) } else { (1.0, 0.0) };
+    let (mut at_own, mut at_other) = (0usize, 0usize);
+    for &v in raw {
+        at_own += (v == own) as usize;
+        at_other += (v == other) as usize;
+    }
+    let share = at_other as f64 / raw.len().max(1) as f64;
+    if at_own > 0 || share < CLEAR_VALUE_WARNING {
+        return None;
+    }
+    let (convention, fix) = if reversed {
+        ("standard", "window")
+    } else {
+        ("reversed-Z", "window-reversed")
+    };
+    let give = match spelling {
+        Spelling::Keys => format!("depth kind \"{fix}\""),
+        Spelling::Flags => format!("--depth {fix}"),
+    };
+    Some(format!(
+        "{:.0} % of the values are exactly {other}, the clear value of {convention} depth, and none is \
+         {own}: if the buffer is {convention}, give {give}",
+        100.0 * share
+    ))
+}
 
 /// Parses a far plane: metres > 0, or `inf`.
 pub fn parse_far(s: &str) -> Result<f64, String> {
@@ -457,14 +490,28 @@ impl CameraSpec {
         })
     }
 
-    /// A warning where linear or distance values look like millimetres read as metres: no
-    /// `depth_scale` given, every measured value of an even sample of `raw` (the file's
-    /// values) a whole number, and their median over [`WHOLE_METRES_WARNING`] (a 16-bit
-    /// sensor storing metres would resolve no finer than a metre). `None` otherwise; the
-    /// values are used as given either way.
-    pub fn unit_warning(&self, raw: &[f32], spelling: Spelling) -> Option<String> {
-        let metric = matches!(self.depth, Some(DepthKind::Linear | DepthKind::Distance));
-        if self.depth_scale.is_some() || !metric {
+    /// A warning where the file's values `raw` look like another kind or unit than they are
+    /// read as; `None` otherwise, and the values are used as given either way:
+    /// - linear or distance depth that looks like millimetres read as metres: no
+    ///   `depth_scale` given, every measured value of an even sample a whole number, and
+    ///   their median over [`WHOLE_METRES_WARNING`] (a 16-bit sensor storing metres would
+    ///   resolve no finer than a metre);
+    /// - window depth that looks like the other Z convention: at least
+    ///   [`CLEAR_VALUE_WARNING`] of the values exactly at the other convention's clear value
+    ///   (0 for reversed-Z, 1 for standard), and none at its own. Geometry exactly on the near
+    ///   plane is rare; an engine's cleared background is not.
+    pub fn value_warning(&self, raw: &[f32], spelling: Spelling) -> Option<String> {
+        match self.depth.unwrap_or(DepthKind::Window) {
+            DepthKind::Linear | DepthKind::Distance => self.unit_warning(raw, spelling),
+            kind @ (DepthKind::Window | DepthKind::WindowReversed) => {
+                clear_value_warning(kind, raw, spelling)
+            }
+            DepthKind::Disparity => None,
+        }
+    }
+
+    fn unit_warning(&self, raw: &[f32], spelling: Spelling) -> Option<String> {
+        if self.depth_scale.is_some() {
             return None;
         }
         let stride = (raw.len() / 4096).max(1);
@@ -1032,13 +1079,13 @@ mod tests {
         let mm: Vec<f32> = (0..1000)
             .map(|i| if i % 7 == 0 { 0.0 } else { 800.0 + i as f32 })
             .collect();
-        let w = linear.unit_warning(&mm, Spelling::Flags).unwrap();
+        let w = linear.value_warning(&mm, Spelling::Flags).unwrap();
         assert!(
             w.contains("median of 1300") && w.contains("--depth-scale 0.001"),
             "{w}"
         );
         assert!(linear
-            .unit_warning(&mm, Spelling::Keys)
+            .value_warning(&mm, Spelling::Keys)
             .unwrap()
             .contains("depth_scale 0.001"));
         // A scale given, metres, fractions, or window depth: nothing to say.
@@ -1046,16 +1093,59 @@ mod tests {
             depth_scale: Some(1.0),
             ..linear.clone()
         };
-        assert_eq!(scaled.unit_warning(&mm, Spelling::Flags), None);
+        assert_eq!(scaled.value_warning(&mm, Spelling::Flags), None);
         let metres: Vec<f32> = (0..1000).map(|i| (1 + i % 9) as f32).collect();
-        assert_eq!(linear.unit_warning(&metres, Spelling::Flags), None);
+        assert_eq!(linear.value_warning(&metres, Spelling::Flags), None);
         let fractions: Vec<f32> = mm.iter().map(|v| v + 0.5).collect();
-        assert_eq!(linear.unit_warning(&fractions, Spelling::Flags), None);
+        assert_eq!(linear.value_warning(&fractions, Spelling::Flags), None);
         let window = CameraSpec {
             depth: None,
             ..linear.clone()
         };
-        assert_eq!(window.unit_warning(&mm, Spelling::Flags), None);
+        let no_holes: Vec<f32> = mm.iter().map(|v| v.max(1.0)).collect();
+        assert_eq!(window.value_warning(&no_holes, Spelling::Flags), None);
+    }
+
+    #[test]
+    fn window_depth_of_the_other_convention_is_warned_about() {
+        let standard = CameraSpec {
+            model: Some(Model::Fovy(60.0)),
+            near: Some(0.1),
+            far: Some(100.0),
+            ..CameraSpec::default()
+        };
+        let reversed = CameraSpec {
+            depth: Some(DepthKind::WindowReversed),
+            ..standard.clone()
+        };
+        // A reversed-Z buffer: a fifth of it the cleared background, 0.
+        let reversed_z: Vec<f32> = (0..1000)
+            .map(|i| if i % 5 == 0 { 0.0 } else { 0.3 + 0.0005 * i as f32 })
+            .collect();
+        let w = standard.value_warning(&reversed_z, Spelling::Flags).unwrap();
+        assert_eq!(
+            w,
+            "20 % of the values are exactly 0, the clear value of reversed-Z depth, and none is 1: \
+             if the buffer is reversed-Z, give --depth window-reversed"
+        );
+        assert!(standard
+            .value_warning(&reversed_z, Spelling::Keys)
+            .unwrap()
+            .ends_with("give depth kind \"window-reversed\""));
+        assert_eq!(reversed.value_warning(&reversed_z, Spelling::Flags), None);
+        // A standard buffer read as reversed: the mirror image.
+        let standard_z: Vec<f32> = reversed_z.iter().map(|v| 1.0 - v).collect();
+        assert!(reversed
+            .value_warning(&standard_z, Spelling::Flags)
+            .unwrap()
+            .contains("give --depth window"));
+        assert_eq!(standard.value_warning(&standard_z, Spelling::Flags), None);
+        // Its own clear value somewhere, or few pixels at the other: nothing to say.
+        let mut both = reversed_z.clone();
+        both[1] = 1.0;
+        assert_eq!(standard.value_warning(&both, Spelling::Flags), None);
+        let few: Vec<f32> = (0..1000).map(|i| if i == 0 { 0.0 } else { 0.5 }).collect();
+        assert_eq!(standard.value_warning(&few, Spelling::Flags), None);
     }
 
     #[test]
