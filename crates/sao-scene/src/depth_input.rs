@@ -321,6 +321,10 @@ struct CameraJson {
 /// most likely millimetres ([`CameraSpec::value_warning`]).
 pub const WHOLE_METRES_WARNING: f32 = 100.0;
 
+/// Disparity whose depths have a median beyond this many metres most likely has its baseline
+/// in millimetres ([`CameraSpec::value_warning`]).
+pub const FAR_MEDIAN_WARNING: f64 = 1000.0;
+
 /// Window depth with at least this fraction of its values at the other Z convention's clear
 /// value, and none at its own, most likely is that convention ([`CameraSpec::value_warning`]).
 pub const CLEAR_VALUE_WARNING: f64 = 0.01;
@@ -499,15 +503,44 @@ impl CameraSpec {
     /// - window depth that looks like the other Z convention: at least
     ///   [`CLEAR_VALUE_WARNING`] of the values exactly at the other convention's clear value
     ///   (0 for reversed-Z, 1 for standard), and none at its own. Geometry exactly on the near
-    ///   plane is rare; an engine's cleared background is not.
+    ///   plane is rare; an engine's cleared background is not;
+    /// - disparity whose depths come out at a median over [`FAR_MEDIAN_WARNING`] metres with
+    ///   intrinsics given: most likely a baseline in millimetres (as calib.txt writes it).
     pub fn value_warning(&self, raw: &[f32], spelling: Spelling) -> Option<String> {
         match self.depth.unwrap_or(DepthKind::Window) {
             DepthKind::Linear | DepthKind::Distance => self.unit_warning(raw, spelling),
             kind @ (DepthKind::Window | DepthKind::WindowReversed) => {
                 clear_value_warning(kind, raw, spelling)
             }
-            DepthKind::Disparity => None,
+            DepthKind::Disparity => self.baseline_warning(raw, spelling),
         }
+    }
+
+    fn baseline_warning(&self, raw: &[f32], spelling: Spelling) -> Option<String> {
+        let (Some(Model::Intrinsics([fx, ..])), Some(baseline)) = (self.model, self.baseline) else {
+            return None;
+        };
+        let (scale, doffs) = (self.depth_scale.unwrap_or(1.0), self.doffs.unwrap_or(0.0));
+        let stride = (raw.len() / 4096).max(1);
+        let mut depths: Vec<f64> = raw
+            .iter()
+            .step_by(stride)
+            .map(|&d| d as f64 * scale + doffs)
+            .filter(|d| d.is_finite() && *d > 0.0)
+            .map(|d| baseline * fx / d)
+            .collect();
+        if depths.is_empty() {
+            return None;
+        }
+        depths.sort_unstable_by(f64::total_cmp);
+        let median = depths[depths.len() / 2];
+        (median > FAR_MEDIAN_WARNING).then(|| {
+            format!(
+                "the depths come out at a median of {median:.0} m: {} takes metres (calib.txt's \
+                 baseline= is millimetres, which reading the file converts)",
+                spelling.name("baseline")
+            )
+        })
     }
 
     fn unit_warning(&self, raw: &[f32], spelling: Spelling) -> Option<String> {
@@ -1104,6 +1137,38 @@ mod tests {
         };
         let no_holes: Vec<f32> = mm.iter().map(|v| v.max(1.0)).collect();
         assert_eq!(window.value_warning(&no_holes, Spelling::Flags), None);
+    }
+
+    #[test]
+    fn a_baseline_in_millimetres_is_warned_about() {
+        // Middlebury's Adirondack: fx 1038, doffs 53.3, disparities of 8–65 px, depths of
+        // 1.5–3 m with the baseline in metres and a thousand times that in millimetres.
+        let metres = CameraSpec {
+            model: Some(Model::Intrinsics([1038.018, 1038.018, 322.0, 243.4])),
+            depth: Some(DepthKind::Disparity),
+            baseline: Some(0.176252),
+            doffs: Some(53.271),
+            ..CameraSpec::default()
+        };
+        let millimetres = CameraSpec {
+            baseline: Some(176.252),
+            ..metres.clone()
+        };
+        let disparity: Vec<f32> = (0..1000)
+            .map(|i| {
+                if i % 9 == 0 {
+                    f32::INFINITY
+                } else {
+                    8.0 + (i % 57) as f32
+                }
+            })
+            .collect();
+        assert_eq!(metres.value_warning(&disparity, Spelling::Flags), None);
+        let w = millimetres.value_warning(&disparity, Spelling::Flags).unwrap();
+        assert!(
+            w.starts_with("the depths come out at a median of 2") && w.contains(": --baseline takes metres"),
+            "{w}"
+        );
     }
 
     #[test]
