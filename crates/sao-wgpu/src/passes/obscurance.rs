@@ -1,8 +1,15 @@
 //! Pass 3, raw obscurance (DESIGN.md §3.3), driving `obscurance.wgsl`: a full-screen
 //! triangle into the RGBA8 AO + key target, one fragment per pixel, the 2×2 quad's
-//! differences from fine derivatives. The falloff kernel is an override constant, so there is one pipeline per
-//! kernel (and one for the horizon estimator), each compiled the first time a setting needs
-//! it: the key of [`ObscurancePass::pipeline`], as Bevy's `SsaoPipelineKey`.
+//! differences from fine derivatives. The falloff kernel is an override constant, so there
+//! is one pipeline per kernel (and one for the horizon estimator), each compiled the first
+//! time a setting needs it: the key of [`ObscurancePass::pipeline`], as Bevy's
+//! `SsaoPipelineKey`.
+//!
+//! Departure from DESIGN.md §3.3, which has a compute invocation own each 2×2 quad: a
+//! fragment quad *is* that quad (quads start at even x and y), so `dpdxFine` / `dpdyFine`
+//! give the CPU's differences C(x|1) − C(x&!1) exactly, with four times the threads in
+//! flight and no per-quad arrays (docs/PERFORMANCE.md, "Issue 18"); a partner past an odd
+//! image edge is rebuilt from the pixel's own z, as the CPU does.
 
 use std::mem::size_of;
 use std::sync::OnceLock;
