@@ -366,7 +366,20 @@ where
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    let tmp = builder.tempfile_in(dir)?;
+    let tmp = builder.tempfile_in(dir).map_err(|e| {
+        // tempfile's message names its own scratch file; say what the caller can act on.
+        if !dir.is_dir() {
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("no directory {}", dir.display()),
+            )
+        } else {
+            std::io::Error::new(
+                e.kind(),
+                format!("cannot create a file in {}: {}", dir.display(), e.kind()),
+            )
+        }
+    })?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         fill(&mut w)?;
@@ -571,6 +584,13 @@ mod tests {
         write(&target, &sample(3, 3), &WriteOptions::default()).unwrap();
         assert_eq!(read(&target, &Limits::default()).unwrap(), sample(3, 3));
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        // Into a directory that does not exist: that is what the error says, not the name of
+        // a temporary file that was never made.
+        let missing = dir.path().join("no/such/out.pfm");
+        let e = write(&missing, &sample(2, 2), &WriteOptions::default()).unwrap_err();
+        let want = format!("no directory {}", dir.path().join("no/such").display());
+        assert!(matches!(&e, FormatError::Io(io) if io.to_string() == want), "{e}");
+        assert!(!dir.path().join("no").exists());
     }
 
     #[cfg(unix)]
