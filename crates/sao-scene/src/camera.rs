@@ -94,7 +94,8 @@ impl View {
             || height as usize >= sao::depth::MAX_SIDE
         {
             return Err(SceneError::Invalid(format!(
-                "image size must be non-zero and below 2^24 per side, got {width}x{height}"
+                "image size must be non-zero and below {} per side, got {width}x{height}",
+                sao::depth::MAX_SIDE
             )));
         }
         if !view.is_finite() {
