@@ -275,8 +275,9 @@ fn variants(a: &CompareArgs) -> anyhow::Result<Vec<Variant>> {
         ));
     }
     for &n in a.samples.iter().flat_map(|s| s.0.iter()) {
-        if !(1..=99).contains(&n) {
-            return Err(usage(format!("--samples must be in 1..=99, got {n}")));
+        let most = sao::constants::MAX_SAMPLES;
+        if !(1..=most).contains(&n) {
+            return Err(usage(format!("--samples must be in 1..={most}, got {n}")));
         }
         counts.push((n.to_string(), sao::Preset::Custom { samples: n }, n));
     }

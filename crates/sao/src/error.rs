@@ -72,8 +72,12 @@ pub enum DepthError {
         /// Length of the buffer.
         actual: usize,
     },
-    /// The image is larger than the algorithm's 32-bit pixel coordinates allow.
-    #[error("depth image {width}x{height} is too large (each side must be below 65536)")]
+    /// The image is larger than the algorithm's 32-bit pixel coordinates allow (sides below
+    /// [`crate::depth::MAX_SIDE`]).
+    #[error(
+        "depth image {width}x{height} is too large (each side must be below {})",
+        crate::depth::MAX_SIDE
+    )]
     TooLarge {
         /// Width in pixels.
         width: usize,

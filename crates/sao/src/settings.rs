@@ -272,6 +272,9 @@ impl Settings {
         if !(self.intensity.is_finite() && self.intensity >= 0.0) {
             return Err(bad("intensity", ">= 0 and finite", self.intensity));
         }
+        // The requirements are text: these tie the numbers in them to the constants.
+        const _: () = assert!(MAX_SAMPLES == 99 && MAX_SLICES == 4);
+        const _: () = assert!(MAX_BLUR_RADIUS == 6 && MAX_BLUR_STRIDE == 8);
         if !(1..=MAX_SAMPLES).contains(&self.samples) {
             return Err(bad("samples", "in 1..=99", self.samples));
         }

@@ -75,9 +75,10 @@ impl ZPyramid {
         if self.sizes[0] == (width, height) && !self.z.is_empty() {
             return;
         }
+        let most = crate::depth::MAX_SIDE;
         assert!(
-            width < 1 << 16 && height < 1 << 16,
-            "pyramid sides must be below 65536"
+            width < most && height < most,
+            "pyramid sides must be below {most}"
         );
         let (mut w, mut h) = (width, height);
         let mut total = 0;
