@@ -15,8 +15,9 @@ fn invalid(detail: impl Into<String>) -> FormatError {
     }
 }
 
-/// Reads one whitespace-delimited token and the single whitespace byte that ends it.
-fn token<R: BufRead>(reader: &mut R, used: &mut usize, what: &str) -> Result<String, FormatError> {
+/// Reads one whitespace-delimited token and the single whitespace byte that ends it, which
+/// it returns beside the token.
+fn token<R: BufRead>(reader: &mut R, used: &mut usize, what: &str) -> Result<(String, u8), FormatError> {
     let mut tok = Vec::new();
     let mut byte = [0u8; 1];
     loop {
@@ -35,7 +36,7 @@ fn token<R: BufRead>(reader: &mut R, used: &mut usize, what: &str) -> Result<Str
             if tok.is_empty() {
                 continue;
             }
-            return Ok(String::from_utf8_lossy(&tok).into_owned());
+            return Ok((String::from_utf8_lossy(&tok).into_owned(), b));
         }
         if !b.is_ascii_graphic() {
             return Err(invalid(format!("non-text byte 0x{b:02x} in the header")));
@@ -46,7 +47,9 @@ fn token<R: BufRead>(reader: &mut R, used: &mut usize, what: &str) -> Result<Str
 
 pub(crate) fn decode<R: BufRead>(reader: &mut R, limits: &Limits) -> Result<DepthMap, FormatError> {
     let mut used = 0;
-    let magic = token(reader, &mut used, "magic")?;
+    let (magic, end) = token(reader, &mut used, "magic")?;
+    // A header written in a text mode that ends lines with CR LF (its first line tells).
+    let crlf = end == b'\r' && reader.fill_buf()?.first() == Some(&b'\n');
     match magic.as_str() {
         "Pf" => {}
         "PF" => {
@@ -58,13 +61,17 @@ pub(crate) fn decode<R: BufRead>(reader: &mut R, limits: &Limits) -> Result<Dept
         _ => return Err(invalid(format!("magic is {magic:?}, want \"Pf\""))),
     }
     let mut size = |what: &str| -> Result<u64, FormatError> {
-        let t = token(reader, &mut used, what)?;
+        let (t, _) = token(reader, &mut used, what)?;
         t.parse::<u64>()
             .map_err(|_| invalid(format!("{what} {t:?} is not a whole number")))
     };
     let width = size("width")?;
     let height = size("height")?;
-    let t = token(reader, &mut used, "scale")?;
+    let (t, end) = token(reader, &mut used, "scale")?;
+    // Its last line ends in two bytes then: the LF is not the first byte of the pixels.
+    if crlf && end == b'\r' && reader.fill_buf()?.first() == Some(&b'\n') {
+        reader.consume(1);
+    }
     let scale: f64 = t
         .parse()
         .map_err(|_| invalid(format!("scale {t:?} is not a number")))?;
@@ -133,6 +140,17 @@ mod tests {
         // Any whitespace between header fields.
         let bytes = file("Pf 2\t2\r\n-0.5 ", &vals, false);
         assert!(decode(&mut Cursor::new(bytes), &Limits::default()).is_ok());
+        // A header written with CR LF line ends: the last LF belongs to the header, not to
+        // the pixels (which would otherwise all be shifted by a byte).
+        let bytes = file("Pf\r\n2 2\r\n-1.0\r\n", &vals, false);
+        let img = decode(&mut Cursor::new(bytes), &Limits::default()).unwrap();
+        assert_eq!(img.data, [1.0, 2.0, 3.0, 4.0]);
+        // Elsewhere a CR ends the header as any whitespace byte does, even before a pixel
+        // byte of 0x0a.
+        let mut bytes = b"Pf\n1 1\n-1.0\r".to_vec();
+        bytes.extend_from_slice(&f32::from_le_bytes([0x0a, 0, 0x80, 0x3f]).to_le_bytes());
+        let img = decode(&mut Cursor::new(bytes), &Limits::default()).unwrap();
+        assert_eq!(img.data, [f32::from_le_bytes([0x0a, 0, 0x80, 0x3f])]);
     }
 
     #[test]
