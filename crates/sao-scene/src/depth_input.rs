@@ -329,12 +329,15 @@ pub const FAR_MEDIAN_WARNING: f64 = 1000.0;
 /// value, and none at its own, most likely is that convention ([`CameraSpec::value_warning`]).
 pub const CLEAR_VALUE_WARNING: f64 = 0.01;
 
-/// [`CameraSpec::value_warning`] for window depth of `kind`.
-fn clear_value_warning(kind: DepthKind, raw: &[f32], spelling: Spelling) -> Option<String> {
+/// [`CameraSpec::value_warning`] for window depth of `kind` whose values are `raw` times
+/// `scale` (16-bit window depth: 1/65535).
+fn clear_value_warning(kind: DepthKind, raw: &[f32], scale: f64, spelling: Spelling) -> Option<String> {
     let reversed = kind == DepthKind::WindowReversed;
     let (own, other) = if reversed { (0.0, 1.0) } else { (1.0, 0.0) };
     let (mut at_own, mut at_other) = (0usize, 0usize);
     for &v in raw {
+        // As `DepthCamera::convert` scales them, rounded to f32.
+        let v = (v as f64 * scale) as f32;
         at_own += (v == own) as usize;
         at_other += (v == other) as usize;
     }
@@ -510,7 +513,7 @@ impl CameraSpec {
         match self.depth.unwrap_or(DepthKind::Window) {
             DepthKind::Linear | DepthKind::Distance => self.unit_warning(raw, spelling),
             kind @ (DepthKind::Window | DepthKind::WindowReversed) => {
-                clear_value_warning(kind, raw, spelling)
+                clear_value_warning(kind, raw, self.depth_scale.unwrap_or(1.0), spelling)
             }
             DepthKind::Disparity => self.baseline_warning(raw, spelling),
         }
@@ -1211,6 +1214,15 @@ mod tests {
         assert_eq!(standard.value_warning(&both, Spelling::Flags), None);
         let few: Vec<f32> = (0..1000).map(|i| if i == 0 { 0.0 } else { 0.5 }).collect();
         assert_eq!(standard.value_warning(&few, Spelling::Flags), None);
+        // 16-bit window depth, scaled by 1/65535: its far plane, 65535, is the clear value 1.
+        let sixteen = CameraSpec {
+            depth_scale: Some(1.0 / 65535.0),
+            ..standard.clone()
+        };
+        let raw: Vec<f32> = (0..1000).map(|i| [0.0, 65535.0, 30000.0][i % 3]).collect();
+        assert_eq!(sixteen.value_warning(&raw, Spelling::Flags), None);
+        let no_far: Vec<f32> = raw.iter().map(|&v| v.min(60000.0)).collect();
+        assert!(sixteen.value_warning(&no_far, Spelling::Flags).is_some());
     }
 
     #[test]
