@@ -329,20 +329,35 @@ pub const FAR_MEDIAN_WARNING: f64 = 1000.0;
 /// value, and none at its own, most likely is that convention ([`CameraSpec::value_warning`]).
 pub const CLEAR_VALUE_WARNING: f64 = 0.01;
 
+/// The median of `values` (NaN-free), or `None` where there are none.
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_unstable_by(f64::total_cmp);
+    values.get(values.len() / 2).copied()
+}
+
+/// An even sample of about 4096 of `raw`, for [`CameraSpec::value_warning`]'s medians.
+fn warning_sample(raw: &[f32]) -> impl Iterator<Item = f32> + '_ {
+    raw.iter().step_by((raw.len() / 4096).max(1)).copied()
+}
+
 /// [`CameraSpec::value_warning`] for window depth of `kind` whose values are `raw` times
 /// `scale` (16-bit window depth: 1/65535).
 fn clear_value_warning(kind: DepthKind, raw: &[f32], scale: f64, spelling: Spelling) -> Option<String> {
     let reversed = kind == DepthKind::WindowReversed;
     let (own, other) = if reversed { (0.0, 1.0) } else { (1.0, 0.0) };
-    let (mut at_own, mut at_other) = (0usize, 0usize);
+    let mut at_other = 0usize;
     for &v in raw {
         // As `DepthCamera::convert` scales them, rounded to f32.
         let v = (v as f64 * scale) as f32;
-        at_own += (v == own) as usize;
+        if v == own {
+            // A buffer with its own clear value (its sky, usually in the first rows) is
+            // read right: no need to look further.
+            return None;
+        }
         at_other += (v == other) as usize;
     }
     let share = at_other as f64 / raw.len().max(1) as f64;
-    if at_own > 0 || share < CLEAR_VALUE_WARNING {
+    if share < CLEAR_VALUE_WARNING {
         return None;
     }
     let (convention, fix) = if reversed {
@@ -524,19 +539,12 @@ impl CameraSpec {
             return None;
         };
         let (scale, doffs) = (self.depth_scale.unwrap_or(1.0), self.doffs.unwrap_or(0.0));
-        let stride = (raw.len() / 4096).max(1);
-        let mut depths: Vec<f64> = raw
-            .iter()
-            .step_by(stride)
-            .map(|&d| d as f64 * scale + doffs)
+        let depths = warning_sample(raw)
+            .map(|d| d as f64 * scale + doffs)
             .filter(|d| d.is_finite() && *d > 0.0)
             .map(|d| baseline * fx / d)
             .collect();
-        if depths.is_empty() {
-            return None;
-        }
-        depths.sort_unstable_by(f64::total_cmp);
-        let median = depths[depths.len() / 2];
+        let median = median(depths)?;
         (median > FAR_MEDIAN_WARNING).then(|| {
             format!(
                 "the depths come out at a median of {median:.0} m: {} takes metres (calib.txt's \
@@ -550,18 +558,14 @@ impl CameraSpec {
         if self.depth_scale.is_some() {
             return None;
         }
-        let stride = (raw.len() / 4096).max(1);
-        let mut sample: Vec<f32> = raw
-            .iter()
-            .step_by(stride)
-            .copied()
+        let sample: Vec<f64> = warning_sample(raw)
             .filter(|v| v.is_finite() && *v > 0.0)
+            .map(f64::from)
             .collect();
-        if sample.is_empty() || sample.iter().any(|v| v.fract() != 0.0) {
+        if sample.iter().any(|v| v.fract() != 0.0) {
             return None;
         }
-        sample.sort_unstable_by(f32::total_cmp);
-        let median = sample[sample.len() / 2];
+        let median = median(sample)? as f32;
         (median > WHOLE_METRES_WARNING).then(|| {
             format!(
                 "the values are whole numbers with a median of {median}, read as metres: if they are \
@@ -573,6 +577,7 @@ impl CameraSpec {
 
     /// `self` with every field that `over` sets replaced by `over`'s.
     pub fn overridden_by(&self, over: &CameraSpec) -> CameraSpec {
+        let sized = if over.model.is_some() { over } else { self };
         CameraSpec {
             model: over.model.or(self.model),
             near: over.near.or(self.near),
@@ -582,16 +587,8 @@ impl CameraSpec {
             baseline: over.baseline.or(self.baseline),
             doffs: over.doffs.or(self.doffs),
             // The size belongs to the model it came with.
-            width: if over.model.is_some() {
-                over.width
-            } else {
-                self.width
-            },
-            height: if over.model.is_some() {
-                over.height
-            } else {
-                self.height
-            },
+            width: sized.width,
+            height: sized.height,
         }
     }
 
